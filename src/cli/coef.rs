@@ -1,0 +1,64 @@
+//! `normfit coef --n N --k K --Q Q [--method exact|paper] [--json]`
+
+use normfit::{integral, io::fmt_f64, lobe, paper};
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Specular exponent n (> 0).
+    #[arg(long, value_parser = super::number(lobe::check_n), allow_hyphen_values = true)]
+    n: f64,
+    /// Degree k of the angle-based lobe (> 0).
+    #[arg(long, value_parser = super::number(lobe::check_k), allow_hyphen_values = true)]
+    k: f64,
+    /// Level Q at which the lobes coincide (0 < Q < 1).
+    #[arg(long = "Q", visible_alias = "q", value_parser = super::number(lobe::check_q), allow_hyphen_values = true)]
+    q: f64,
+    /// exact: the integral (closed form or quadrature); paper: the paper's fitted formulas.
+    #[arg(long, value_enum, default_value = "exact")]
+    method: Method,
+    /// Print one JSON object: n, k, Q, method, coef (and int, int_err for exact).
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum Method {
+    Exact,
+    Paper,
+}
+
+pub fn run(a: Args) -> normfit::Result<()> {
+    match a.method {
+        Method::Exact => {
+            let c = integral::coef(a.n, a.k, a.q)?;
+            if a.json {
+                let v = serde_json::json!({
+                    "n": a.n, "k": a.k, "Q": a.q, "method": "exact", "coef": c.coef,
+                    "int": c.int.value, "int_err": c.int.err,
+                });
+                println!("{v}");
+            } else {
+                println!(
+                    "coef = {} (+- {:.1e}); Int = {} (+- {:.1e}, {})",
+                    fmt_f64(c.coef),
+                    c.coef_err,
+                    fmt_f64(c.int.value),
+                    c.int.err,
+                    c.int.method.name()
+                );
+            }
+        }
+        Method::Paper => {
+            let c = paper::paper_coef(a.n, a.k, a.q)?;
+            if a.json {
+                let v = serde_json::json!({
+                    "n": a.n, "k": a.k, "Q": a.q, "method": "paper", "coef": c,
+                });
+                println!("{v}");
+            } else {
+                println!("coef = {} (paper formula)", fmt_f64(c));
+            }
+        }
+    }
+    Ok(())
+}

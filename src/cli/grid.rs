@@ -1,0 +1,94 @@
+//! `normfit grid [--range low|high] [--n LIST] [--k LIST] [--q LIST] [--detail] [--out FILE]`
+
+use normfit::grid::{self, Range, Spec};
+use std::path::PathBuf;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Which of the paper's Q ranges: low (Q = 0.1..0.4) or high (Q = 0.5..0.9).
+    #[arg(long, value_enum)]
+    range: Option<RangeArg>,
+    /// Exponents n, comma-separated (default: the paper's 1,2,3,4,5,7,10,20,50,100,200,500,1000).
+    #[arg(long, allow_hyphen_values = true)]
+    n: Option<String>,
+    /// Degrees k, comma-separated (default: 1,2,3,4,5).
+    #[arg(long, allow_hyphen_values = true)]
+    k: Option<String>,
+    /// Levels Q, comma-separated (default: the range's).
+    #[arg(long = "q", visible_alias = "Q", allow_hyphen_values = true)]
+    q: Option<String>,
+    /// Also write the integral and its error bound (columns int, int_err).
+    #[arg(long)]
+    detail: bool,
+    /// Output CSV file ('-' for stdout). Default: data/grid_<range>.csv; with custom lists and no
+    /// range, stdout.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum RangeArg {
+    Low,
+    High,
+}
+
+pub fn run(a: Args) -> normfit::Result<()> {
+    let custom = a.n.is_some() || a.k.is_some() || a.q.is_some();
+    let range = a.range.map(|r| match r {
+        RangeArg::Low => Range::Low,
+        RangeArg::High => Range::High,
+    });
+    let list = |name: &str, text: &Option<String>, default: &[f64]| match text {
+        Some(t) => grid::parse_list(name, t),
+        None => Ok(default.to_vec()),
+    };
+    let ranges: Vec<Range> = match range {
+        Some(r) => vec![r],
+        None if custom => vec![],
+        None => vec![Range::Low, Range::High],
+    };
+    let n = list("n", &a.n, &grid::PAPER_N)?;
+    let k = list("k", &a.k, &grid::PAPER_K)?;
+    if ranges.is_empty() {
+        // Custom lists and no range: Q defaults to both ranges' levels.
+        let all_q: Vec<f64> = grid::LOW_Q.iter().chain(&grid::HIGH_Q).copied().collect();
+        let spec = Spec {
+            n,
+            k,
+            q: list("Q", &a.q, &all_q)?,
+        };
+        return write(&spec, a.detail, a.out.unwrap_or_else(|| "-".into()));
+    }
+    if let (true, Some(out)) = (ranges.len() > 1, &a.out) {
+        return Err(normfit::Error::param(
+            "out",
+            out.display(),
+            "a single file only together with --range low|high",
+        ));
+    }
+    for r in ranges {
+        let spec = Spec {
+            n: n.clone(),
+            k: k.clone(),
+            q: list("Q", &a.q, r.q_values())?,
+        };
+        let out = match &a.out {
+            Some(p) => p.clone(),
+            None => {
+                normfit::io::ensure_dir(std::path::Path::new("data"))?;
+                PathBuf::from(format!("data/grid_{}.csv", r.name()))
+            }
+        };
+        write(&spec, a.detail, out)?;
+    }
+    Ok(())
+}
+
+fn write(spec: &Spec, detail: bool, out: PathBuf) -> normfit::Result<()> {
+    let rows = grid::compute(&spec.points())?;
+    super::write_output(&out, &grid::to_csv(&rows, detail))?;
+    if out.as_os_str() != "-" {
+        eprintln!("normfit: wrote {} rows to {}", rows.len(), out.display());
+    }
+    Ok(())
+}

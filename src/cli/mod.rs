@@ -1,0 +1,105 @@
+//! Command-line parsing and dispatch. Every failure is one line on stderr and exit status 2.
+
+mod coef;
+mod grid;
+
+use clap::{Parser, Subcommand};
+use normfit::Error;
+use std::ffi::OsString;
+
+/// normfit: energy-normalization coefficients of the angle-based lobe cos^k(a x), and a native
+/// gplearn-compatible symbolic regressor to fit closed formulas for them.
+#[derive(Debug, Parser)]
+#[command(name = "normfit", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Write the training grid coef(n, k, Q) as CSV (default: data/grid_low.csv and data/grid_high.csv).
+    Grid(grid::Args),
+    /// Compute one coefficient coef(n, k, Q), exactly or with the paper's formula.
+    Coef(coef::Args),
+}
+
+/// Runs the command line `args` and returns the process exit status.
+pub fn run(args: impl IntoIterator<Item = OsString>) -> i32 {
+    let cli = match Cli::try_parse_from(args) {
+        Ok(cli) => cli,
+        Err(e) => return clap_error(e),
+    };
+    let result = match cli.command {
+        Command::Grid(a) => grid::run(a),
+        Command::Coef(a) => coef::run(a),
+    };
+    match result {
+        Ok(()) => 0,
+        Err(e) => fail(&e),
+    }
+}
+
+/// Prints `e` as one line on stderr; returns exit status 2.
+fn fail(e: &Error) -> i32 {
+    eprintln!("normfit: error: {e}");
+    2
+}
+
+/// Help and version go to stdout with status 0; every other clap error becomes one line.
+fn clap_error(e: clap::Error) -> i32 {
+    use clap::error::ErrorKind;
+    match e.kind() {
+        ErrorKind::DisplayHelp
+        | ErrorKind::DisplayVersion
+        | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            let _ = e.print();
+            0
+        }
+        _ => {
+            let text = e.to_string();
+            let line: Vec<&str> = text
+                .lines()
+                .map(str::trim)
+                .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+                .filter(|l| !l.is_empty())
+                .collect();
+            let line = line.join(" ");
+            eprintln!(
+                "normfit: error: {}",
+                line.strip_prefix("error: ").unwrap_or(&line)
+            );
+            2
+        }
+    }
+}
+
+/// A clap value parser for a number that must satisfy `check` (so the message names the
+/// allowed range).
+pub(crate) fn number(
+    check: fn(f64) -> normfit::Result<f64>,
+) -> impl Fn(&str) -> Result<f64, String> + Clone {
+    move |s: &str| {
+        // Text that is not a number is checked as NaN, so the message still names the range.
+        let v: f64 = s.trim().parse().unwrap_or(f64::NAN);
+        check(v).map_err(|e| match e {
+            Error::Param { name, allowed, .. } => Error::Param {
+                name,
+                value: s.to_string(),
+                allowed,
+            }
+            .to_string(),
+            other => other.to_string(),
+        })
+    }
+}
+
+/// Writes `text` to `path` atomically, or to stdout when `path` is `-`.
+pub(crate) fn write_output(path: &std::path::Path, text: &str) -> normfit::Result<()> {
+    if path.as_os_str() == "-" {
+        print!("{text}");
+        Ok(())
+    } else {
+        normfit::io::write_atomic(path, text.as_bytes())
+    }
+}

@@ -1,0 +1,177 @@
+//! The training grid: `coef(n, k, Q)` over the paper's Fig. 4 grids, as CSV.
+//!
+//! The paper's grids take `n` in {1, 2, 3, 4, 5, 7, 10, 20, 50, 100, 200, 500, 1000},
+//! `k` in {1..5}, and `Q` in {0.1..0.4} (the low range) or {0.5..0.9} (the high range). Rows with
+//! `n <= k` are included: there `a <= 1`, `gran >= pi/2`, and the integral stops at the horizon.
+//! Rows are ordered by `n`, then `k`, then `Q`.
+
+use crate::error::{Error, Result};
+use crate::integral::{self, Coef};
+use crate::io::fmt_f64;
+use rayon::prelude::*;
+
+/// The paper's exponents `n`.
+pub const PAPER_N: [f64; 13] = [
+    1.0, 2.0, 3.0, 4.0, 5.0, 7.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0,
+];
+/// The paper's degrees `k`.
+pub const PAPER_K: [f64; 5] = [1.0, 2.0, 3.0, 4.0, 5.0];
+/// The low range's levels `Q`.
+pub const LOW_Q: [f64; 4] = [0.1, 0.2, 0.3, 0.4];
+/// The high range's levels `Q`.
+pub const HIGH_Q: [f64; 5] = [0.5, 0.6, 0.7, 0.8, 0.9];
+
+/// One of the paper's two `Q` ranges.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Range {
+    /// `Q` in [0.1, 0.4]: `data/grid_low.csv`.
+    Low,
+    /// `Q` in [0.5, 0.9]: `data/grid_high.csv`.
+    High,
+}
+
+impl Range {
+    /// The range's `Q` levels.
+    pub fn q_values(self) -> &'static [f64] {
+        match self {
+            Range::Low => &LOW_Q,
+            Range::High => &HIGH_Q,
+        }
+    }
+
+    /// `low` or `high`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Range::Low => "low",
+            Range::High => "high",
+        }
+    }
+}
+
+/// A grid: the Cartesian product of its `n`, `k` and `Q` lists.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Spec {
+    /// Exponents.
+    pub n: Vec<f64>,
+    /// Degrees.
+    pub k: Vec<f64>,
+    /// Levels.
+    pub q: Vec<f64>,
+}
+
+impl Spec {
+    /// The paper's grid for one range.
+    pub fn paper(range: Range) -> Spec {
+        Spec {
+            n: PAPER_N.to_vec(),
+            k: PAPER_K.to_vec(),
+            q: range.q_values().to_vec(),
+        }
+    }
+
+    /// The points `(n, k, Q)` in file order.
+    pub fn points(&self) -> Vec<(f64, f64, f64)> {
+        let mut pts = Vec::with_capacity(self.n.len() * self.k.len() * self.q.len());
+        for &n in &self.n {
+            for &k in &self.k {
+                for &q in &self.q {
+                    pts.push((n, k, q));
+                }
+            }
+        }
+        pts
+    }
+}
+
+/// One computed row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Row {
+    /// Exponent.
+    pub n: f64,
+    /// Degree.
+    pub k: f64,
+    /// Level.
+    pub q: f64,
+    /// The coefficient with its integral.
+    pub coef: Coef,
+}
+
+/// Computes every point of `points` (in parallel; the order is kept). The first invalid point
+/// is reported.
+pub fn compute(points: &[(f64, f64, f64)]) -> Result<Vec<Row>> {
+    points
+        .par_iter()
+        .map(|&(n, k, q)| integral::coef(n, k, q).map(|coef| Row { n, k, q, coef }))
+        .collect()
+}
+
+/// The rows as CSV: `n,k,Q,coef`, with `detail` also `int,int_err`. Values are written as the
+/// shortest decimals that round-trip.
+pub fn to_csv(rows: &[Row], detail: bool) -> String {
+    let mut s = String::from(if detail {
+        "n,k,Q,coef,int,int_err\n"
+    } else {
+        "n,k,Q,coef\n"
+    });
+    for r in rows {
+        s += &format!(
+            "{},{},{},{}",
+            fmt_f64(r.n),
+            fmt_f64(r.k),
+            fmt_f64(r.q),
+            fmt_f64(r.coef.coef)
+        );
+        if detail {
+            s += &format!(",{},{}", fmt_f64(r.coef.int.value), fmt_f64(r.coef.int.err));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Parses a comma-separated list of numbers for the parameter `name` (`--n 1,2,3`).
+pub fn parse_list(name: &str, text: &str) -> Result<Vec<f64>> {
+    let vals: Vec<f64> = text
+        .split(',')
+        .map(|t| t.trim().parse::<f64>())
+        .collect::<std::result::Result<_, _>>()
+        .map_err(|_| Error::param(name, text, "a comma-separated list of numbers"))?;
+    if vals.is_empty() {
+        return Err(Error::param(name, text, "a non-empty list of numbers"));
+    }
+    Ok(vals)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_grids_have_the_papers_size() {
+        assert_eq!(Spec::paper(Range::Low).points().len(), 260);
+        assert_eq!(Spec::paper(Range::High).points().len(), 325);
+    }
+
+    #[test]
+    fn csv_round_trips() {
+        let rows = compute(&[(50.0, 5.0, 0.5), (1.0, 3.0, 0.2)]).unwrap();
+        let text = to_csv(&rows, true);
+        let mut lines = text.lines();
+        assert_eq!(lines.next(), Some("n,k,Q,coef,int,int_err"));
+        let f: Vec<f64> = lines
+            .next()
+            .unwrap()
+            .split(',')
+            .map(|t| t.parse().unwrap())
+            .collect();
+        assert_eq!(f[3], rows[0].coef.coef);
+        assert_eq!(f[4], rows[0].coef.int.value);
+    }
+
+    #[test]
+    fn lists_parse_or_name_the_parameter() {
+        assert_eq!(parse_list("n", "1, 2.5,3").unwrap(), vec![1.0, 2.5, 3.0]);
+        let e = parse_list("k", "1,x").unwrap_err().to_string();
+        assert!(e.contains("k"), "{e}");
+    }
+}
