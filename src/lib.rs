@@ -17,7 +17,9 @@
 //! assert!(c.coef_err < 1e-12 * c.coef);
 //! ```
 
+pub mod dataset;
 pub mod error;
+pub mod gp;
 pub mod grid;
 pub mod integral;
 pub mod io;

@@ -1,7 +1,11 @@
 //! Command-line parsing and dispatch. Every failure is one line on stderr and exit status 2.
 
 mod coef;
+mod evalprog;
+mod fit;
+mod gpargs;
 mod grid;
+mod score;
 
 use clap::{Parser, Subcommand};
 use normfit::Error;
@@ -22,6 +26,13 @@ enum Command {
     Grid(grid::Args),
     /// Compute one coefficient coef(n, k, Q), exactly or with the paper's formula.
     Coef(coef::Args),
+    /// Fit a program with the native gplearn-compatible SymbolicRegressor.
+    Fit(Box<fit::Args>),
+    /// Print the predictions of one program, or of one program per line of a file.
+    #[command(name = "eval-program")]
+    EvalProgram(evalprog::Args),
+    /// Raw fitness, penalized fitness and R^2 of programs on a data file.
+    Score(score::Args),
 }
 
 /// Runs the command line `args` and returns the process exit status.
@@ -33,6 +44,9 @@ pub fn run(args: impl IntoIterator<Item = OsString>) -> i32 {
     let result = match cli.command {
         Command::Grid(a) => grid::run(a),
         Command::Coef(a) => coef::run(a),
+        Command::Fit(a) => fit::run(*a),
+        Command::EvalProgram(a) => evalprog::run(a),
+        Command::Score(a) => score::run(a),
     };
     match result {
         Ok(()) => 0,

@@ -1,0 +1,92 @@
+//! gplearn's genetic operators on prefix programs: subtree selection, crossover, subtree
+//! mutation, hoist mutation, point mutation (reproduction is a copy).
+//!
+//! Each returns a new program; parents are never modified. gplearn imposes no depth limit on
+//! offspring (bloat is controlled by the parsimony penalty), and neither do we; the depth of a
+//! child is bounded by the depths of its parents (see the property tests).
+
+use super::init::{InitMethod, Primitives, build_program};
+use super::program::{Node, Program};
+use super::random::{Rng, unit};
+
+/// gplearn's `get_subtree`: a start node drawn with weight 0.9 for functions and 0.1 for
+/// terminals, and the end of its subtree.
+pub fn random_subtree(program: &Program, rng: &mut Rng) -> (usize, usize) {
+    let nodes = program.nodes();
+    let weight = |n: &Node| if matches!(n, Node::Func(_)) { 0.9 } else { 0.1 };
+    let total: f64 = nodes.iter().map(weight).sum();
+    let u = unit(rng);
+    // numpy: cumsum(p / p.sum()), then the first index whose cumulative weight is >= u.
+    let mut cum = 0.0;
+    let mut start = nodes.len() - 1;
+    for (i, n) in nodes.iter().enumerate() {
+        cum += weight(n) / total;
+        if cum >= u {
+            start = i;
+            break;
+        }
+    }
+    (start, program.subtree_end(start))
+}
+
+/// Crossover: a random subtree of `parent` replaced by a random subtree of `donor`.
+pub fn crossover(parent: &Program, donor: &Program, rng: &mut Rng) -> Program {
+    let (start, end) = random_subtree(parent, rng);
+    let (ds, de) = random_subtree(donor, rng);
+    let p = parent.nodes();
+    let mut nodes = Vec::with_capacity(p.len() - (end - start) + (de - ds));
+    nodes.extend_from_slice(&p[..start]);
+    nodes.extend_from_slice(&donor.nodes()[ds..de]);
+    nodes.extend_from_slice(&p[end..]);
+    Program::from_valid(nodes)
+}
+
+/// Subtree mutation: crossover with a freshly built random program ("chicken" in gplearn).
+pub fn subtree_mutation(
+    parent: &Program,
+    prims: &Primitives,
+    init_depth: (usize, usize),
+    method: InitMethod,
+    rng: &mut Rng,
+) -> Program {
+    let chicken = build_program(prims, init_depth, method, rng);
+    crossover(parent, &chicken, rng)
+}
+
+/// Hoist mutation: a random subtree replaced by a random subtree of itself.
+pub fn hoist_mutation(parent: &Program, rng: &mut Rng) -> Program {
+    let (start, end) = random_subtree(parent, rng);
+    let sub = Program::from_valid(parent.nodes()[start..end].to_vec());
+    let (ss, se) = random_subtree(&sub, rng);
+    let p = parent.nodes();
+    let mut nodes = Vec::with_capacity(p.len() - (end - start) + (se - ss));
+    nodes.extend_from_slice(&p[..start]);
+    nodes.extend_from_slice(&sub.nodes()[ss..se]);
+    nodes.extend_from_slice(&p[end..]);
+    Program::from_valid(nodes)
+}
+
+/// Point mutation: every node independently with probability `p_replace`; a function becomes a
+/// random function of the same arity (possibly itself), a terminal a random terminal. Returns
+/// the child and whether any node was drawn for replacement.
+pub fn point_mutation(
+    parent: &Program,
+    prims: &Primitives,
+    p_replace: f64,
+    rng: &mut Rng,
+) -> (Program, bool) {
+    let mut nodes = parent.nodes().to_vec();
+    // gplearn draws all the uniforms first, then replaces the selected nodes in order.
+    let picked: Vec<usize> = (0..nodes.len()).filter(|_| unit(rng) < p_replace).collect();
+    for &i in &picked {
+        nodes[i] = match nodes[i] {
+            Node::Func(f) => Node::Func(
+                prims
+                    .random_function_of_arity(f.arity(), rng)
+                    .expect("the function came from the set"),
+            ),
+            _ => prims.random_terminal(rng),
+        };
+    }
+    (Program::from_valid(nodes), !picked.is_empty())
+}

@@ -1,0 +1,406 @@
+//! A program: a flat prefix sequence of nodes, as in gplearn.
+//!
+//! `add(mul(X0, X1), 0.5)` is `[add, mul, X0, X1, 0.5]`. The text form is gplearn's, with one
+//! deliberate difference: constants are printed as the shortest decimal that round-trips
+//! (gplearn prints `%.3f`, which loses digits); [`Program::to_gplearn_display`] gives gplearn's
+//! exact three-decimal form for comparison with its verbose output.
+
+use super::functions::Function;
+use crate::error::{Error, Result};
+use crate::io::fmt_f64;
+
+/// One node of a prefix program.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Node {
+    /// A function applied to the next `arity` subtrees.
+    Func(Function),
+    /// Feature column `Xi`.
+    Feature(u32),
+    /// A constant.
+    Const(f64),
+}
+
+/// A prefix program. Invariant: the nodes form exactly one complete tree.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Program {
+    nodes: Vec<Node>,
+}
+
+impl Program {
+    /// A program from prefix nodes; a typed error unless they form exactly one complete tree.
+    pub fn new(nodes: Vec<Node>) -> Result<Program> {
+        if nodes.is_empty() || subtree_end(&nodes, 0) != Some(nodes.len()) {
+            return Err(Error::data(
+                "program",
+                "the nodes do not form one complete tree",
+            ));
+        }
+        Ok(Program { nodes })
+    }
+
+    /// Without the check, for the engine's own operators (which preserve the invariant).
+    pub(crate) fn from_valid(nodes: Vec<Node>) -> Program {
+        debug_assert_eq!(subtree_end(&nodes, 0), Some(nodes.len()));
+        Program { nodes }
+    }
+
+    /// The nodes in prefix order.
+    pub fn nodes(&self) -> &[Node] {
+        &self.nodes
+    }
+
+    /// gplearn's `length_`: the number of nodes.
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Never true: a program has at least one node.
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    /// gplearn's `depth_`: the number of function levels on the longest root-to-leaf path
+    /// (a lone terminal has depth 0).
+    pub fn depth(&self) -> usize {
+        let mut pending: Vec<usize> = Vec::new();
+        let mut depth = 0;
+        for node in &self.nodes {
+            match node {
+                Node::Func(f) => {
+                    pending.push(f.arity());
+                    depth = depth.max(pending.len());
+                }
+                _ => {
+                    while let Some(top) = pending.last_mut() {
+                        *top -= 1;
+                        if *top > 0 {
+                            break;
+                        }
+                        pending.pop();
+                    }
+                }
+            }
+        }
+        depth
+    }
+
+    /// The end (exclusive) of the subtree that starts at `start`.
+    pub fn subtree_end(&self, start: usize) -> usize {
+        subtree_end(&self.nodes, start).expect("a valid program has complete subtrees")
+    }
+
+    /// The largest feature index used, if any.
+    pub fn max_feature(&self) -> Option<u32> {
+        self.nodes
+            .iter()
+            .filter_map(|n| match n {
+                Node::Feature(i) => Some(*i),
+                _ => None,
+            })
+            .max()
+    }
+
+    /// gplearn syntax with full-precision constants: `add(mul(X0, X1), 0.5)`, or with
+    /// `names` the feature names in place of `Xi`.
+    pub fn to_gplearn(&self, names: Option<&[String]>) -> String {
+        self.render(names, &|c| fmt_f64(c))
+    }
+
+    /// gplearn's own display (`str(program)`): constants with three decimals.
+    pub fn to_gplearn_display(&self, names: Option<&[String]>) -> String {
+        self.render(names, &|c| format!("{c:.3}"))
+    }
+
+    fn render(&self, names: Option<&[String]>, constant: &dyn Fn(f64) -> String) -> String {
+        let mut out = String::new();
+        let mut pending: Vec<usize> = Vec::new();
+        for (i, node) in self.nodes.iter().enumerate() {
+            match node {
+                Node::Func(f) => {
+                    pending.push(f.arity());
+                    out += f.name();
+                    out.push('(');
+                }
+                Node::Feature(j) => out += &feature_name(*j, names),
+                Node::Const(c) => out += &constant(*c),
+            }
+            if !matches!(node, Node::Func(_)) {
+                while let Some(top) = pending.last_mut() {
+                    *top -= 1;
+                    if *top > 0 {
+                        break;
+                    }
+                    pending.pop();
+                    out.push(')');
+                }
+                if i + 1 != self.nodes.len() {
+                    out += ", ";
+                }
+            }
+        }
+        out
+    }
+
+    /// Infix with the feature names, minimal parentheses. `/` is gplearn's protected division
+    /// (1 where the denominator's magnitude is at most 0.001).
+    pub fn to_infix(&self, names: Option<&[String]>) -> String {
+        self.infix_at(0, names).0
+    }
+
+    /// Infix text of the subtree at `start` and its precedence (3: atom, 2: product, 1: sum).
+    fn infix_at(&self, start: usize, names: Option<&[String]>) -> (String, u8) {
+        match self.nodes[start] {
+            Node::Feature(j) => (feature_name(j, names), 3),
+            Node::Const(c) => {
+                let s = fmt_f64(c);
+                let p = if c < 0.0 { 0 } else { 3 };
+                (s, p)
+            }
+            Node::Func(f) => {
+                let a_start = start + 1;
+                let (a, pa) = self.infix_at(a_start, names);
+                if f.arity() == 1 {
+                    let s = match f {
+                        Function::Neg => format!("-{}", paren(a, pa, 3)),
+                        Function::Inv => format!("1/{}", paren(a, pa, 3)),
+                        _ => format!("{}({a})", f.name()),
+                    };
+                    let p = if matches!(f, Function::Neg | Function::Inv) {
+                        2
+                    } else {
+                        3
+                    };
+                    return (s, p);
+                }
+                let b_start = self.subtree_end(a_start);
+                let (b, pb) = self.infix_at(b_start, names);
+                match f {
+                    Function::Add => (format!("{} + {}", paren(a, pa, 1), paren(b, pb, 1)), 1),
+                    Function::Sub => (format!("{} - {}", paren(a, pa, 1), paren(b, pb, 2)), 1),
+                    Function::Mul => (format!("{}*{}", paren(a, pa, 2), paren(b, pb, 2)), 2),
+                    Function::Div => (format!("{}/{}", paren(a, pa, 2), paren(b, pb, 3)), 2),
+                    _ => (format!("{}({a}, {b})", f.name()), 3),
+                }
+            }
+        }
+    }
+
+    /// Parses gplearn syntax: functions by name, features as `X0, X1, ...` or by `names`,
+    /// constants as decimals (any precision, exponents allowed). Whitespace is free.
+    pub fn parse(text: &str, names: Option<&[String]>) -> Result<Program> {
+        let err = |msg: String| Error::data(format!("program '{}'", abbreviate(text)), msg);
+        let mut nodes = Vec::new();
+        // Arguments still expected by each open function; separators are checked against it.
+        let mut open: Vec<usize> = Vec::new();
+        let mut expect_arg = true;
+        let bytes = text.as_bytes();
+        let mut i = 0;
+        while i < bytes.len() {
+            let c = bytes[i] as char;
+            if c.is_whitespace() {
+                i += 1;
+                continue;
+            }
+            if c == ',' || c == ')' {
+                if expect_arg {
+                    return Err(err(format!("unexpected '{c}' at byte {i}")));
+                }
+                let top = open
+                    .last_mut()
+                    .ok_or_else(|| err(format!("unmatched '{c}' at byte {i}")))?;
+                if c == ',' {
+                    if *top <= 1 {
+                        return Err(err(format!("too many arguments at byte {i}")));
+                    }
+                    *top -= 1;
+                    expect_arg = true;
+                } else {
+                    if *top != 1 {
+                        return Err(err(format!("too few arguments at byte {i}")));
+                    }
+                    open.pop();
+                }
+                i += 1;
+                continue;
+            }
+            if !expect_arg {
+                return Err(err(format!("expected ',' or ')' at byte {i}")));
+            }
+            let start = i;
+            if c.is_ascii_alphabetic() || c == '_' {
+                while i < bytes.len() && (bytes[i].is_ascii_alphanumeric() || bytes[i] == b'_') {
+                    i += 1;
+                }
+                let word = &text[start..i];
+                let mut j = i;
+                while j < bytes.len() && (bytes[j] as char).is_whitespace() {
+                    j += 1;
+                }
+                if j < bytes.len() && bytes[j] == b'(' {
+                    let f = Function::from_name(word)
+                        .map_err(|_| err(format!("unknown function '{word}'")))?;
+                    nodes.push(Node::Func(f));
+                    open.push(f.arity());
+                    i = j + 1;
+                    expect_arg = true;
+                    continue;
+                }
+                let feature = resolve_feature(word, names)
+                    .ok_or_else(|| err(format!("unknown feature '{word}'")))?;
+                nodes.push(Node::Feature(feature));
+            } else {
+                while i < bytes.len() && !matches!(bytes[i], b',' | b')' | b'(') {
+                    if (bytes[i] as char).is_whitespace() {
+                        break;
+                    }
+                    i += 1;
+                }
+                let word = &text[start..i];
+                let v: f64 = word
+                    .parse()
+                    .map_err(|_| err(format!("'{word}' is not a number")))?;
+                nodes.push(Node::Const(v));
+            }
+            expect_arg = false;
+            if open.is_empty() {
+                // The root was a terminal, or the tree just closed: nothing may follow.
+                let rest = text[i..].trim();
+                if !rest.is_empty() {
+                    return Err(err(format!(
+                        "unexpected trailing text '{}'",
+                        abbreviate(rest)
+                    )));
+                }
+            }
+        }
+        if !open.is_empty() || nodes.is_empty() {
+            return Err(err("incomplete program".into()));
+        }
+        Program::new(nodes).map_err(|e| err(e.to_string()))
+    }
+}
+
+impl std::fmt::Display for Program {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.to_gplearn(None))
+    }
+}
+
+fn feature_name(j: u32, names: Option<&[String]>) -> String {
+    match names.and_then(|n| n.get(j as usize)) {
+        Some(name) => name.clone(),
+        None => format!("X{j}"),
+    }
+}
+
+fn resolve_feature(word: &str, names: Option<&[String]>) -> Option<u32> {
+    if let Some(i) = names.and_then(|n| n.iter().position(|x| x == word)) {
+        return Some(i as u32);
+    }
+    let idx: u32 = word.strip_prefix('X')?.parse().ok()?;
+    match names {
+        Some(n) if idx as usize >= n.len() => None,
+        _ => Some(idx),
+    }
+}
+
+fn paren(s: String, prec: u8, need: u8) -> String {
+    if prec >= need { s } else { format!("({s})") }
+}
+
+fn abbreviate(s: &str) -> String {
+    if s.chars().count() > 60 {
+        format!("{}...", s.chars().take(57).collect::<String>())
+    } else {
+        s.to_string()
+    }
+}
+
+/// The end (exclusive) of the subtree of `nodes` starting at `start`, or `None` if incomplete.
+pub fn subtree_end(nodes: &[Node], start: usize) -> Option<usize> {
+    let mut need = 1usize;
+    let mut end = start;
+    while need > 0 {
+        if let Node::Func(f) = nodes.get(end)? {
+            need += f.arity();
+        }
+        need -= 1;
+        end += 1;
+    }
+    Some(end)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names() -> Vec<String> {
+        ["n", "k", "Q"].iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn parse_print_round_trip() {
+        for text in [
+            "add(mul(X0, X1), 0.5)",
+            "X2",
+            "-0.125",
+            "div(sub(X0, 0.1), inv(X1))",
+            "max(sin(X0), min(X1, tan(cos(-3.25e-7))))",
+            "add(0.30000000000000004, sqrt(log(abs(neg(X0)))))",
+        ] {
+            let p = Program::parse(text, None).unwrap();
+            assert_eq!(p.to_gplearn(None), text);
+            assert_eq!(Program::parse(&p.to_gplearn(None), None).unwrap(), p);
+        }
+        let p = Program::parse("add(mul(n, k), Q)", Some(&names())).unwrap();
+        assert_eq!(p.to_gplearn(None), "add(mul(X0, X1), X2)");
+        assert_eq!(p.to_gplearn(Some(&names())), "add(mul(n, k), Q)");
+        assert_eq!(
+            Program::parse("add(X0,X1)", Some(&names())).unwrap().len(),
+            3
+        );
+    }
+
+    #[test]
+    fn gplearn_display_and_infix() {
+        let p = Program::parse("add(mul(X0, 0.12345), div(X1, sub(X2, 1.5)))", None).unwrap();
+        assert_eq!(
+            p.to_gplearn_display(None),
+            "add(mul(X0, 0.123), div(X1, sub(X2, 1.500)))"
+        );
+        assert_eq!(p.to_infix(Some(&names())), "n*0.12345 + k/(Q - 1.5)");
+        let p = Program::parse("sub(X0, sub(X1, mul(X2, -2)))", None).unwrap();
+        assert_eq!(p.to_infix(Some(&names())), "n - (k - Q*(-2))");
+    }
+
+    #[test]
+    fn depth_and_length_as_gplearn() {
+        assert_eq!(Program::parse("X0", None).unwrap().depth(), 0);
+        assert_eq!(Program::parse("add(X0, X1)", None).unwrap().depth(), 1);
+        let p = Program::parse("add(mul(X0, X1), sin(cos(X2)))", None).unwrap();
+        assert_eq!((p.len(), p.depth()), (7, 3));
+        assert_eq!(p.subtree_end(1), 4);
+        assert_eq!(p.subtree_end(4), 7);
+    }
+
+    #[test]
+    fn malformed_programs_are_errors() {
+        for bad in [
+            "",
+            "add(X0)",
+            "add(X0, X1, X2)",
+            "add(X0, X1))",
+            "add(X0, X1), X2",
+            "pow(X0, X1)",
+            "add(X0, x)",
+            "add(X0,, X1)",
+            "add(X0 X1)",
+            "X0 X1",
+            "add(X0, 1.2.3)",
+        ] {
+            assert!(Program::parse(bad, None).is_err(), "{bad}");
+        }
+        assert!(Program::parse("X3", Some(&names())).is_err());
+        assert!(Program::new(vec![Node::Func(Function::Add), Node::Feature(0)]).is_err());
+    }
+}
