@@ -19,6 +19,7 @@
 
 pub mod dataset;
 pub mod error;
+pub mod fitfile;
 pub mod gp;
 pub mod grid;
 pub mod integral;
@@ -26,5 +27,6 @@ pub mod io;
 pub mod lobe;
 pub mod paper;
 pub mod quadrature;
+pub mod report;
 
 pub use error::{Error, Result};

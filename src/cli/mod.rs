@@ -5,7 +5,10 @@ mod evalprog;
 mod fit;
 mod gpargs;
 mod grid;
+mod report;
+mod reproduce;
 mod score;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 use normfit::Error;
@@ -33,6 +36,12 @@ enum Command {
     EvalProgram(evalprog::Args),
     /// Raw fitness, penalized fitness and R^2 of programs on a data file.
     Score(score::Args),
+    /// R^2 and residual reports, Tables 1 and 2, error against run time, stability.
+    Report(report::Args),
+    /// A family of fits over population sizes, generations and seeds.
+    Sweep(sweep::Args),
+    /// The main job: grids, the paper's two fits, the report and the generated Rust.
+    Reproduce(reproduce::Args),
 }
 
 /// Runs the command line `args` and returns the process exit status.
@@ -47,6 +56,9 @@ pub fn run(args: impl IntoIterator<Item = OsString>) -> i32 {
         Command::Fit(a) => fit::run(*a),
         Command::EvalProgram(a) => evalprog::run(a),
         Command::Score(a) => score::run(a),
+        Command::Report(a) => report::run(a),
+        Command::Sweep(a) => sweep::run(a),
+        Command::Reproduce(a) => reproduce::run(a),
     };
     match result {
         Ok(()) => 0,

@@ -1,0 +1,129 @@
+//! `normfit reproduce [--out DIR] [--quick]`: the README's main job.
+//!
+//! grid -> the paper's two fits at the paper's settings (population 300 / 400, 1000 generations,
+//! everything else gplearn's defaults; the best R^2 of seeds 0..19) -> report -> generated Rust.
+
+use super::fit::{GpArgs, fit_json};
+use super::gpargs::DataArgs;
+use clap::Parser as _;
+use normfit::grid::{self, Range, Spec};
+use normfit::report::{self, Options};
+use normfit::{Error, Result};
+use rayon::prelude::*;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Output directory for the fits, the report and the generated Rust.
+    #[arg(long, default_value = "fits")]
+    out: PathBuf,
+    /// Few generations and seeds (for tests): not the paper's settings.
+    #[arg(long)]
+    quick: bool,
+    /// Where the training grids go (default: data/ for --out fits, else DIR/data).
+    #[arg(long)]
+    data_dir: Option<PathBuf>,
+}
+
+#[derive(Debug, clap::Parser)]
+struct Defaults {
+    #[command(flatten)]
+    gp: GpArgs,
+}
+
+/// Seeds tried per range at the paper's settings.
+pub const SEEDS: u64 = 20;
+
+pub fn run(a: Args) -> Result<()> {
+    let t0 = Instant::now();
+    normfit::io::ensure_dir(&a.out)?;
+    let data_dir = a.data_dir.clone().unwrap_or_else(|| {
+        if a.out == Path::new("fits") {
+            PathBuf::from("data")
+        } else {
+            a.out.join("data")
+        }
+    });
+    normfit::io::ensure_dir(&data_dir)?;
+    let (generations, seeds) = if a.quick { (30, 2) } else { (1000, SEEDS) };
+    let mut fit_paths = Vec::new();
+    for (range, population) in [(Range::Low, 300), (Range::High, 400)] {
+        let path = data_dir.join(format!("grid_{}.csv", range.name()));
+        let rows = grid::compute(&Spec::paper(range).points())?;
+        normfit::io::write_atomic(&path, grid::to_csv(&rows, false).as_bytes())?;
+        eprintln!(
+            "normfit reproduce: wrote {} ({} rows)",
+            path.display(),
+            rows.len()
+        );
+        let data = DataArgs {
+            data: path,
+            features: Some(vec!["n".into(), "k".into(), "Q".into()]),
+            target: Some("coef".into()),
+        };
+        // Seeds run side by side, one thread each: cheaper than parallelizing each small
+        // population, and the result of each seed is the same either way.
+        let runs: Vec<serde_json::Value> = (0..seeds)
+            .into_par_iter()
+            .map(|s| {
+                let mut gp = Defaults::parse_from(["normfit"]).gp;
+                gp.population_size = population;
+                gp.generations = generations;
+                gp.random_state = Some(s);
+                gp.verbose = 0;
+                gp.n_jobs = Some(1);
+                let json = fit_json(&data, &gp, None)?;
+                eprintln!(
+                    "normfit reproduce: {} range, population {population}, {generations} generations, seed {s}: R^2 {:.6} ({:.2} s)",
+                    range.name(),
+                    json["r2"].as_f64().unwrap_or(f64::NAN),
+                    json["wall_s"].as_f64().unwrap_or(0.0)
+                );
+                Ok(json)
+            })
+            .collect::<Result<_>>()?;
+        let mut best: Option<serde_json::Value> = None;
+        let mut csv = String::from("random_state,r2,raw_fitness,length,wall_s\n");
+        for (s, json) in runs.into_iter().enumerate() {
+            let r2 = json["r2"].as_f64().unwrap_or(f64::NEG_INFINITY);
+            let _ = writeln!(
+                csv,
+                "{s},{},{},{},{}",
+                json["r2"], json["raw_fitness"], json["length"], json["wall_s"]
+            );
+            if best
+                .as_ref()
+                .is_none_or(|b| r2 > b["r2"].as_f64().unwrap_or(f64::NEG_INFINITY))
+            {
+                best = Some(json);
+            }
+        }
+        let best = best.ok_or_else(|| Error::param("seeds", 0, ">= 1"))?;
+        let out = a.out.join(format!("paper_{}.json", range.name()));
+        let text = serde_json::to_string_pretty(&best).expect("JSON") + "\n";
+        normfit::io::write_atomic(&out, text.as_bytes())?;
+        normfit::io::write_atomic(
+            &a.out.join(format!("seeds_{}.csv", range.name())),
+            csv.as_bytes(),
+        )?;
+        eprintln!(
+            "normfit reproduce: {} <- seed {} (best R^2 {} of {seeds} seeds)",
+            out.display(),
+            best["random_state"],
+            best["r2"]
+        );
+        fit_paths.push(out);
+    }
+    let opts = Options::default();
+    report::write_report(&fit_paths, &a.out, &opts, &|s| {
+        eprintln!("normfit reproduce: report: {s}")
+    })?;
+    eprintln!(
+        "normfit reproduce: done in {:.1} s: {}",
+        t0.elapsed().as_secs_f64(),
+        a.out.join("report.md").display()
+    );
+    Ok(())
+}

@@ -1,0 +1,285 @@
+//! PNG charts with plotters: line and point panels (optionally logarithmic axes) and heat maps.
+//!
+//! Text uses the DejaVu Sans font embedded in the binary (no system font libraries needed).
+//! Each file is drawn to a temporary name beside the target and renamed, so it appears atomically.
+
+use crate::error::{Error, Result};
+use plotters::prelude::*;
+use std::path::Path;
+use std::sync::Once;
+
+static FONT: Once = Once::new();
+
+fn register_font() {
+    FONT.call_once(|| {
+        let bytes: &'static [u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+        // The font is embedded and valid; registering can only fail for a broken font file.
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, bytes);
+    });
+}
+
+/// How a series is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mark {
+    /// A polyline.
+    Line,
+    /// Filled circles.
+    Points,
+}
+
+/// One labelled series.
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// Legend label.
+    pub label: String,
+    /// Points `(x, y)`; on a logarithmic axis non-positive values are dropped.
+    pub points: Vec<(f64, f64)>,
+    /// Line or points.
+    pub mark: Mark,
+}
+
+/// One chart panel.
+#[derive(Debug, Clone)]
+pub struct Panel {
+    /// Caption.
+    pub title: String,
+    /// X axis description (with units).
+    pub x_desc: String,
+    /// Y axis description (with units).
+    pub y_desc: String,
+    /// Logarithmic x axis.
+    pub log_x: bool,
+    /// Logarithmic y axis.
+    pub log_y: bool,
+    /// The series.
+    pub series: Vec<Series>,
+}
+
+fn err(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::io(path, format!("cannot draw: {e}"))
+}
+
+fn tmp_path(path: &Path) -> std::path::PathBuf {
+    let name = path
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.tmp.{}.png", std::process::id()))
+}
+
+fn finish(tmp: &Path, path: &Path) -> Result<()> {
+    std::fs::rename(tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(tmp);
+        Error::io(path, format!("cannot write: {e}"))
+    })
+}
+
+fn transform(v: f64, log: bool) -> Option<f64> {
+    if log {
+        (v > 0.0 && v.is_finite()).then(|| v.log10())
+    } else {
+        v.is_finite().then_some(v)
+    }
+}
+
+fn range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in vals {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    if hi - lo < 1e-12 {
+        return (lo - 0.5, hi + 0.5);
+    }
+    let pad = 0.05 * (hi - lo);
+    (lo - pad, hi + pad)
+}
+
+fn tick(v: f64, log: bool) -> String {
+    if !log && v.abs() < 1e-12 {
+        return "0".into();
+    }
+    if log {
+        let p = 10f64.powf(v);
+        if (v - v.round()).abs() < 1e-9 {
+            format!("1e{}", v.round() as i64)
+        } else {
+            format!("{p:.1e}")
+        }
+    } else if v != 0.0 && (v.abs() < 9.9e-4 || v.abs() >= 1e5) {
+        format!("{v:.1e}")
+    } else {
+        format!("{v:.3}")
+            .trim_end_matches('0')
+            .trim_end_matches('.')
+            .to_string()
+    }
+}
+
+/// Draws `panels` on a `rows x cols` grid into the PNG `path` of `size` pixels.
+pub fn draw_panels(
+    path: &Path,
+    panels: &[Panel],
+    grid: (usize, usize),
+    size: (u32, u32),
+) -> Result<()> {
+    register_font();
+    let tmp = tmp_path(path);
+    {
+        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(path, e))?;
+        let areas = root.split_evenly(grid);
+        for (panel, area) in panels.iter().zip(areas.iter()) {
+            draw_panel(panel, area).map_err(|e| err(path, e))?;
+        }
+        root.present().map_err(|e| err(path, e))?;
+    }
+    finish(&tmp, path)
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    p: &Panel,
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let pts: Vec<Vec<(f64, f64)>> = p
+        .series
+        .iter()
+        .map(|s| {
+            s.points
+                .iter()
+                .filter_map(|&(x, y)| Some((transform(x, p.log_x)?, transform(y, p.log_y)?)))
+                .collect()
+        })
+        .collect();
+    let (x0, x1) = range(pts.iter().flatten().map(|p| p.0));
+    let (y0, y1) = range(pts.iter().flatten().map(|p| p.1));
+    let mut chart = ChartBuilder::on(area)
+        .caption(&p.title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(48)
+        .y_label_area_size(78)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    let (lx, ly) = (p.log_x, p.log_y);
+    chart
+        .configure_mesh()
+        .x_desc(p.x_desc.as_str())
+        .y_desc(p.y_desc.as_str())
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 16))
+        .x_label_formatter(&|v| tick(*v, lx))
+        .y_label_formatter(&|v| tick(*v, ly))
+        .x_labels(7)
+        .y_labels(7)
+        .draw()?;
+    for (i, (s, pts)) in p.series.iter().zip(pts).enumerate() {
+        let color = Palette99::pick(i).to_rgba();
+        let style = ShapeStyle::from(color).stroke_width(2);
+        let anno = match s.mark {
+            Mark::Line => chart.draw_series(LineSeries::new(pts, style))?,
+            Mark::Points => chart.draw_series(
+                pts.into_iter()
+                    .map(move |xy| Circle::new(xy, 5, color.filled())),
+            )?,
+        };
+        anno.label(s.label.as_str()).legend(move |(x, y)| {
+            PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3))
+        });
+    }
+    if p.series.len() > 1 || p.series.iter().any(|s| !s.label.is_empty()) {
+        chart
+            .configure_series_labels()
+            .label_font(("sans-serif", 14))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()?;
+    }
+    Ok(())
+}
+
+/// A heat map of `values[row][col]` (colour on a log scale), with each cell's value written in it.
+pub fn heat_map(
+    path: &Path,
+    title: &str,
+    rows: &[String],
+    cols: &[String],
+    values: &[Vec<f64>],
+    (row_desc, col_desc): (&str, &str),
+) -> Result<()> {
+    register_font();
+    let tmp = tmp_path(path);
+    {
+        let root =
+            BitMapBackend::new(&tmp, (900, 120 + 70 * rows.len() as u32)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(path, e))?;
+        let logs: Vec<f64> = values
+            .iter()
+            .flatten()
+            .filter(|v| **v > 0.0 && v.is_finite())
+            .map(|v| v.log10())
+            .collect();
+        let (lo, hi) = range(logs.into_iter());
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(48)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0f64..cols.len() as f64, 0f64..rows.len() as f64)
+            .map_err(|e| err(path, e))?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc(col_desc)
+            .y_desc(row_desc)
+            .label_style(("sans-serif", 15))
+            .axis_desc_style(("sans-serif", 16))
+            .x_labels(cols.len() * 2 + 1)
+            .y_labels(rows.len() * 2 + 1)
+            .x_label_formatter(&|v| label_at(*v, cols))
+            .y_label_formatter(&|v| label_at(*v, rows))
+            .draw()
+            .map_err(|e| err(path, e))?;
+        for (r, row) in values.iter().enumerate() {
+            for (c, &v) in row.iter().enumerate() {
+                let t = if v > 0.0 && v.is_finite() {
+                    ((v.log10() - lo) / (hi - lo)).clamp(0.0, 1.0)
+                } else {
+                    1.0
+                };
+                let color = RGBColor(
+                    (60.0 + 195.0 * t) as u8,
+                    (200.0 - 150.0 * t) as u8,
+                    (90.0 - 40.0 * t) as u8,
+                );
+                let (x, y) = (c as f64, r as f64);
+                chart
+                    .draw_series(std::iter::once(Rectangle::new(
+                        [(x, y), (x + 1.0, y + 1.0)],
+                        color.filled(),
+                    )))
+                    .map_err(|e| err(path, e))?;
+                chart
+                    .draw_series(std::iter::once(Text::new(
+                        format!("{v:.2e}"),
+                        (x + 0.3, y + 0.6),
+                        ("sans-serif", 16).into_font().color(&BLACK),
+                    )))
+                    .map_err(|e| err(path, e))?;
+            }
+        }
+        root.present().map_err(|e| err(path, e))?;
+    }
+    finish(&tmp, path)
+}
+
+fn label_at(v: f64, labels: &[String]) -> String {
+    let i = v - 0.5;
+    if (i - i.round()).abs() < 1e-6 && i >= 0.0 && (i.round() as usize) < labels.len() {
+        labels[i.round() as usize].clone()
+    } else {
+        String::new()
+    }
+}
