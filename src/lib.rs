@@ -17,6 +17,7 @@
 //! assert!(c.coef_err < 1e-12 * c.coef);
 //! ```
 
+pub mod codegen;
 pub mod dataset;
 pub mod error;
 pub mod fitfile;

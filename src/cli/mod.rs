@@ -1,5 +1,6 @@
 //! Command-line parsing and dispatch. Every failure is one line on stderr and exit status 2.
 
+mod codegen;
 mod coef;
 mod evalprog;
 mod fit;
@@ -40,6 +41,8 @@ enum Command {
     Report(report::Args),
     /// A family of fits over population sizes, generations and seeds.
     Sweep(sweep::Args),
+    /// Rust source of normalization functions from fits, for a scene only what it needs.
+    Codegen(codegen::Args),
     /// The main job: grids, the paper's two fits, the report and the generated Rust.
     Reproduce(reproduce::Args),
 }
@@ -59,6 +62,7 @@ pub fn run(args: impl IntoIterator<Item = OsString>) -> i32 {
         Command::Report(a) => report::run(a),
         Command::Sweep(a) => sweep::run(a),
         Command::Reproduce(a) => reproduce::run(a),
+        Command::Codegen(a) => codegen::run(a),
     };
     match result {
         Ok(()) => 0,

@@ -1,7 +1,8 @@
 //! `normfit reproduce [--out DIR] [--quick]`: the README's main job.
 //!
 //! grid -> the paper's two fits at the paper's settings (population 300 / 400, 1000 generations,
-//! everything else gplearn's defaults; the best R^2 of seeds 0..19) -> report -> generated Rust.
+//! everything else gplearn's defaults; the best R^2 of seeds 0..19) -> report -> generated Rust
+//! (`normalization.rs`).
 
 use super::fit::{GpArgs, fit_json};
 use super::gpargs::DataArgs;
@@ -120,6 +121,13 @@ pub fn run(a: Args) -> Result<()> {
     report::write_report(&fit_paths, &a.out, &opts, &|s| {
         eprintln!("normfit reproduce: report: {s}")
     })?;
+    let rs = a.out.join("normalization.rs");
+    let fits = normfit::codegen::load_fits(&fit_paths)?;
+    normfit::io::write_atomic(
+        &rs,
+        normfit::codegen::generate(&fits, None, None)?.as_bytes(),
+    )?;
+    eprintln!("normfit reproduce: wrote {}", rs.display());
     eprintln!(
         "normfit reproduce: done in {:.1} s: {}",
         t0.elapsed().as_secs_f64(),

@@ -1,0 +1,256 @@
+//! Rust source for one DAG: one `let` per operation (so every line is short and rustfmt leaves
+//! it as it is), the last operation as the tail expression, and the protected helpers it needs.
+
+use super::dag::{Dag, Expr, Id};
+use crate::gp::Function;
+use std::collections::BTreeSet;
+
+/// The private helpers a function may call, with gplearn's closures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Helper {
+    /// Protected division.
+    Div,
+    /// Protected logarithm.
+    Log,
+    /// Protected inverse.
+    Inv,
+    /// NaN-propagating maximum.
+    Max,
+    /// NaN-propagating minimum.
+    Min,
+    /// The dispatcher's range test.
+    Within,
+}
+
+impl Helper {
+    /// The helper's source.
+    pub fn source(self) -> &'static str {
+        match self {
+            Helper::Div => {
+                "/// gplearn's protected division: `x1 / x2` where `|x2| > 0.001`, else 1.
+#[inline]
+fn pdiv(x1: f64, x2: f64) -> f64 {
+    if x2.abs() > 0.001 { x1 / x2 } else { 1.0 }
+}
+"
+            }
+            Helper::Log => {
+                "/// gplearn's protected logarithm: `ln|x1|` where `|x1| > 0.001`, else 0.
+#[inline]
+fn plog(x1: f64) -> f64 {
+    if x1.abs() > 0.001 { x1.abs().ln() } else { 0.0 }
+}
+"
+            }
+            Helper::Inv => {
+                "/// gplearn's protected inverse: `1 / x1` where `|x1| > 0.001`, else 0.
+#[inline]
+fn pinv(x1: f64) -> f64 {
+    if x1.abs() > 0.001 { 1.0 / x1 } else { 0.0 }
+}
+"
+            }
+            Helper::Max => {
+                "/// numpy's `maximum`: NaN if either argument is NaN.
+#[inline]
+fn pmax(x1: f64, x2: f64) -> f64 {
+    if x1.is_nan() || x2.is_nan() {
+        f64::NAN
+    } else if x1 >= x2 {
+        x1
+    } else {
+        x2
+    }
+}
+"
+            }
+            Helper::Min => {
+                "/// numpy's `minimum`: NaN if either argument is NaN.
+#[inline]
+fn pmin(x1: f64, x2: f64) -> f64 {
+    if x1.is_nan() || x2.is_nan() {
+        f64::NAN
+    } else if x1 <= x2 {
+        x1
+    } else {
+        x2
+    }
+}
+"
+            }
+            Helper::Within => {
+                "/// Whether `lo <= v <= hi` (false for NaN).
+#[inline]
+fn within(v: f64, lo: f64, hi: f64) -> bool {
+    (lo..=hi).contains(&v)
+}
+"
+            }
+        }
+    }
+}
+
+/// A Rust float literal that parses back to exactly `v`.
+pub fn literal(v: f64) -> String {
+    if v.is_nan() {
+        "f64::NAN".into()
+    } else if v == f64::INFINITY {
+        "f64::INFINITY".into()
+    } else if v == f64::NEG_INFINITY {
+        "f64::NEG_INFINITY".into()
+    } else {
+        format!("{v:?}")
+    }
+}
+
+/// The emitted body of one function.
+#[derive(Debug, Clone)]
+pub struct Body {
+    /// The statements and tail, indented by four spaces.
+    pub text: String,
+    /// Helpers it calls.
+    pub helpers: BTreeSet<Helper>,
+    /// Operations emitted.
+    pub ops: usize,
+    /// Parameters it reads.
+    pub used_params: BTreeSet<usize>,
+    /// Whether a `x - x` appears (clippy's eq_op would flag it; it is kept because it is not 0
+    /// for infinite or NaN `x`).
+    pub self_subtraction: bool,
+}
+
+/// Emits the DAG's operations from `root` with the parameter names `params`.
+pub fn body(dag: &Dag, root: Id, params: &[&str]) -> Body {
+    let order = dag.schedule(root);
+    let mut names = vec![String::new(); dag.nodes.len()];
+    let mut helpers = BTreeSet::new();
+    let mut used_params = BTreeSet::new();
+    let mut self_subtraction = false;
+    let operand = |id: Id, names: &[String], used: &mut BTreeSet<usize>| -> String {
+        match dag.nodes[id] {
+            Expr::Var(p) => {
+                used.insert(p);
+                params[p].to_string()
+            }
+            Expr::Const(c) if c < 0.0 || (c == 0.0 && c.is_sign_negative()) => {
+                format!("({})", literal(c))
+            }
+            Expr::Const(c) => literal(c),
+            Expr::Op(..) => names[id].clone(),
+        }
+    };
+    let mut text = String::new();
+    for (i, &id) in order.iter().enumerate() {
+        let Expr::Op(f, a, b) = dag.nodes[id] else {
+            unreachable!("schedule holds operations only")
+        };
+        let x = operand(a, &names, &mut used_params);
+        let y = if f.arity() == 2 {
+            operand(b, &names, &mut used_params)
+        } else {
+            String::new()
+        };
+        // Negative literals are parenthesized as operators' operands, not as call arguments
+        // (where rustc's unused_parens would flag them).
+        let bare = |s: &str| s.trim_start_matches('(').trim_end_matches(')').to_string();
+        let (x, y) = match f {
+            Function::Add | Function::Sub | Function::Mul | Function::Div => (x, y),
+            _ => (bare(&x), bare(&y)),
+        };
+        let expr = match f {
+            Function::Add => format!("{x} + {y}"),
+            Function::Sub => {
+                self_subtraction |= a == b;
+                format!("{x} - {y}")
+            }
+            Function::Mul => format!("{x} * {y}"),
+            Function::Div => match dag.nodes[b] {
+                // The DAG keeps a constant denominator only where |c| > 0.001.
+                Expr::Const(_) => format!("{x} / {y}"),
+                _ => {
+                    helpers.insert(Helper::Div);
+                    format!("pdiv({}, {})", bare(&x), bare(&y))
+                }
+            },
+            Function::Sqrt => match dag.nodes[a] {
+                Expr::Op(Function::Abs, ..) => format!("{x}.sqrt()"),
+                _ => format!("{x}.abs().sqrt()"),
+            },
+            Function::Log => {
+                helpers.insert(Helper::Log);
+                format!("plog({x})")
+            }
+            Function::Inv => {
+                helpers.insert(Helper::Inv);
+                format!("pinv({x})")
+            }
+            Function::Abs => format!("{x}.abs()"),
+            Function::Neg => format!("-{x}"),
+            Function::Max => {
+                helpers.insert(Helper::Max);
+                format!("pmax({x}, {y})")
+            }
+            Function::Min => {
+                helpers.insert(Helper::Min);
+                format!("pmin({x}, {y})")
+            }
+            Function::Sin => format!("{x}.sin()"),
+            Function::Cos => format!("{x}.cos()"),
+            Function::Tan => format!("{x}.tan()"),
+        };
+        if i + 1 == order.len() {
+            text += &format!("    {expr}\n");
+        } else {
+            names[id] = format!("t{i}");
+            text += &format!("    let t{i} = {expr};\n");
+        }
+    }
+    if order.is_empty() {
+        // The whole program is a parameter or a constant.
+        let s = match dag.nodes[root] {
+            Expr::Var(p) => {
+                used_params.insert(p);
+                params[p].to_string()
+            }
+            Expr::Const(c) => literal(c),
+            Expr::Op(..) => unreachable!("an operation would be scheduled"),
+        };
+        text += &format!("    {s}\n");
+    }
+    Body {
+        text,
+        helpers,
+        ops: order.len(),
+        used_params,
+        self_subtraction,
+    }
+}
+
+/// Wraps `text` (a list of items separated by ", ") into doc-comment lines of at most `width`
+/// characters after the `/// ` prefix.
+pub fn wrap(text: &str, width: usize) -> Vec<String> {
+    let mut lines = Vec::new();
+    let mut line = String::new();
+    for (i, piece) in text.split(", ").enumerate() {
+        let piece = if i == 0 {
+            piece.to_string()
+        } else {
+            format!(", {piece}")
+        };
+        if !line.is_empty() && line.len() + piece.len() > width {
+            lines.push(line.trim_end().to_string());
+            line = piece.trim_start_matches(", ").to_string();
+            if i > 0 {
+                // Keep the separator at the end of the previous line.
+                let last = lines.last_mut().expect("a line was pushed");
+                last.push(',');
+            }
+        } else {
+            line += &piece;
+        }
+    }
+    if !line.is_empty() {
+        lines.push(line);
+    }
+    lines
+}
