@@ -53,6 +53,8 @@ pub struct Fit {
     pub log: Vec<LogEntry>,
     /// Training range of each feature: `[lo, hi]`.
     pub domain: Vec<(String, f64, f64)>,
+    /// The smallest `n - k` of the training rows (a fit trained on `n >= k + 1` only covers that).
+    pub n_minus_k_min: Option<f64>,
 }
 
 fn field<'a>(v: &'a Value, path: &Path, key: &str) -> Result<&'a Value> {
@@ -82,7 +84,12 @@ impl Fit {
     /// Loads a fit file; a typed error names the file and the missing or malformed field.
     pub fn load(path: &Path) -> Result<Fit> {
         let body = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        let v: Value = serde_json::from_str(&body)
+        Fit::parse(&body, path)
+    }
+
+    /// A fit from the text of a fit file (`path` names it in messages).
+    pub fn parse(body: &str, path: &Path) -> Result<Fit> {
+        let v: Value = serde_json::from_str(body)
             .map_err(|e| Error::data(path.display(), format!("not valid JSON: {e}")))?;
         let features: Vec<String> = field(&v, path, "features")?
             .as_array()
@@ -150,6 +157,7 @@ impl Fit {
             wall_s: number(&v, path, "wall_s")?,
             log,
             domain,
+            n_minus_k_min: v.get("n_minus_k_min").and_then(Value::as_f64),
         })
     }
 
@@ -161,11 +169,68 @@ impl Fit {
             .map(|&(_, lo, hi)| (lo, hi))
     }
 
+    /// Whether the fit was trained on `n >= k + 1` only (then it covers only that).
+    pub fn needs_n_above_k(&self) -> bool {
+        self.n_minus_k_min.is_some_and(|d| d >= 1.0 - 1e-9)
+    }
+
     /// Whether `(n, k, q)` lies in the fit's training domain.
     pub fn covers(&self, n: f64, k: f64, q: f64) -> bool {
         [("n", n), ("k", k), ("Q", q)]
             .iter()
             .all(|&(name, v)| self.range(name).is_none_or(|(lo, hi)| v >= lo && v <= hi))
+            && (!self.needs_n_above_k() || n >= k + 1.0)
+    }
+
+    /// A typed error naming the first parameter of `(n, k, q)` outside the fit's domain.
+    pub fn check_domain(&self, n: f64, k: f64, q: f64) -> Result<()> {
+        for (p, v) in [("k", k), ("Q", q), ("n", n)] {
+            if let Some((lo, hi)) = self.range(p) {
+                let lo_text = if p == "n" && self.needs_n_above_k() {
+                    "k + 1".to_string()
+                } else {
+                    crate::io::fmt_f64(lo)
+                };
+                let lo = if p == "n" && self.needs_n_above_k() {
+                    lo.max(k + 1.0)
+                } else {
+                    lo
+                };
+                if !(v >= lo && v <= hi) {
+                    return Err(Error::param(
+                        p,
+                        crate::io::fmt_f64(v),
+                        &format!(
+                            "{lo_text} <= {p} <= {} (the domain of {})",
+                            crate::io::fmt_f64(hi),
+                            self.path.display()
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The domain in words: `n in [1, 1000], k in [1, 5], Q in [0.1, 0.4]` (and `n >= k + 1`).
+    pub fn domain_text(&self) -> String {
+        let mut parts: Vec<String> = ["n", "k", "Q"]
+            .iter()
+            .filter_map(|p| {
+                self.range(p).map(|(lo, hi)| {
+                    let lo = if *p == "n" && self.needs_n_above_k() {
+                        "k + 1".to_string()
+                    } else {
+                        crate::io::fmt_f64(lo)
+                    };
+                    format!("{p} in [{lo}, {}]", crate::io::fmt_f64(hi))
+                })
+            })
+            .collect();
+        if parts.is_empty() {
+            parts.push("unrestricted".into());
+        }
+        parts.join(", ")
     }
 
     /// Evaluates `program` (over this fit's features, which must be named n, k, Q) at the points.
@@ -179,10 +244,22 @@ impl Fit {
                     "k" => |p| p.1,
                     "Q" => |p| p.2,
                     other => {
-                        return Err(Error::data(
-                            self.path.display(),
-                            format!("feature '{other}': the report needs features named n, k, Q"),
-                        ));
+                        if crate::derived::quantity(other, 2.0, 1.0, 0.5).is_none() {
+                            return Err(Error::data(
+                                self.path.display(),
+                                format!(
+                                    "feature '{other}': expected n, k, Q or a derived quantity ({})",
+                                    crate::derived::NAMES[..5].join(", ")
+                                ),
+                            ));
+                        }
+                        let name = other.to_string();
+                        return Ok(points
+                            .iter()
+                            .map(|&(n, k, q)| {
+                                crate::derived::quantity(&name, n, k, q).expect("checked name")
+                            })
+                            .collect());
                     }
                 };
                 Ok(points.iter().map(pick).collect())

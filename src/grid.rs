@@ -108,12 +108,45 @@ pub fn compute(points: &[(f64, f64, f64)]) -> Result<Vec<Row>> {
 /// The rows as CSV: `n,k,Q,coef`, with `detail` also `int,int_err`. Values are written as the
 /// shortest decimals that round-trip.
 pub fn to_csv(rows: &[Row], detail: bool) -> String {
-    let mut s = String::from(if detail {
-        "n,k,Q,coef,int,int_err\n"
+    to_csv_with(rows, detail, false).expect("derived columns are only computed with `derived`")
+}
+
+/// [`to_csv`] with, if `derived`, the columns of [`crate::derived::NAMES`] before `coef` (so
+/// `coef` stays the last column, the default target).
+pub fn to_csv_with(rows: &[Row], detail: bool, derived: bool) -> Result<String> {
+    let mut header = String::from("n,k,Q");
+    if derived {
+        for d in crate::derived::NAMES {
+            header += ",";
+            header += d;
+        }
+    }
+    header += if detail {
+        ",int,int_err,coef\n"
     } else {
-        "n,k,Q,coef\n"
-    });
+        ",coef\n"
+    };
+    if !derived {
+        header = if detail {
+            "n,k,Q,coef,int,int_err\n".into()
+        } else {
+            "n,k,Q,coef\n".into()
+        };
+    }
+    let mut s = header;
     for r in rows {
+        if derived {
+            let d = crate::derived::row(r.n, r.k, r.q, r.coef.coef)?;
+            s += &format!("{},{},{}", fmt_f64(r.n), fmt_f64(r.k), fmt_f64(r.q));
+            for v in d {
+                s += &format!(",{}", fmt_f64(v));
+            }
+            if detail {
+                s += &format!(",{},{}", fmt_f64(r.coef.int.value), fmt_f64(r.coef.int.err));
+            }
+            s += &format!(",{}\n", fmt_f64(r.coef.coef));
+            continue;
+        }
         s += &format!(
             "{},{},{},{}",
             fmt_f64(r.n),
@@ -126,7 +159,26 @@ pub fn to_csv(rows: &[Row], detail: bool) -> String {
         }
         s.push('\n');
     }
-    s
+    Ok(s)
+}
+
+/// `count` random points of the fits' full domain, reproducible from `seed`: `k` uniform in
+/// [1, 5], `Q` uniform in [0.1, 0.9], `n` log-uniform in [k + 1, 1000].
+pub fn random_points(count: usize, seed: u64) -> Vec<(f64, f64, f64)> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    (0..count)
+        .map(|_| {
+            let k: f64 = rng.random_range(1.0..=5.0);
+            let q: f64 = rng.random_range(0.1..=0.9);
+            let lo = (k + 1.0).ln();
+            let n = rng
+                .random_range(lo..=1000f64.ln())
+                .exp()
+                .clamp(k + 1.0, 1000.0);
+            (n, k, q)
+        })
+        .collect()
 }
 
 /// Parses a comma-separated list of numbers for the parameter `name` (`--n 1,2,3`).

@@ -17,8 +17,10 @@
 //! assert!(c.coef_err < 1e-12 * c.coef);
 //! ```
 
+pub mod bench;
 pub mod codegen;
 pub mod dataset;
+pub mod derived;
 pub mod error;
 pub mod fitfile;
 pub mod gp;

@@ -125,3 +125,28 @@ fn grid_detail_and_custom_lists() {
     }
     assert_eq!(rows[2][0], 1e6);
 }
+
+#[test]
+fn random_grids_are_reproducible_and_derived_columns_consistent() {
+    let a = normfit(&["grid", "--random", "50", "--seed", "3", "--derived"]);
+    let b = normfit(&["grid", "--random", "50", "--seed", "3", "--derived"]);
+    assert!(a.status.success());
+    assert_eq!(a.stdout, b.stdout);
+    let text = stdout(&a);
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("n,k,Q,a,a2,s,lnq,acos_k,w_rel,coef"));
+    for l in lines {
+        let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+        let (n, k, q) = (v[0], v[1], v[2]);
+        assert!(
+            (1.0..=5.0).contains(&k) && (0.1..=0.9).contains(&q) && n >= k + 1.0 && n <= 1000.0
+        );
+        let lobe = normfit::lobe::Lobe::new(n, k, q).unwrap();
+        assert!((v[3] / lobe.a - 1.0).abs() < 1e-14);
+        assert_eq!(v[5], 1.0 / v[4]);
+        assert_eq!(v[8], 1.0 / (v[9] * v[9]));
+        let c = normfit::integral::coef(n, k, q).unwrap().coef;
+        assert_eq!(v[9], c);
+    }
+    assert_usage_error(&normfit(&["grid", "--random", "0"]), "random");
+}

@@ -301,3 +301,60 @@ fn auto_parsimony_and_every_metric_run() {
         assert!(r.log().iter().all(|l| l.parsimony_coefficient.is_finite()));
     }
 }
+
+#[test]
+fn pareto_front_is_non_dominated_and_leaves_the_run_unchanged() {
+    let (cols, y) = toy_data();
+    let x = Columns::new(&cols, y.len());
+    let mut plain = SymbolicRegressor::new(small(9, 10));
+    plain.fit(x, &y, None).unwrap();
+    let mut front = SymbolicRegressor::new(Params {
+        pareto: true,
+        ..small(9, 10)
+    });
+    front.fit(x, &y, None).unwrap();
+    // Recording the front draws nothing and changes nothing.
+    assert_eq!(plain.program().unwrap(), front.program().unwrap());
+    let f = front.front();
+    assert!(f.len() >= 2);
+    for w in f.windows(2) {
+        assert!(w[0].program.len() < w[1].program.len());
+        assert!(
+            w[1].raw_fitness < w[0].raw_fitness,
+            "dominated member in the front"
+        );
+    }
+    // The front's best is at least as good as any program of the last generation.
+    let best = f.last().unwrap().raw_fitness;
+    assert!(front.population().iter().all(|i| i.raw_fitness >= best));
+}
+
+#[test]
+fn constant_optimization_improves_fits_and_stays_deterministic() {
+    let (cols, y) = toy_data();
+    let x = Columns::new(&cols, y.len());
+    let opt = Params {
+        optimize_constants: Some(normfit::gp::ConstOpt {
+            probability: 0.5,
+            iterations: 10,
+        }),
+        metric: Metric::Mse,
+        ..small(3, 8)
+    };
+    let run = |jobs| {
+        let mut r = SymbolicRegressor::new(Params {
+            n_jobs: Some(jobs),
+            ..opt.clone()
+        });
+        r.fit(x, &y, None).unwrap();
+        r.program().unwrap().clone()
+    };
+    let a = run(1);
+    assert_eq!(a, run(2));
+    let mut base = SymbolicRegressor::new(Params {
+        metric: Metric::Mse,
+        ..small(3, 8)
+    });
+    base.fit(x, &y, None).unwrap();
+    assert!(a.raw_fitness <= base.program().unwrap().raw_fitness);
+}

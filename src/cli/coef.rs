@@ -13,7 +13,8 @@ pub struct Args {
     /// Level Q at which the lobes coincide (0 < Q < 1).
     #[arg(long = "Q", visible_alias = "q", value_parser = super::number(lobe::check_q), allow_hyphen_values = true)]
     q: f64,
-    /// exact: the integral (closed form or quadrature); paper: the paper's fitted formulas.
+    /// exact: the integral (closed form or quadrature); paper: the paper's fitted formulas;
+    /// fit: normfit's single formula (fits/best_full.json).
     #[arg(long, value_enum, default_value = "exact")]
     method: Method,
     /// Print one JSON object: n, k, Q, method, coef (and int, int_err for exact).
@@ -25,7 +26,12 @@ pub struct Args {
 enum Method {
     Exact,
     Paper,
+    /// The one formula over Q in [0.1, 0.9], k in [1, 5], n in [k+1, 1000]: fits/best_full.json.
+    Fit,
 }
+
+/// `fits/best_full.json`, built into the binary so `--method fit` works from anywhere.
+const BEST_FULL: &str = include_str!("../../fits/best_full.json");
 
 pub fn run(a: Args) -> normfit::Result<()> {
     match a.method {
@@ -46,6 +52,22 @@ pub fn run(a: Args) -> normfit::Result<()> {
                     c.int.err,
                     c.int.method.name()
                 );
+            }
+        }
+        Method::Fit => {
+            let fit = normfit::fitfile::Fit::parse(
+                BEST_FULL,
+                std::path::Path::new("fits/best_full.json"),
+            )?;
+            fit.check_domain(a.n, a.k, a.q)?;
+            let c = fit.eval(&[(a.n, a.k, a.q)])?[0];
+            if a.json {
+                let v = serde_json::json!({
+                    "n": a.n, "k": a.k, "Q": a.q, "method": "fit", "coef": c,
+                });
+                println!("{v}");
+            } else {
+                println!("coef = {} (fits/best_full.json)", fmt_f64(c));
             }
         }
         Method::Paper => {

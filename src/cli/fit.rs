@@ -88,6 +88,26 @@ pub struct GpArgs {
     /// A column of sample weights (excluded from the default features).
     #[arg(long)]
     pub sample_weight: Option<String>,
+    /// Beyond gplearn: optimize constants (Levenberg-Marquardt) of offspring and of the front.
+    #[arg(long)]
+    pub optimize_constants: bool,
+    /// Probability that an offspring's constants are optimized.
+    #[arg(long, default_value_t = 0.1, allow_hyphen_values = true)]
+    pub optimize_probability: f64,
+    /// Levenberg-Marquardt iterations per offspring (five times that for the front).
+    #[arg(long, default_value_t = 10)]
+    pub optimize_iterations: usize,
+    /// Beyond gplearn: keep the best program of every length and write the front (error against
+    /// length) as `front` in the output.
+    #[arg(long)]
+    pub pareto: bool,
+    /// With --pareto: the output's program is the front's best of at most this length.
+    #[arg(long)]
+    pub pareto_max_length: Option<usize>,
+    /// The domain to record instead of the data's bounding box, e.g. 'n=1:1000,k=1:5,Q=0.1:0.9'
+    /// (each range must contain the data's; random samples never reach the ends exactly).
+    #[arg(long)]
+    pub domain: Option<String>,
 }
 
 fn pair<T: std::str::FromStr>(name: &str, text: &str, allowed: &str) -> Result<(T, T)> {
@@ -159,6 +179,11 @@ impl GpArgs {
             n_jobs: self.n_jobs,
             verbose: self.verbose,
             random_state: self.random_state,
+            optimize_constants: self.optimize_constants.then_some(normfit::gp::ConstOpt {
+                probability: self.optimize_probability,
+                iterations: self.optimize_iterations,
+            }),
+            pareto: self.pareto || self.pareto_max_length.is_some(),
         };
         p.validate()?;
         Ok(p)
@@ -203,18 +228,73 @@ pub fn fit_json(
             on_generation: None,
         },
     )?;
-    let best = reg.program()?;
-    let pred = reg.predict(x)?;
+    let mut best = reg.program()?.clone();
+    if let Some(max_len) = gp.pareto_max_length {
+        let pick = reg
+            .front()
+            .iter()
+            .rfind(|e| e.program.len() <= max_len)
+            .ok_or_else(|| {
+                Error::param("pareto_max_length", max_len, "a length the front reaches")
+            })?;
+        best = normfit::gp::regressor::Individual {
+            program: pick.program.clone(),
+            raw_fitness: pick.raw_fitness,
+            oob_fitness: None,
+            fitness: pick.raw_fitness,
+        };
+    }
+    let pred = normfit::gp::Evaluator::new().eval(&best.program, x);
     let fnames = params.feature_names.as_deref();
-    let domain: serde_json::Map<String, serde_json::Value> = names
-        .iter()
-        .zip(&cols)
-        .map(|(n, c)| {
-            let lo = c.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            (n.clone(), serde_json::json!([lo, hi]))
-        })
-        .collect();
+    // The training ranges of the features and of the material parameters n, k, Q (which a fit
+    // over derived features still takes as inputs).
+    let mut domain = serde_json::Map::new();
+    let mut named: Vec<&String> = names.iter().collect();
+    named.extend(
+        table
+            .names
+            .iter()
+            .filter(|c| ["n", "k", "Q"].contains(&c.as_str())),
+    );
+    for name in named {
+        let c = &table.columns[table.index(name)?];
+        let lo = c.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        domain.insert(name.clone(), serde_json::json!([lo, hi]));
+    }
+    if let Some(spec) = &gp.domain {
+        for part in spec.split(',') {
+            let bad = || Error::param("domain", part, "NAME=LO:HI with LO <= HI, e.g. k=1:5");
+            let (name, range) = part.trim().split_once('=').ok_or_else(bad)?;
+            let (lo, hi) = range.split_once(':').ok_or_else(bad)?;
+            let (lo, hi): (f64, f64) = (
+                lo.parse().map_err(|_| bad())?,
+                hi.parse().map_err(|_| bad())?,
+            );
+            let data = domain
+                .get(name)
+                .and_then(|v| Some((v[0].as_f64()?, v[1].as_f64()?)))
+                .ok_or_else(|| Error::param("domain", name, "a feature or n, k, Q of the data"))?;
+            if !(lo <= data.0 && hi >= data.1) {
+                return Err(Error::param(
+                    "domain",
+                    part,
+                    &format!("a range that contains the data's [{}, {}]", data.0, data.1),
+                ));
+            }
+            domain.insert(name.to_string(), serde_json::json!([lo, hi]));
+        }
+    }
+    let n_minus_k_min = match (table.index("n"), table.index("k")) {
+        (Ok(i), Ok(j)) => Some(
+            table.columns[i]
+                .iter()
+                .zip(&table.columns[j])
+                .map(|(n, k)| n - k)
+                .fold(f64::INFINITY, f64::min),
+        ),
+        _ => None,
+    };
     let log: Vec<serde_json::Value> = reg.log().iter().map(|l| l.to_json()).collect();
     let interrupted = stop.is_some_and(|s| s.load(Ordering::SeqCst));
     Ok(serde_json::json!({
@@ -226,6 +306,7 @@ pub fn fit_json(
         "sample_weight": gp.sample_weight,
         "n_rows": table.n_rows(),
         "domain": domain,
+        "n_minus_k_min": n_minus_k_min,
         "settings": params.to_json(),
         "random_state": reg.seed(),
         "program": best.program.to_gplearn(fnames),
@@ -241,6 +322,12 @@ pub fn fit_json(
         "log": log,
         "wall_s": reg.wall_s(),
         "threads": reg.threads(),
+        "front": params.pareto.then(|| reg.front().iter().map(|e| serde_json::json!({
+            "length": e.program.len(),
+            "raw_fitness": json_num(e.raw_fitness),
+            "r2": json_num(e.r2),
+            "program": e.program.to_gplearn(fnames),
+        })).collect::<Vec<_>>()),
     }))
 }
 

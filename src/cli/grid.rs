@@ -20,6 +20,16 @@ pub struct Args {
     /// Also write the integral and its error bound (columns int, int_err).
     #[arg(long)]
     detail: bool,
+    /// Also write derived per-material columns before coef: a, a2, s, lnq, acos_k, w_rel.
+    #[arg(long)]
+    derived: bool,
+    /// Instead of a grid: N random points (k in [1, 5], Q in [0.1, 0.9], n log-uniform in
+    /// [k+1, 1000]); to stdout unless --out.
+    #[arg(long)]
+    random: Option<usize>,
+    /// Seed of --random.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
     /// Output CSV file ('-' for stdout). Default: data/grid_<range>.csv; with custom lists and no
     /// range, stdout.
     #[arg(long)]
@@ -33,6 +43,18 @@ enum RangeArg {
 }
 
 pub fn run(a: Args) -> normfit::Result<()> {
+    if let Some(count) = a.random {
+        if count == 0 {
+            return Err(normfit::Error::param("random", 0, "a count >= 1"));
+        }
+        let pts = grid::random_points(count, a.seed);
+        return write_points(
+            &pts,
+            a.detail,
+            a.derived,
+            a.out.unwrap_or_else(|| "-".into()),
+        );
+    }
     let custom = a.n.is_some() || a.k.is_some() || a.q.is_some();
     let range = a.range.map(|r| match r {
         RangeArg::Low => Range::Low,
@@ -57,7 +79,12 @@ pub fn run(a: Args) -> normfit::Result<()> {
             k,
             q: list("Q", &a.q, &all_q)?,
         };
-        return write(&spec, a.detail, a.out.unwrap_or_else(|| "-".into()));
+        return write_points(
+            &spec.points(),
+            a.detail,
+            a.derived,
+            a.out.unwrap_or_else(|| "-".into()),
+        );
     }
     if let (true, Some(out)) = (ranges.len() > 1, &a.out) {
         return Err(normfit::Error::param(
@@ -79,14 +106,19 @@ pub fn run(a: Args) -> normfit::Result<()> {
                 PathBuf::from(format!("data/grid_{}.csv", r.name()))
             }
         };
-        write(&spec, a.detail, out)?;
+        write_points(&spec.points(), a.detail, a.derived, out)?;
     }
     Ok(())
 }
 
-fn write(spec: &Spec, detail: bool, out: PathBuf) -> normfit::Result<()> {
-    let rows = grid::compute(&spec.points())?;
-    super::write_output(&out, &grid::to_csv(&rows, detail))?;
+fn write_points(
+    points: &[(f64, f64, f64)],
+    detail: bool,
+    derived: bool,
+    out: PathBuf,
+) -> normfit::Result<()> {
+    let rows = grid::compute(points)?;
+    super::write_output(&out, &grid::to_csv_with(&rows, detail, derived)?)?;
     if out.as_os_str() != "-" {
         eprintln!("normfit: wrote {} rows to {}", rows.len(), out.display());
     }

@@ -1,5 +1,6 @@
 //! Command-line parsing and dispatch. Every failure is one line on stderr and exit status 2.
 
+mod bench;
 mod codegen;
 mod coef;
 mod evalprog;
@@ -41,6 +42,8 @@ enum Command {
     Report(report::Args),
     /// A family of fits over population sizes, generations and seeds.
     Sweep(sweep::Args),
+    /// Speed figures: evaluation throughput, fit speed, integrals; against gplearn.
+    Bench(bench::Args),
     /// Rust source of normalization functions from fits, for a scene only what it needs.
     Codegen(codegen::Args),
     /// The main job: grids, the paper's two fits, the report and the generated Rust.
@@ -63,6 +66,7 @@ pub fn run(args: impl IntoIterator<Item = OsString>) -> i32 {
         Command::Sweep(a) => sweep::run(a),
         Command::Reproduce(a) => reproduce::run(a),
         Command::Codegen(a) => codegen::run(a),
+        Command::Bench(a) => bench::run(a),
     };
     match result {
         Ok(()) => 0,

@@ -18,12 +18,16 @@ pub struct Args {
     /// The check script's JSON, for gplearn's points on the error-against-time chart (skipped if absent).
     #[arg(long, default_value = "fits/check_gplearn.json")]
     gplearn_check: PathBuf,
+    /// scripts/compare_engines.py's JSON, for the engines section (skipped if absent).
+    #[arg(long, default_value = "fits/compare_engines.json")]
+    engines: PathBuf,
 }
 
 pub fn run(a: Args) -> Result<()> {
     let opts = Options {
         zone_level: a.zone_level,
         gplearn_check: Some(a.gplearn_check),
+        engines: Some(a.engines),
     };
     if !(opts.zone_level > 0.0 && opts.zone_level < 1.0) {
         return Err(normfit::Error::param(

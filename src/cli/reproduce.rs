@@ -118,7 +118,14 @@ pub fn run(a: Args) -> Result<()> {
         fit_paths.push(out);
     }
     let opts = Options::default();
-    report::write_report(&fit_paths, &a.out, &opts, &|s| {
+    // The single full-domain formula (issue 7) is fitted separately (`normfit fit ... --out
+    // fits/best_full.json`, see the README); when present it joins the report beside the paper's.
+    let best = a.out.join("best_full.json");
+    let mut report_fits = fit_paths.clone();
+    if best.exists() {
+        report_fits.push(best.clone());
+    }
+    report::write_report(&report_fits, &a.out, &opts, &|s| {
         eprintln!("normfit reproduce: report: {s}")
     })?;
     let rs = a.out.join("normalization.rs");
@@ -128,6 +135,15 @@ pub fn run(a: Args) -> Result<()> {
         normfit::codegen::generate(&fits, None, None)?.as_bytes(),
     )?;
     eprintln!("normfit reproduce: wrote {}", rs.display());
+    if best.exists() {
+        let rs = a.out.join("best_full.rs");
+        let fits = normfit::codegen::load_fits(std::slice::from_ref(&best))?;
+        normfit::io::write_atomic(
+            &rs,
+            normfit::codegen::generate(&fits, None, None)?.as_bytes(),
+        )?;
+        eprintln!("normfit reproduce: wrote {}", rs.display());
+    }
     eprintln!(
         "normfit reproduce: done in {:.1} s: {}",
         t0.elapsed().as_secs_f64(),

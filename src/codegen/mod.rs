@@ -16,7 +16,6 @@ pub mod scene;
 
 use crate::error::{Error, Result};
 use crate::fitfile::Fit;
-use crate::io::fmt_f64;
 use crate::report::tables;
 use dag::{Dag, Input};
 use emit::{Body, Helper, body, wrap};
@@ -61,20 +60,80 @@ pub fn load_fits(paths: &[PathBuf]) -> Result<Vec<FitInfo>> {
         .collect()
 }
 
-/// Index of n, k, Q (0, 1, 2) for each of the fit's features.
+/// The generated function's variables: its parameters n, k, q, then the derived quantities.
+const VARS: [&str; 8] = ["n", "k", "q", "a", "a2", "s", "lnq", "acos_k"];
+
+/// Index into [`VARS`] of each of the fit's features.
 fn input_map(fit: &Fit) -> Result<Vec<usize>> {
     fit.features
         .iter()
-        .map(|f| match f.as_str() {
-            "n" => Ok(0),
-            "k" => Ok(1),
-            "Q" => Ok(2),
-            other => Err(Error::data(
-                fit.path.display(),
-                format!("feature '{other}': codegen supports features named n, k, Q"),
-            )),
+        .map(|f| {
+            let name = if f == "Q" { "q" } else { f.as_str() };
+            VARS.iter().position(|v| *v == name).ok_or_else(|| {
+                Error::data(
+                    fit.path.display(),
+                    format!("feature '{f}': codegen supports n, k, Q and a, a2, s, lnq, acos_k"),
+                )
+            })
         })
         .collect()
+}
+
+/// The statements computing the derived variables `used` (indices into [`VARS`]), exactly as
+/// [`crate::derived`] computes them, with fixed parameters as literals; returns the text, the
+/// parameters it reads and its operation count.
+fn preamble(used: &BTreeSet<usize>, fixed: [Option<f64>; 3]) -> (String, BTreeSet<usize>, usize) {
+    let need = |v: &str| used.contains(&VARS.iter().position(|x| *x == v).expect("var"));
+    let (s_, a2_, acos_) = (need("s"), need("a2"), need("acos_k"));
+    let a_ = need("a") || a2_ || s_;
+    let hk = a_ || acos_;
+    let lnq = hk || need("lnq");
+    let mut reads = BTreeSet::new();
+    let mut arg = |i: usize| match fixed[i] {
+        Some(v) => emit::literal(v),
+        None => {
+            reads.insert(i);
+            VARS[i].to_string()
+        }
+    };
+    let (mut text, mut ops) = (String::new(), 0);
+    if lnq {
+        let q = arg(2);
+        text += &if fixed[2].is_some() {
+            format!("    let lnq = f64::ln({q});\n")
+        } else {
+            "    let lnq = q.ln();\n".to_string()
+        };
+        ops += 1;
+    }
+    if hk {
+        text += &format!(
+            "    let hk = ((lnq / {}).exp_m1() * -0.5).sqrt().asin();\n",
+            arg(1)
+        );
+        ops += 5;
+    }
+    if a_ {
+        text += &format!(
+            "    let hn = ((lnq / {}).exp_m1() * -0.5).sqrt().asin();\n",
+            arg(0)
+        );
+        text += "    let a = hk / hn;\n";
+        ops += 6;
+    }
+    if a2_ || s_ {
+        text += "    let a2 = a * a;\n";
+        ops += 1;
+    }
+    if s_ {
+        text += "    let s = 1.0 / a2;\n";
+        ops += 1;
+    }
+    if acos_ {
+        text += "    let acos_k = 2.0 * hk;\n";
+        ops += 1;
+    }
+    (text, reads, ops)
 }
 
 /// A Rust identifier from a name: lowercase letters, digits and underscores, not starting with
@@ -113,18 +172,7 @@ const GEOMETRY: &str =
 /// beyond. In Blinn geometry (angle between N and H) it creates energy (albedo 3.77 at normal
 /// incidence for n = 50, k = 3, Q = 0.5), so do not use it there.";
 
-fn range_text(fit: &Fit) -> String {
-    ["n", "k", "Q"]
-        .iter()
-        .map(|p| match fit.range(p) {
-            Some((lo, hi)) => format!("{p} in [{}, {}]", fmt_f64(lo), fmt_f64(hi)),
-            None => format!("{p} unrestricted"),
-        })
-        .collect::<Vec<_>>()
-        .join(", ")
-}
-
-fn fit_doc(info: &FitInfo, ops_before: usize, b: &Body) -> String {
+fn fit_doc(info: &FitInfo, ops_before: usize, b: &Body, derived_ops: usize) -> String {
     let f = &info.fit;
     let mut d = String::new();
     let _ = writeln!(
@@ -141,12 +189,22 @@ fn fit_doc(info: &FitInfo, ops_before: usize, b: &Body) -> String {
         "///\n/// * R^2 on its training data: {:.12}\n/// * Max energy error |coef * 2 pi * Int - 1| over integer n in [k+1, 1000], k = 1..5 and\n///   its Q levels: {:.4}",
         f.r2, info.max_energy_error
     );
-    let _ = writeln!(d, "/// * Domain (training ranges): {}", range_text(f));
-    let _ = writeln!(
-        d,
-        "/// * Operations: {ops_before} in the program, {} after simplification (constant folding,\n///   exact identities, shared subexpressions); the result is bit-for-bit the engine's.",
-        b.ops
-    );
+    let _ = writeln!(d, "/// * Domain (training ranges): {}", f.domain_text());
+    if derived_ops > 0 {
+        let _ = writeln!(
+            d,
+            "/// * Operations: {ops_before} in the program + {derived_ops} for its derived inputs = {}; {} + {derived_ops} = {}\n///   after simplification (constant folding, exact identities, shared subexpressions); the\n///   result is bit-for-bit the engine's.",
+            ops_before + derived_ops,
+            b.ops,
+            b.ops + derived_ops
+        );
+    } else {
+        let _ = writeln!(
+            d,
+            "/// * Operations: {ops_before} in the program, {} after simplification (constant folding,\n///   exact identities, shared subexpressions); the result is bit-for-bit the engine's.",
+            b.ops
+        );
+    }
     let _ = writeln!(
         d,
         "///\n{GEOMETRY}\n///\n/// The program, in gplearn syntax:\n///\n/// ```text"
@@ -166,35 +224,43 @@ fn function_ops(fit: &Fit) -> usize {
         .count()
 }
 
-/// One function from a fit, with parameters `params` (names of n, k, q or `None` where fixed).
+/// One function from a fit, with parameters n, k, q where `inputs` leaves them free.
 fn function(
     name: &str,
-    doc: &dyn Fn(&Body) -> String,
+    doc: &dyn Fn(&Body, usize) -> String,
     fit: &Fit,
     inputs: [Option<f64>; 3],
     helpers: &mut BTreeSet<Helper>,
 ) -> Result<String> {
     let map = input_map(fit)?;
-    let names = ["n", "k", "q"];
-    // Parameter slots of the generated function, in the order n, k, q, for the unfixed ones.
-    let slots: Vec<usize> = (0..3).filter(|&i| inputs[i].is_none()).collect();
+    let all_fixed = inputs.iter().all(Option::is_some);
     let feature_inputs: Vec<Input> = map
         .iter()
-        .map(|&i| match inputs[i] {
-            Some(v) => Input::Fixed(v),
-            None => Input::Param(slots.iter().position(|&s| s == i).expect("a slot")),
+        .zip(&fit.features)
+        .map(|(&v, f)| {
+            if v < 3 {
+                return match inputs[v] {
+                    Some(x) => Input::Fixed(x),
+                    None => Input::Param(v),
+                };
+            }
+            if all_fixed {
+                let [n, k, q] = inputs.map(|x| x.expect("fixed"));
+                return Input::Fixed(crate::derived::quantity(f, n, k, q).expect("known derived"));
+            }
+            Input::Param(v)
         })
         .collect();
     let (dag, root) = Dag::build(&fit.program, &feature_inputs);
-    let pnames: Vec<&str> = slots.iter().map(|&i| names[i]).collect();
-    let b = body(&dag, root, &pnames);
+    let b = body(&dag, root, &VARS);
     helpers.extend(b.helpers.iter().copied());
-    let params: Vec<String> = slots
-        .iter()
-        .enumerate()
-        .map(|(p, &i)| {
-            let prefix = if b.used_params.contains(&p) { "" } else { "_" };
-            format!("{prefix}{}: f64", names[i])
+    let derived: BTreeSet<usize> = b.used_params.iter().copied().filter(|&v| v >= 3).collect();
+    let (pre, reads, derived_ops) = preamble(&derived, inputs);
+    let params: Vec<String> = (0..3)
+        .filter(|&i| inputs[i].is_none())
+        .map(|i| {
+            let used = b.used_params.contains(&i) || reads.contains(&i);
+            format!("{}{}: f64", if used { "" } else { "_" }, VARS[i])
         })
         .collect();
     let mut allow = vec!["clippy::approx_constant"];
@@ -202,8 +268,8 @@ fn function(
         allow.push("clippy::eq_op");
     }
     Ok(format!(
-        "{}#[allow({})]\npub fn {name}({}) -> f64 {{\n{}}}\n",
-        doc(&b),
+        "{}#[allow({})]\npub fn {name}({}) -> f64 {{\n{pre}{}}}\n",
+        doc(&b, derived_ops),
         allow.join(", "),
         params.join(", "),
         b.text
@@ -228,11 +294,11 @@ pub fn generate(fits: &[FitInfo], scene: Option<&Scene>, module: Option<&str>) -
                     ));
                 }
                 let before = function_ops(f);
-                let doc = |b: &Body| {
+                let doc = |b: &Body, d: usize| {
                     format!(
                         "/// Energy-normalization coefficient `coef(n, k, Q)`: the fit `{}`.\n///\n{}",
                         f.name,
-                        fit_doc(info, before, b)
+                        fit_doc(info, before, b, d)
                     )
                 };
                 items.push(function(&name, &doc, f, [None; 3], &mut helpers)?);
@@ -250,7 +316,8 @@ pub fn generate(fits: &[FitInfo], scene: Option<&Scene>, module: Option<&str>) -
                 let fixed = [m.n.fixed(), m.k.fixed(), m.q.fixed()];
                 let name = format!("coef_{}", m.ident);
                 let before = function_ops(&info.fit);
-                let doc = |b: &Body| scene::textured_doc(m, info, &fit_doc(info, before, b));
+                let doc =
+                    |b: &Body, d: usize| scene::textured_doc(m, info, &fit_doc(info, before, b, d));
                 items.push(function(&name, &doc, &info.fit, fixed, &mut helpers)?);
             }
         }
@@ -297,7 +364,7 @@ fn dispatcher(fits: &[FitInfo]) -> String {
             s,
             "/// * `coef_{}`: {}",
             ident(&info.fit.name, "fit").unwrap_or_default(),
-            range_text(&info.fit)
+            info.fit.domain_text()
         );
     }
     let _ = writeln!(s, "pub fn coef(n: f64, k: f64, q: f64) -> Option<f64> {{");
@@ -307,7 +374,12 @@ fn dispatcher(fits: &[FitInfo]) -> String {
             .iter()
             .filter_map(|&(p, v)| {
                 f.range(p).map(|(lo, hi)| {
-                    format!("within({v}, {}, {})", emit::literal(lo), emit::literal(hi))
+                    let lo = if p == "n" && f.needs_n_above_k() {
+                        "k + 1.0".to_string()
+                    } else {
+                        emit::literal(lo)
+                    };
+                    format!("within({v}, {lo}, {})", emit::literal(hi))
                 })
             })
             .collect();

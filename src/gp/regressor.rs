@@ -22,6 +22,7 @@ use super::fitness::{self, Metric, Scratch, np_sum};
 use super::functions::Function;
 use super::init::{InitMethod, Primitives, build_program};
 use super::operators::{crossover, hoist_mutation, point_mutation, subtree_mutation};
+use super::optimize::{ConstOpt, optimize};
 use super::program::Program;
 use super::random::{Rng, program_rng};
 use super::selection::tournament;
@@ -87,6 +88,12 @@ pub struct Params {
     pub verbose: u32,
     /// Seed of the run (`None`: drawn from the clock, and recorded in the result).
     pub random_state: Option<u64>,
+    /// Beyond gplearn (off by default): Levenberg-Marquardt on the constants of offspring, with
+    /// a probability, and of the final front.
+    pub optimize_constants: Option<ConstOpt>,
+    /// Beyond gplearn (off by default): keep the best program of every length seen and return
+    /// the non-dominated front of error against length.
+    pub pareto: bool,
 }
 
 impl Default for Params {
@@ -113,6 +120,8 @@ impl Default for Params {
             n_jobs: None,
             verbose: 0,
             random_state: None,
+            optimize_constants: None,
+            pareto: false,
         }
     }
 }
@@ -216,6 +225,16 @@ impl Params {
                 "a finite number or auto",
             ));
         }
+        if let Some(o) = self.optimize_constants {
+            check_prob("optimize_probability", o.probability)?;
+            if o.iterations == 0 || o.iterations > 1000 {
+                return Err(Error::param(
+                    "optimize_iterations",
+                    o.iterations,
+                    "1 ..= 1000",
+                ));
+            }
+        }
         if let Some(n) = self.n_jobs
             && (n == 0 || n < -1)
         {
@@ -266,6 +285,10 @@ impl Params {
             "n_jobs": self.n_jobs,
             "verbose": self.verbose,
             "random_state": self.random_state,
+            "optimize_constants": self.optimize_constants.map(|o| serde_json::json!({
+                "probability": o.probability, "iterations": o.iterations,
+            })),
+            "pareto": self.pareto,
         })
     }
 }
@@ -361,6 +384,20 @@ struct State {
     elapsed: f64,
     stopped_early: bool,
     threads: usize,
+    /// Best program of each length seen (with `pareto`).
+    hof: std::collections::BTreeMap<usize, Individual>,
+    front: Vec<FrontEntry>,
+}
+
+/// One member of the Pareto front: no shorter program has a better raw fitness.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrontEntry {
+    /// The program.
+    pub program: Program,
+    /// Raw fitness on all rows.
+    pub raw_fitness: f64,
+    /// R^2 on all rows.
+    pub r2: f64,
 }
 
 /// Per-thread working memory.
@@ -482,6 +519,8 @@ impl SymbolicRegressor {
                 elapsed: 0.0,
                 stopped_early: false,
                 threads: 1,
+                hof: Default::default(),
+                front: Vec::new(),
             },
         };
         state.threads = rayon::current_num_threads();
@@ -505,7 +544,7 @@ impl SymbolicRegressor {
             let pen: Vec<f64> = parents.iter().map(|i| i.fitness).collect();
             let make = |w: &mut Worker, i: usize| -> Individual {
                 let mut rng = program_rng(state.seed, generation, i);
-                let (program, reuse) = if parents.is_empty() {
+                let (mut program, mut reuse) = if parents.is_empty() {
                     (
                         build_program(&prims, p.init_depth, p.init_method, &mut rng),
                         None,
@@ -513,6 +552,14 @@ impl SymbolicRegressor {
                 } else {
                     breed(&p, &prims, parents, &pen, probs, &mut rng)
                 };
+                // Beyond gplearn: the draw is made only when enabled, so gplearn-mirror runs
+                // keep their random streams.
+                if let Some(opt) = p.optimize_constants
+                    && super::random::unit(&mut rng) < opt.probability
+                {
+                    program = optimize(&program, x, y, sample_weight, opt.iterations);
+                    reuse = None;
+                }
                 match reuse {
                     Some(parent) if n_in == n => Individual {
                         program,
@@ -575,6 +622,17 @@ impl SymbolicRegressor {
                 cb(&log);
             }
             let bf = log.best_fitness;
+            if p.pareto {
+                for ind in pop.iter().filter(|i| i.raw_fitness.is_finite()) {
+                    let slot = state
+                        .hof
+                        .entry(ind.program.len())
+                        .or_insert_with(|| ind.clone());
+                    if metric.better(ind.raw_fitness, slot.raw_fitness) {
+                        *slot = ind.clone();
+                    }
+                }
+            }
             state.log.push(log);
             state.population = pop;
             state.best = best;
@@ -592,9 +650,17 @@ impl SymbolicRegressor {
                 break;
             }
         }
+        if p.pareto {
+            state.front = pareto_front(&state.hof, &p, x, y, sample_weight);
+        }
         state.elapsed = elapsed0 + start.elapsed().as_secs_f64();
         self.state = Some(state);
         Ok(())
+    }
+
+    /// The Pareto front of error against length (with `pareto`), shortest first.
+    pub fn front(&self) -> &[FrontEntry] {
+        self.state.as_ref().map_or(&[], |s| &s.front)
     }
 
     fn state(&self) -> Result<&State> {
@@ -656,6 +722,46 @@ pub fn check_features(program: &Program, n_features: usize) -> Result<()> {
         )),
         _ => Ok(()),
     }
+}
+
+/// The non-dominated programs of the hall of fame, their constants optimized (with
+/// `optimize_constants`, five times the offspring budget) and rescored on all rows.
+fn pareto_front(
+    hof: &std::collections::BTreeMap<usize, Individual>,
+    p: &Params,
+    x: Columns<'_>,
+    y: &[f64],
+    w: Option<&[f64]>,
+) -> Vec<FrontEntry> {
+    let metric = p.metric;
+    let mut scratch = Scratch::default();
+    let mut eval = Evaluator::new();
+    let mut scored: Vec<FrontEntry> = hof
+        .values()
+        .map(|ind| {
+            let program = match p.optimize_constants {
+                Some(o) => optimize(&ind.program, x, y, w, 5 * o.iterations),
+                None => ind.program.clone(),
+            };
+            let pred = eval.eval(&program, x);
+            FrontEntry {
+                raw_fitness: metric.raw(y, &pred, w, &mut scratch),
+                r2: fitness::r2_score(y, &pred, None),
+                program,
+            }
+        })
+        .collect();
+    scored.sort_by_key(|e| e.program.len());
+    let mut front: Vec<FrontEntry> = Vec::new();
+    for e in scored {
+        if front
+            .last()
+            .is_none_or(|l| metric.better(e.raw_fitness, l.raw_fitness))
+        {
+            front.push(e);
+        }
+    }
+    front
 }
 
 /// One child from the previous generation; `Some(parent)` when it equals that parent.

@@ -26,6 +26,8 @@ pub struct Options {
     pub zone_level: f64,
     /// `fits/check_gplearn.json`, for gplearn's points on the error-against-time chart.
     pub gplearn_check: Option<PathBuf>,
+    /// `fits/compare_engines.json` (scripts/compare_engines.py): the engines on the full domain.
+    pub engines: Option<PathBuf>,
 }
 
 impl Default for Options {
@@ -33,6 +35,7 @@ impl Default for Options {
         Options {
             zone_level: 0.6,
             gplearn_check: Some(PathBuf::from("fits/check_gplearn.json")),
+            engines: Some(PathBuf::from("fits/compare_engines.json")),
         }
     }
 }
@@ -185,6 +188,10 @@ pub fn write_report(
 
     progress("error against run time");
     error_vs_time(&mut md, &summaries, &cache, out, opts)?;
+
+    if let Some(path) = &opts.engines {
+        engines_section(&mut md, path, out)?;
+    }
 
     progress("stability");
     stability_section(&mut md, &summaries, out)?;
@@ -668,6 +675,89 @@ fn error_vs_time(
             String::new()
         }
     );
+    Ok(())
+}
+
+/// The engines compared by `scripts/compare_engines.py`, if its JSON is there: a table of medians
+/// and one chart of validation max energy error against wall time.
+fn engines_section(md: &mut String, path: &Path, out: &Path) -> Result<()> {
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return Ok(());
+    };
+    let v: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| Error::data(path.display(), format!("not valid JSON: {e}")))?;
+    let runs = v["runs"].as_array().cloned().unwrap_or_default();
+    let mut groups: Vec<(String, String)> = Vec::new();
+    for r in &runs {
+        let key = (
+            r["engine"].as_str().unwrap_or("?").to_string(),
+            format!("{} x {}", r["population_size"], r["generations"]),
+        );
+        if !groups.contains(&key) {
+            groups.push(key);
+        }
+    }
+    let _ = writeln!(
+        md,
+        "## Engines on the full domain (`{}`)\n\n{}. Validation: 10^4 unseen random points; medians over seeds.\n\n| engine | budget | runs | wall time (s) | validation R^2 | validation max energy error | best of the runs |\n|---|---|---|---|---|---|---|",
+        path.display(),
+        v["task"].as_str().unwrap_or("")
+    );
+    let median = |mut xs: Vec<f64>| -> f64 {
+        xs.sort_by(f64::total_cmp);
+        if xs.is_empty() {
+            f64::NAN
+        } else {
+            xs[xs.len() / 2]
+        }
+    };
+    let mut series: Vec<Series> = Vec::new();
+    for (engine, budget) in &groups {
+        let rs: Vec<&serde_json::Value> = runs
+            .iter()
+            .filter(|r| {
+                r["engine"].as_str() == Some(engine)
+                    && format!("{} x {}", r["population_size"], r["generations"]) == *budget
+            })
+            .collect();
+        let get = |k: &str| -> Vec<f64> { rs.iter().filter_map(|r| r[k].as_f64()).collect() };
+        let errs = get("val_max_energy_error");
+        let _ = writeln!(
+            md,
+            "| {engine} | {budget} | {} | {:.3} | {:.6} | {:.3e} | {:.3e} |",
+            rs.len(),
+            median(get("wall_s")),
+            median(get("val_r2")),
+            median(errs.clone()),
+            errs.iter().copied().fold(f64::INFINITY, f64::min)
+        );
+        let pts: Vec<(f64, f64)> = rs
+            .iter()
+            .filter_map(|r| Some((r["wall_s"].as_f64()?, r["val_max_energy_error"].as_f64()?)))
+            .collect();
+        match series.iter_mut().find(|s| s.label == *engine) {
+            Some(s) => s.points.extend(pts),
+            None => series.push(Series {
+                label: engine.clone(),
+                points: pts,
+                mark: Mark::Points,
+            }),
+        }
+    }
+    draw_panels(
+        &out.join("engines_error_vs_time.png"),
+        &[Panel {
+            title: "Validation max energy error against run time, by engine".into(),
+            x_desc: "wall time of the run (s, one thread)".into(),
+            y_desc: "max |coef_fit / coef - 1| on 10^4 unseen points".into(),
+            log_x: true,
+            log_y: true,
+            series,
+        }],
+        (1, 1),
+        (1100, 700),
+    )?;
+    let _ = writeln!(md, "\n![engines](engines_error_vs_time.png)\n");
     Ok(())
 }
 
