@@ -221,3 +221,24 @@ fn bad_parameters_exit_2_with_one_line() {
         "metric",
     );
 }
+
+#[test]
+fn bench_quick_writes_its_figures() {
+    let dir = temp_dir("bench");
+    let json = dir.join("bench.json");
+    let o = normfit(&["bench", "--quick", "--json", json.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    // Figures are reported, not asserted against targets (timed tests would be flaky).
+    let evals = v["eval"].as_array().unwrap();
+    assert!(evals.len() >= 3);
+    assert!(
+        evals
+            .iter()
+            .all(|e| e["node_row_evals_per_s"].as_f64().unwrap() > 0.0)
+    );
+    assert_eq!(v["fits"].as_array().unwrap().len(), 2);
+    assert!(v["integrals"]["grid_per_s"].as_f64().unwrap() > 0.0);
+    assert!(stdout(&o).contains("node-row evals / s"));
+}
