@@ -33,10 +33,15 @@ pub fn random_subtree(program: &Program, rng: &mut Rng) -> (usize, usize) {
 pub fn crossover(parent: &Program, donor: &Program, rng: &mut Rng) -> Program {
     let (start, end) = random_subtree(parent, rng);
     let (ds, de) = random_subtree(donor, rng);
+    splice(parent, (start, end), &donor.nodes()[ds..de])
+}
+
+/// `parent` with its subtree `start..end` replaced by the complete subtree `piece`.
+fn splice(parent: &Program, (start, end): (usize, usize), piece: &[Node]) -> Program {
     let p = parent.nodes();
-    let mut nodes = Vec::with_capacity(p.len() - (end - start) + (de - ds));
+    let mut nodes = Vec::with_capacity(p.len() - (end - start) + piece.len());
     nodes.extend_from_slice(&p[..start]);
-    nodes.extend_from_slice(&donor.nodes()[ds..de]);
+    nodes.extend_from_slice(piece);
     nodes.extend_from_slice(&p[end..]);
     Program::from_valid(nodes)
 }
@@ -58,12 +63,7 @@ pub fn hoist_mutation(parent: &Program, rng: &mut Rng) -> Program {
     let (start, end) = random_subtree(parent, rng);
     let sub = Program::from_valid(parent.nodes()[start..end].to_vec());
     let (ss, se) = random_subtree(&sub, rng);
-    let p = parent.nodes();
-    let mut nodes = Vec::with_capacity(p.len() - (end - start) + (se - ss));
-    nodes.extend_from_slice(&p[..start]);
-    nodes.extend_from_slice(&sub.nodes()[ss..se]);
-    nodes.extend_from_slice(&p[end..]);
-    Program::from_valid(nodes)
+    splice(parent, (start, end), &sub.nodes()[ss..se])
 }
 
 /// Point mutation: every node independently with probability `p_replace`; a function becomes a
