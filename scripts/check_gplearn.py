@@ -501,7 +501,57 @@ def check_fits(binary):
         out.append({"fit": fname, "reported_r2": d["r2"], "gplearn_r2": r2, "abs_diff": diff,
                     "pass": good})
         log(f"fit {fname}: reported R^2 {d['r2']:.12f}, gplearn computes {r2:.12f}")
-    return {"fits": out, "pass": bool(ok and out)}
+    rust = check_generated_rust()
+    ok &= rust["pass"]
+    return {"fits": out, "generated_rust": rust, "pass": bool(ok and out)}
+
+
+def check_generated_rust():
+    """Compiles every generated source in fits/ (normalization.rs, best_full.rs) into a small
+    program and compares each `coef_<fit>` with gplearn's evaluation of that fit's program on
+    the fit's own data: <= 1e-12 relative (in practice identical)."""
+    fits_dir = os.path.join(ROOT, "fits")
+    results, ok = [], True
+    for src in ("normalization.rs", "best_full.rs"):
+        path = os.path.join(fits_dir, src)
+        if not os.path.exists(path):
+            continue
+        text = open(path).read()
+        names = [line.split("pub fn coef_")[1].split("(")[0] for line in text.splitlines()
+                 if line.startswith("pub fn coef_")]
+        with tempfile.TemporaryDirectory() as tmp:
+            main = os.path.join(tmp, "main.rs")
+            arms = "\n".join(f'            "{n}" => coef_{n}(v[0], v[1], v[2]),' for n in names)
+            with open(main, "w") as f:
+                f.write(f'#![allow(dead_code)]\ninclude!("{path}");\n'
+                        "fn main() {\n    use std::io::BufRead;\n"
+                        "    for line in std::io::stdin().lock().lines() {\n"
+                        "        let line = line.unwrap();\n"
+                        "        let mut it = line.split(',');\n"
+                        "        let name = it.next().unwrap().to_string();\n"
+                        "        let v: Vec<f64> = it.map(|x| x.parse().unwrap()).collect();\n"
+                        "        let c = match name.as_str() {\n" + arms +
+                        "\n            _ => f64::NAN,\n        };\n        println!(\"{c:?}\");\n    }\n}\n")
+            exe = os.path.join(tmp, "gen")
+            subprocess.check_call(["rustc", "--edition", "2021", "-O", "-o", exe, main])
+            for name in names:
+                d = json.load(open(os.path.join(fits_dir, f"{name}.json")))
+                header, data = read_csv(os.path.join(ROOT, d["data"]))
+                X = data[:, [header.index(f) for f in d["features"]]]
+                with np.errstate(all="ignore"):
+                    ref = make_program(parse(d["program"], d["features"]), len(d["features"])).execute(X)
+                nkq = data[:, [header.index(c) for c in ("n", "k", "Q")]]
+                lines = "".join(f"{name},{n!r},{k!r},{q!r}\n" for n, k, q in nkq.tolist())
+                got = np.array([float(v) for v in subprocess.run(
+                    [exe], input=lines, capture_output=True, text=True, check=True).stdout.split()])
+                same, worst = rel_diff(ref, got)
+                good = worst <= REL_TOL
+                ok &= good
+                results.append({"source": src, "function": f"coef_{name}", "rows": len(got),
+                                "identical": bool(same), "max_rel_diff": worst, "pass": bool(good)})
+                log(f"generated {src}: coef_{name} on {len(got)} rows of {d['data']}: "
+                    f"{'identical' if same else f'max relative difference {worst:.3g}'}")
+    return {"checks": results, "pass": bool(ok)}
 
 
 # ---------------------------------------------------------------- report
@@ -572,6 +622,12 @@ def markdown(res):
     for f in res["fits"]["fits"]:
         lines.append(f"| {f['fit']} | {f['reported_r2']:.12f} | {f['gplearn_r2']:.12f} | "
                      f"{f['abs_diff']:.2g} | {'yes' if f['pass'] else 'NO'} |")
+    lines += ["", "Generated Rust, compiled with rustc, against gplearn's evaluation of the same fit:", "",
+              "| source | function | rows | identical | max relative difference | pass |",
+              "|---|---|---|---|---|---|"]
+    for c in res["fits"]["generated_rust"]["checks"]:
+        lines.append(f"| {c['source']} | `{c['function']}` | {c['rows']} | {c['identical']} | "
+                     f"{c['max_rel_diff']:.2g} | {'yes' if c['pass'] else 'NO'} |")
     return "\n".join(lines) + "\n"
 
 
