@@ -114,49 +114,36 @@ pub fn to_csv(rows: &[Row], detail: bool) -> String {
 /// [`to_csv`] with, if `derived`, the columns of [`crate::derived::NAMES`] before `coef` (so
 /// `coef` stays the last column, the default target).
 pub fn to_csv_with(rows: &[Row], detail: bool, derived: bool) -> Result<String> {
-    let mut header = String::from("n,k,Q");
+    // Without derived columns: n,k,Q,coef[,int,int_err] (the committed grids' layout); with
+    // them: n,k,Q,<derived>[,int,int_err],coef.
+    let mut names: Vec<&str> = vec!["n", "k", "Q"];
     if derived {
-        for d in crate::derived::NAMES {
-            header += ",";
-            header += d;
-        }
-    }
-    header += if detail {
-        ",int,int_err,coef\n"
+        names.extend(crate::derived::NAMES);
     } else {
-        ",coef\n"
-    };
-    if !derived {
-        header = if detail {
-            "n,k,Q,coef,int,int_err\n".into()
-        } else {
-            "n,k,Q,coef\n".into()
-        };
+        names.push("coef");
     }
-    let mut s = header;
+    if detail {
+        names.extend(["int", "int_err"]);
+    }
+    if derived {
+        names.push("coef");
+    }
+    let mut s = names.join(",") + "\n";
     for r in rows {
+        let mut v = vec![r.n, r.k, r.q];
         if derived {
-            let d = crate::derived::row(r.n, r.k, r.q, r.coef.coef)?;
-            s += &format!("{},{},{}", fmt_f64(r.n), fmt_f64(r.k), fmt_f64(r.q));
-            for v in d {
-                s += &format!(",{}", fmt_f64(v));
-            }
-            if detail {
-                s += &format!(",{},{}", fmt_f64(r.coef.int.value), fmt_f64(r.coef.int.err));
-            }
-            s += &format!(",{}\n", fmt_f64(r.coef.coef));
-            continue;
+            v.extend(crate::derived::row(r.n, r.k, r.q, r.coef.coef)?);
+        } else {
+            v.push(r.coef.coef);
         }
-        s += &format!(
-            "{},{},{},{}",
-            fmt_f64(r.n),
-            fmt_f64(r.k),
-            fmt_f64(r.q),
-            fmt_f64(r.coef.coef)
-        );
         if detail {
-            s += &format!(",{},{}", fmt_f64(r.coef.int.value), fmt_f64(r.coef.int.err));
+            v.extend([r.coef.int.value, r.coef.int.err]);
         }
+        if derived {
+            v.push(r.coef.coef);
+        }
+        let fields: Vec<String> = v.into_iter().map(fmt_f64).collect();
+        s += &fields.join(",");
         s.push('\n');
     }
     Ok(s)
