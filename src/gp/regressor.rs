@@ -948,11 +948,9 @@ pub fn fmt_g(v: f64) -> String {
     if v == 0.0 {
         return "0".into();
     }
-    let exp = v.abs().log10().floor() as i32;
     let s = format!("{v:.5e}");
     let (mant, e) = s.split_once('e').expect("exponent form");
     let e: i32 = e.parse().expect("exponent");
-    let _ = exp;
     if (-4..6).contains(&e) {
         let decimals = (5 - e).max(0) as usize;
         let f = format!("{v:.decimals$}");

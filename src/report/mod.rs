@@ -625,15 +625,15 @@ fn error_vs_time(
         }
     }
     let group = |pts: Vec<(String, (f64, f64))>| -> Vec<Series> {
-        let mut labels: Vec<String> = pts.iter().map(|p| p.0.clone()).collect();
-        labels.dedup();
-        let mut seen = Vec::new();
-        for l in labels {
-            if !seen.contains(&l) {
-                seen.push(l);
+        // One series per label, in order of first appearance.
+        let mut labels: Vec<String> = Vec::new();
+        for (l, _) in &pts {
+            if !labels.contains(l) {
+                labels.push(l.clone());
             }
         }
-        seen.into_iter()
+        labels
+            .into_iter()
             .map(|l| Series {
                 points: pts.iter().filter(|p| p.0 == l).map(|p| p.1).collect(),
                 label: l,
