@@ -489,8 +489,10 @@ def check_fits(binary):
         d = json.load(open(os.path.join(fits_dir, fname)))
         if not all(k in d for k in ("program", "r2", "data", "features")):
             continue
-        header, data = read_csv(os.path.join(ROOT, d["data"]))
-        cols = [header.index(f) for f in d["features"]]
+        # A fit record: `data` is relative to the record's own folder, `columns` maps each
+        # feature name (what the program says) to its data column.
+        header, data = read_csv(os.path.join(fits_dir, d["data"]))
+        cols = [header.index(c) for c in d.get("columns", d["features"])]
         X, y = data[:, cols], data[:, header.index(d["target"])]
         prog = make_program(parse(d["program"], d["features"]), len(cols))
         with np.errstate(all="ignore"):
@@ -536,8 +538,8 @@ def check_generated_rust():
             subprocess.check_call(["rustc", "--edition", "2021", "-O", "-o", exe, main])
             for name in names:
                 d = json.load(open(os.path.join(fits_dir, f"{name}.json")))
-                header, data = read_csv(os.path.join(ROOT, d["data"]))
-                X = data[:, [header.index(f) for f in d["features"]]]
+                header, data = read_csv(os.path.join(fits_dir, d["data"]))
+                X = data[:, [header.index(c) for c in d.get("columns", d["features"])]]
                 with np.errstate(all="ignore"):
                     ref = make_program(parse(d["program"], d["features"]), len(d["features"])).execute(X)
                 nkq = data[:, [header.index(c) for c in ("n", "k", "Q")]]

@@ -46,8 +46,10 @@ pub fn columns(rows: usize) -> Vec<Vec<f64>> {
 /// program evaluated into a per-thread output buffer (as the engine does). Repeats until at
 /// least `min_secs` have passed; returns (evaluations per second, seconds measured).
 pub fn eval_throughput(progs: &[Program], cols: &[Vec<f64>], min_secs: f64) -> (f64, f64) {
-    let rows = cols[0].len();
-    let x = Columns::new(cols, rows);
+    let rows = cols.first().map_or(0, Vec::len);
+    let Ok(x) = Columns::new(cols, rows) else {
+        return (0.0, 0.0);
+    };
     let work: f64 = progs.iter().map(|p| (p.len() * rows) as f64).sum();
     let t0 = Instant::now();
     let mut reps = 0usize;

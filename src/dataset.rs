@@ -1,7 +1,10 @@
-//! Numeric tables from CSV: named columns of f64, and the choice of features and target.
+//! Numeric tables from CSV: named columns of f64, and the choice of features, target and
+//! sample weights (checked once here, for every command).
 
 use crate::error::{Error, Result};
-use std::path::Path;
+use crate::gp::program::check_feature_names;
+use crate::gp::{Columns, Problem};
+use std::path::{Path, PathBuf};
 
 /// A numeric table: a header of names and one `Vec<f64>` per column.
 #[derive(Debug, Clone, PartialEq)]
@@ -26,9 +29,12 @@ impl Table {
             .iter()
             .map(|s| s.trim().to_string())
             .collect();
-        if names.is_empty() || names.iter().any(|n| n.is_empty()) {
+        if names.is_empty() {
             return Err(Error::data(&origin, "the header must name every column"));
         }
+        // Every column may become a feature, so every name must be one a program can use.
+        check_feature_names(&names, "column name")
+            .map_err(|e| Error::data(&origin, format!("header: {e}")))?;
         let mut columns = vec![Vec::new(); names.len()];
         for (i, rec) in rdr.records().enumerate() {
             let rec = rec.map_err(|e| Error::data(&origin, e))?;
@@ -82,34 +88,76 @@ impl Table {
         })
     }
 
-    /// Chooses the target (`None`: the last column; `Some("none")`: no target) and the features
-    /// (`None`: every other column, in file order).
-    pub fn select(&self, features: Option<&[String]>, target: Option<&str>) -> Result<Selection> {
+    /// Chooses the target (`None`: the last column; `Some("none")`: no target), the sample
+    /// weights (a column, or none) and the features (`None`: every other column, in file
+    /// order). A column listed twice, or both as a feature and as the target or the weights, is
+    /// an error.
+    pub fn select(
+        &self,
+        features: Option<&[String]>,
+        target: Option<&str>,
+        weight: Option<&str>,
+    ) -> Result<Selection> {
         let target = match target {
             Some("none") => None,
             Some(t) => Some(self.index(t)?),
             None => Some(self.names.len() - 1),
         };
+        let weight = weight.map(|w| self.index(w)).transpose()?;
+        if let (Some(w), Some(t)) = (weight, target)
+            && w == t
+        {
+            return Err(Error::param(
+                "sample_weight",
+                self.names[w].clone(),
+                "a column other than the target",
+            ));
+        }
         let features = match features {
-            Some(list) => list
-                .iter()
-                .map(|f| self.index(f))
-                .collect::<Result<Vec<_>>>()?,
+            Some(list) => {
+                let idx = list
+                    .iter()
+                    .map(|f| self.index(f))
+                    .collect::<Result<Vec<_>>>()?;
+                for (i, &j) in idx.iter().enumerate() {
+                    let role = if Some(j) == target {
+                        Some("the target")
+                    } else if Some(j) == weight {
+                        Some("the sample weights")
+                    } else if idx[..i].contains(&j) {
+                        Some("a feature already")
+                    } else {
+                        None
+                    };
+                    if let Some(role) = role {
+                        return Err(Error::param(
+                            "features",
+                            format!("'{}' ({role})", self.names[j]),
+                            "columns that are neither the target nor the sample weights, each once",
+                        ));
+                    }
+                }
+                idx
+            }
             None => (0..self.names.len())
-                .filter(|&j| Some(j) != target)
+                .filter(|&j| Some(j) != target && Some(j) != weight)
                 .collect(),
         };
         if features.is_empty() {
             return Err(Error::data(&self.origin, "no feature columns"));
         }
-        Ok(Selection { features, target })
+        Ok(Selection {
+            features,
+            target,
+            weight,
+        })
     }
 
-    /// The columns of `sel`'s features (copied out, in the order chosen).
-    pub fn feature_columns(&self, sel: &Selection) -> Vec<Vec<f64>> {
+    /// The columns of `sel`'s features, borrowed (in the order chosen).
+    pub fn feature_slices(&self, sel: &Selection) -> Vec<&[f64]> {
         sel.features
             .iter()
-            .map(|&j| self.columns[j].clone())
+            .map(|&j| self.columns[j].as_slice())
             .collect()
     }
 
@@ -119,6 +167,22 @@ impl Table {
             .iter()
             .map(|&j| self.names[j].clone())
             .collect()
+    }
+
+    /// The checked problem of `sel` over `slices` (from [`feature_slices`](Self::feature_slices)):
+    /// features, target and weights finite (a message names the file, line and column), the
+    /// weights `>= 0` with a positive sum. Fails when `sel` has no target.
+    pub fn problem<'a>(&'a self, sel: &Selection, slices: &'a [&'a [f64]]) -> Result<Problem<'a>> {
+        let target = sel
+            .target
+            .ok_or_else(|| Error::param("target", "none", "a column to fit or score against"))?;
+        let mut check: Vec<usize> = sel.features.clone();
+        check.push(target);
+        check.extend(sel.weight);
+        self.require_finite(&check)?;
+        let x = Columns::from_slices(slices, self.n_rows())?;
+        let w = sel.weight.map(|j| self.columns[j].as_slice());
+        Problem::new(x, &self.columns[target], w).map_err(|e| Error::data(&self.origin, e))
     }
 
     /// Fails unless every value of the named columns is finite (training data must be).
@@ -146,4 +210,50 @@ pub struct Selection {
     pub features: Vec<usize>,
     /// Target column index, if any.
     pub target: Option<usize>,
+    /// Sample-weight column index, if any.
+    pub weight: Option<usize>,
+}
+
+/// A CSV file read and its columns chosen: what a fit is made from and what its record names.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dataset {
+    /// The file (as given; a fit record stores it relative to its own folder).
+    pub path: PathBuf,
+    /// Its table.
+    pub table: Table,
+    /// The features, target and weights chosen.
+    pub selection: Selection,
+}
+
+impl Dataset {
+    /// Reads `path` and chooses its columns as [`Table::select`] does.
+    pub fn open(
+        path: &Path,
+        features: Option<&[String]>,
+        target: Option<&str>,
+        weight: Option<&str>,
+    ) -> Result<Dataset> {
+        let table = Table::read_csv(path)?;
+        let selection = table.select(features, target, weight)?;
+        Ok(Dataset {
+            path: path.to_path_buf(),
+            table,
+            selection,
+        })
+    }
+
+    /// The feature columns, borrowed.
+    pub fn feature_slices(&self) -> Vec<&[f64]> {
+        self.table.feature_slices(&self.selection)
+    }
+
+    /// The feature columns' names.
+    pub fn feature_names(&self) -> Vec<String> {
+        self.table.feature_names(&self.selection)
+    }
+
+    /// The checked problem over `slices` (from [`feature_slices`](Self::feature_slices)).
+    pub fn problem<'a>(&'a self, slices: &'a [&'a [f64]]) -> Result<Problem<'a>> {
+        self.table.problem(&self.selection, slices)
+    }
 }

@@ -107,8 +107,8 @@ pub fn compute(points: &[(f64, f64, f64)]) -> Result<Vec<Row>> {
 
 /// The rows as CSV: `n,k,Q,coef`, with `detail` also `int,int_err`. Values are written as the
 /// shortest decimals that round-trip.
-pub fn to_csv(rows: &[Row], detail: bool) -> String {
-    to_csv_with(rows, detail, false).expect("derived columns are only computed with `derived`")
+pub fn to_csv(rows: &[Row], detail: bool) -> Result<String> {
+    to_csv_with(rows, detail, false)
 }
 
 /// [`to_csv`] with, if `derived`, the columns of [`crate::derived::NAMES`] before `coef` (so
@@ -128,7 +128,7 @@ pub fn to_csv_with(rows: &[Row], detail: bool, derived: bool) -> Result<String> 
     if derived {
         names.push("coef");
     }
-    let mut s = names.join(",") + "\n";
+    let mut table: Vec<Vec<String>> = Vec::with_capacity(rows.len());
     for r in rows {
         let mut v = vec![r.n, r.k, r.q];
         if derived {
@@ -142,11 +142,9 @@ pub fn to_csv_with(rows: &[Row], detail: bool, derived: bool) -> Result<String> 
         if derived {
             v.push(r.coef.coef);
         }
-        let fields: Vec<String> = v.into_iter().map(fmt_f64).collect();
-        s += &fields.join(",");
-        s.push('\n');
+        table.push(v.into_iter().map(fmt_f64).collect());
     }
-    Ok(s)
+    crate::io::csv_text(&names, &table)
 }
 
 /// `count` random points of the fits' full domain, reproducible from `seed`: `k` uniform in
@@ -194,7 +192,7 @@ mod tests {
     #[test]
     fn csv_round_trips() {
         let rows = compute(&[(50.0, 5.0, 0.5), (1.0, 3.0, 0.2)]).unwrap();
-        let text = to_csv(&rows, true);
+        let text = to_csv(&rows, true).unwrap();
         let mut lines = text.lines();
         assert_eq!(lines.next(), Some("n,k,Q,coef,int,int_err"));
         let f: Vec<f64> = lines

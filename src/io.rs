@@ -4,31 +4,83 @@ use crate::error::{Error, Result};
 use std::io::Write;
 use std::path::Path;
 
-/// Writes `bytes` to `path` atomically: a temporary file beside it, flushed to disk, then
-/// renamed over the target, so a reader never sees a half-written file.
+/// The folder a file at `path` goes in (`.` for a bare name).
+fn folder_of(path: &Path) -> &Path {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    }
+}
+
+/// Writes `bytes` to `path` atomically: an exclusively created temporary file with an
+/// unpredictable name beside it, flushed to disk, then renamed over the target, so a reader
+/// never sees a half-written file. The temporary is removed on every failure path.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     if path.is_dir() {
         return Err(Error::io(path, "is a directory, expected a file path"));
     }
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let name = path
-        .file_name()
-        .ok_or_else(|| Error::io(path, "has no file name"))?
-        .to_string_lossy();
-    let tmp = dir.join(format!(".{name}.tmp.{}", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::io(path, format!("cannot write: {e}"))
-    })
+    if path.file_name().is_none() {
+        return Err(Error::io(path, "has no file name"));
+    }
+    let fail = |e: std::io::Error| Error::io(path, format!("cannot write: {e}"));
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".normfit-")
+        .suffix(".tmp")
+        .tempfile_in(folder_of(path))
+        .map_err(fail)?;
+    tmp.write_all(bytes).map_err(fail)?;
+    tmp.as_file().sync_all().map_err(fail)?;
+    tmp.persist(path).map_err(|e| fail(e.error))?;
+    Ok(())
+}
+
+/// Fails at once unless a file can be written at `path`: its folder exists and takes a new
+/// file (checked by creating and removing an exclusive temporary there), and `path` is not a
+/// folder. Commands call it before long work.
+pub fn check_writable(path: &Path) -> Result<()> {
+    if path.is_dir() {
+        return Err(Error::io(path, "is a directory, expected a file path"));
+    }
+    let dir = folder_of(path);
+    if !dir.is_dir() {
+        return Err(Error::io(path, "cannot write: its folder does not exist"));
+    }
+    tempfile::Builder::new()
+        .prefix(".normfit-")
+        .suffix(".tmp")
+        .tempfile_in(dir)
+        .map(drop)
+        .map_err(|e| Error::io(path, format!("cannot write: {e}")))
+}
+
+/// Reads a text file of at most `max_bytes` (a larger one, or one that is not UTF-8, is an
+/// error naming the file).
+pub fn read_text(path: &Path, max_bytes: u64) -> Result<String> {
+    use std::io::Read;
+    let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut buf = Vec::new();
+    f.take(max_bytes + 1)
+        .read_to_end(&mut buf)
+        .map_err(|e| Error::io(path, e))?;
+    if buf.len() as u64 > max_bytes {
+        return Err(Error::io(
+            path,
+            format!("larger than the {} MiB allowed", max_bytes >> 20),
+        ));
+    }
+    String::from_utf8(buf).map_err(|_| Error::io(path, "is not UTF-8 text"))
+}
+
+/// The CSV text of a header and rows, through the csv crate (fields quoted where needed).
+pub fn csv_text<S: AsRef<str>>(header: &[&str], rows: &[Vec<S>]) -> Result<String> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let err = |e: csv::Error| Error::data("csv", e);
+    w.write_record(header).map_err(err)?;
+    for r in rows {
+        w.write_record(r.iter().map(AsRef::as_ref)).map_err(err)?;
+    }
+    let bytes = w.into_inner().map_err(|e| Error::data("csv", e.error()))?;
+    String::from_utf8(bytes).map_err(|e| Error::data("csv", e))
 }
 
 /// Creates `dir` (and its parents) for output; an existing regular file there is an error.
@@ -39,6 +91,18 @@ pub fn ensure_dir(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, format!("cannot create: {e}")))
 }
 
+/// `text` for an error message: at most 40 characters (longer text is cut, with `...`), so a
+/// message stays one readable line whatever the input.
+pub fn short(text: &str) -> String {
+    let t: String = text.chars().take(40).collect();
+    let t = t.replace(['\n', '\r'], " ");
+    if text.chars().count() > 40 {
+        format!("{t}...")
+    } else {
+        t
+    }
+}
+
 /// The shortest decimal that parses back to exactly `v` (Rust's float formatting is
 /// shortest-round-trip); exponent notation for very large or small magnitudes.
 pub fn fmt_f64(v: f64) -> String {
@@ -47,6 +111,70 @@ pub fn fmt_f64(v: f64) -> String {
         format!("{v}")
     } else {
         format!("{v:e}")
+    }
+}
+
+/// serde: an `f64` written as `null` when not finite (serde_json's behaviour) is read back as
+/// NaN.
+pub fn nullable_f64<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<f64, D::Error> {
+    use serde::Deserialize;
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+/// serde for an `f64` that may not be finite: a JSON number, or the strings `"NaN"`, `"inf"`,
+/// `"-inf"` (what Python's `float()` reads).
+pub mod finite_or_text {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    /// Writes a number, or its text when not finite.
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if v.is_finite() {
+            s.serialize_f64(*v)
+        } else {
+            s.serialize_str(&super::fmt_f64(*v))
+        }
+    }
+
+    /// Reads a number or `"NaN"`, `"inf"`, `"-inf"`.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            Num(f64),
+            Text(String),
+        }
+        match Raw::deserialize(d)? {
+            Raw::Num(v) => Ok(v),
+            Raw::Text(t) => match t.as_str() {
+                "NaN" | "nan" => Ok(f64::NAN),
+                "inf" => Ok(f64::INFINITY),
+                "-inf" => Ok(f64::NEG_INFINITY),
+                _ => Err(serde::de::Error::custom(format!(
+                    "'{}' is not a number",
+                    super::short(&t)
+                ))),
+            },
+        }
+    }
+
+    /// The same for an optional value (`null` is `None`).
+    pub mod option {
+        use serde::{Deserialize, Deserializer, Serializer};
+
+        /// Writes `null`, a number, or its text when not finite.
+        pub fn serialize<S: Serializer>(v: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
+            match v {
+                Some(v) => super::serialize(v, s),
+                None => s.serialize_none(),
+            }
+        }
+
+        /// Reads `null`, a number or `"NaN"`, `"inf"`, `"-inf"`.
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+            #[derive(Deserialize)]
+            struct Wrap(#[serde(with = "super")] f64);
+            Ok(Option::<Wrap>::deserialize(d)?.map(|w| w.0))
+        }
     }
 }
 

@@ -7,14 +7,50 @@
 //! The crate is layered; dependencies point one way:
 //!
 //! * the paper's math and the training data: [`lobe`], [`quadrature`], [`integral`], [`paper`],
-//!   [`grid`];
+//!   [`grid`], [`derived`];
+//! * the engine, which knows nothing of BRDFs: [`gp`] (with [`gp::params`], the one parameter
+//!   list) over [`dataset`] tables;
+//! * its uses: [`record`] (the fit record every command reads), [`report`], [`codegen`],
+//!   [`bench`];
 //! * plumbing: [`error`], [`io`].
 //!
+//! [`prelude`] re-exports what a program using the library needs. Cargo features: `plots`
+//! (PNG charts in reports) and `cli` (the `normfit` command), both on by default; with
+//! `--no-default-features` the library (math, engine, records, codegen) builds without clap,
+//! plotters or ctrlc.
+//!
+//! A worked example: a coefficient, a small fit, its record saved and read back, Rust source
+//! generated from it.
+//!
 //! ```
+//! use normfit::prelude::*;
+//!
 //! // coef(n = 50, k = 5, Q = 0.5): the factor that makes the lobe's albedo 1.
-//! let c = normfit::integral::coef(50.0, 5.0, 0.5).unwrap();
-//! assert!(c.coef > 8.0 && c.coef < 9.0);
-//! assert!(c.coef_err < 1e-12 * c.coef);
+//! let c = coef(50.0, 5.0, 0.5)?;
+//! assert!(c.coef > 8.0 && c.coef < 9.0 && c.coef_err < 1e-12 * c.coef);
+//!
+//! // A small training grid on the paper's low Q range, written as CSV.
+//! let dir = tempfile::tempdir().map_err(|e| Error::io("tempdir", e))?;
+//! let data = dir.path().join("grid.csv");
+//! let spec = Spec { n: vec![2.0, 5.0, 10.0, 50.0, 200.0], k: vec![1.0, 2.0, 3.0], q: vec![0.2, 0.3] };
+//! normfit::io::write_atomic(&data, to_csv(&compute(&spec.points())?, false)?.as_bytes())?;
+//!
+//! // Fit it (gplearn's defaults, a small budget) and keep the record.
+//! let src = Dataset::open(&data, None, Some("coef"), None)?;
+//! let params = Params { population_size: 200, generations: 5, random_state: Some(1), ..Params::default() };
+//! let record = normfit::record::fit(&src, params, &RecordOptions::default(), Hooks::default())?;
+//! let path = dir.path().join("fit.json");
+//! record.save(&path)?;
+//!
+//! // Every command reads the same record; its data path resolves from the record's folder.
+//! let fit = Fit::load(&path)?;
+//! assert_eq!(fit.record.r2, record.r2);
+//! assert_eq!(fit.features(), ["n", "k", "Q"]);
+//!
+//! // Rust source of the normalization function, bit-for-bit the engine's arithmetic.
+//! let rust = generate(&[FitInfo::new(fit)?], None, None)?;
+//! assert!(rust.contains("pub fn coef_fit(n: f64, k: f64, q: f64) -> f64"));
+//! # Ok::<(), normfit::Error>(())
 //! ```
 
 pub mod bench;
@@ -22,7 +58,6 @@ pub mod codegen;
 pub mod dataset;
 pub mod derived;
 pub mod error;
-pub mod fitfile;
 pub mod gp;
 pub mod grid;
 pub mod integral;
@@ -30,6 +65,21 @@ pub mod io;
 pub mod lobe;
 pub mod paper;
 pub mod quadrature;
+pub mod record;
 pub mod report;
 
 pub use error::{Error, Result};
+
+/// What a program using normfit usually needs, in one `use normfit::prelude::*`.
+pub mod prelude {
+    pub use crate::codegen::{FitInfo, Scene, generate};
+    pub use crate::dataset::{Dataset, Selection, Table};
+    pub use crate::error::{Error, Result};
+    pub use crate::gp::{
+        Columns, ConstOpt, Evaluator, FrontEntry, Function, GenLog, Hooks, Individual, InitMethod,
+        Metric, Params, Parsimony, Problem, Program, SymbolicRegressor,
+    };
+    pub use crate::grid::{Range, Spec, compute, to_csv};
+    pub use crate::integral::coef;
+    pub use crate::record::{DomainSpec, Fit, FitRecord, RecordOptions};
+}

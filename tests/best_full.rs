@@ -2,7 +2,7 @@
 
 mod common;
 use common::*;
-use normfit::fitfile::Fit;
+use normfit::record::Fit;
 use std::path::Path;
 
 #[allow(dead_code)]
@@ -75,7 +75,7 @@ fn at_most_about_30_operations_with_its_derived_inputs() {
         .filter(|n| matches!(n, normfit::gp::Node::Func(_)))
         .count();
     let derived = fit
-        .features
+        .features()
         .iter()
         .filter_map(|f| {
             normfit::derived::OPS

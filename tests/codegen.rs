@@ -3,7 +3,7 @@
 
 mod common;
 use common::*;
-use normfit::fitfile::Fit;
+use normfit::record::Fit;
 use rand::{Rng, SeedableRng};
 use std::path::Path;
 use std::process::Command;

@@ -103,7 +103,7 @@ proptest! {
         let cols: Vec<Vec<f64>> = (0..3)
             .map(|j| (0..rows).map(|i| ((i * 31 + j * 17) % 97) as f64 / 24.0 - 2.0).collect())
             .collect();
-        let got = Evaluator::new().eval(&p, Columns::new(&cols, rows));
+        let got = Evaluator::new().eval(&p, Columns::new(&cols, rows).unwrap());
         for i in 0..rows {
             let want = eval_row(&p, &[cols[0][i], cols[1][i], cols[2][i]]);
             prop_assert!(got[i].to_bits() == want.to_bits() || (got[i].is_nan() && want.is_nan()));
@@ -164,7 +164,7 @@ fn small(seed: u64, generations: usize) -> Params {
 #[test]
 fn same_seed_same_result_for_any_thread_count() {
     let (cols, y) = toy_data();
-    let x = Columns::new(&cols, y.len());
+    let x = Columns::new(&cols, y.len()).unwrap();
     let run = |jobs: i64| {
         let mut r = SymbolicRegressor::new(Params {
             n_jobs: Some(jobs),
@@ -197,7 +197,7 @@ fn same_seed_same_result_for_any_thread_count() {
 #[test]
 fn warm_start_equals_one_longer_run() {
     let (cols, y) = toy_data();
-    let x = Columns::new(&cols, y.len());
+    let x = Columns::new(&cols, y.len()).unwrap();
     let mut long = SymbolicRegressor::new(small(5, 12));
     long.fit(x, &y, None).unwrap();
     let mut warm = SymbolicRegressor::new(Params {
@@ -225,7 +225,7 @@ fn warm_start_equals_one_longer_run() {
 #[test]
 fn fit_finds_an_exact_formula_and_reports_consistent_figures() {
     let (cols, y) = toy_data();
-    let x = Columns::new(&cols, y.len());
+    let x = Columns::new(&cols, y.len()).unwrap();
     let mut r = SymbolicRegressor::new(Params {
         population_size: 500,
         generations: 40,
@@ -259,7 +259,7 @@ fn fit_finds_an_exact_formula_and_reports_consistent_figures() {
 fn stopping_criteria_ends_the_run_early() {
     let (cols, _) = toy_data();
     let y: Vec<f64> = cols[0].clone(); // y = X0 exactly
-    let x = Columns::new(&cols, y.len());
+    let x = Columns::new(&cols, y.len()).unwrap();
     let mut r = SymbolicRegressor::new(Params {
         stopping_criteria: 1e-12,
         ..small(2, 50)
@@ -272,7 +272,7 @@ fn stopping_criteria_ends_the_run_early() {
 #[test]
 fn max_samples_records_out_of_bag_fitness() {
     let (cols, y) = toy_data();
-    let x = Columns::new(&cols, y.len());
+    let x = Columns::new(&cols, y.len()).unwrap();
     let mut r = SymbolicRegressor::new(Params {
         max_samples: 0.6,
         ..small(4, 5)
@@ -288,7 +288,7 @@ fn max_samples_records_out_of_bag_fitness() {
 #[test]
 fn auto_parsimony_and_every_metric_run() {
     let (cols, y) = toy_data();
-    let x = Columns::new(&cols, y.len());
+    let x = Columns::new(&cols, y.len()).unwrap();
     for metric in Metric::ALL {
         let mut r = SymbolicRegressor::new(Params {
             metric,
@@ -305,7 +305,7 @@ fn auto_parsimony_and_every_metric_run() {
 #[test]
 fn pareto_front_is_non_dominated_and_leaves_the_run_unchanged() {
     let (cols, y) = toy_data();
-    let x = Columns::new(&cols, y.len());
+    let x = Columns::new(&cols, y.len()).unwrap();
     let mut plain = SymbolicRegressor::new(small(9, 10));
     plain.fit(x, &y, None).unwrap();
     let mut front = SymbolicRegressor::new(Params {
@@ -332,7 +332,7 @@ fn pareto_front_is_non_dominated_and_leaves_the_run_unchanged() {
 #[test]
 fn constant_optimization_improves_fits_and_stays_deterministic() {
     let (cols, y) = toy_data();
-    let x = Columns::new(&cols, y.len());
+    let x = Columns::new(&cols, y.len()).unwrap();
     let opt = Params {
         optimize_constants: Some(normfit::gp::ConstOpt {
             probability: 0.5,

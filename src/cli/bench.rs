@@ -51,7 +51,7 @@ fn paper_fit(range: Range, population: usize, generations: usize) -> Result<(f64
         ..Params::default()
     });
     let t0 = Instant::now();
-    reg.fit(Columns::new(&cols, y.len()), &y, None)?;
+    reg.fit(Columns::new(&cols, y.len())?, &y, None)?;
     let wall = t0.elapsed().as_secs_f64();
     Ok((wall, reg.program()?.raw_fitness))
 }
@@ -188,7 +188,7 @@ pub fn run(a: Args) -> Result<()> {
             ..Params::default()
         });
         let t0 = Instant::now();
-        reg.fit(Columns::new(&cols, y.len()), &y, None)?;
+        reg.fit(Columns::new(&cols, y.len())?, &y, None)?;
         let rss = peak_rss_mib();
         println!(
             "\nMemory: population 1000 x 1e5 rows, 3 generations in {:.2} s: peak resident {} MiB (the 3 x 1e5 input columns are 2.3 MiB)",
@@ -222,7 +222,9 @@ pub fn run(a: Args) -> Result<()> {
     }
     report.insert("fits".into(), json!(fits));
     if let Some(path) = &a.json {
-        let text = serde_json::to_string_pretty(&Value::Object(report)).expect("JSON") + "\n";
+        let text = serde_json::to_string_pretty(&Value::Object(report))
+            .map_err(|e| Error::data("bench", e))?
+            + "\n";
         normfit::io::write_atomic(path, text.as_bytes())?;
     }
     Ok(())

@@ -1,4 +1,10 @@
-//! `normfit eval-program (--program STR | --programs FILE) --data FILE.csv [--features ...] [--json]`
+//! `normfit eval-program (--program STR | --programs FILE | --fit FILE) [--data FILE.csv]
+//! [--features ...] [--json]`
+//!
+//! Output: with one program, one prediction per line (one line per data row); with several
+//! (`--programs`), one line per program with its predictions comma-separated; with `--json`,
+//! `{"predictions": [[...], ...]}`, one array per program. Numbers round-trip exactly;
+//! non-finite values are `NaN`, `inf`, `-inf` (strings in JSON).
 
 use super::gpargs::{DataArgs, ProgramArgs, json_num, num};
 use normfit::Result;
@@ -6,6 +12,11 @@ use normfit::gp::{Columns, Evaluator};
 use rayon::prelude::*;
 
 #[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Output: one program: one prediction per line, one line per data row. Several programs \
+(--programs): one line per program, its predictions comma-separated. --json: {\"predictions\": [[...], ...]}, \
+one array per program. Numbers round-trip exactly; non-finite values print as NaN, inf, -inf (strings in JSON)."
+)]
 pub struct Args {
     #[command(flatten)]
     programs: ProgramArgs,
@@ -17,11 +28,15 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let (table, sel) = a.data.load()?;
-    let names = table.feature_names(&sel);
-    let programs = a.programs.load(&names)?;
-    let cols = table.feature_columns(&sel);
-    let x = Columns::new(&cols, table.n_rows());
+    let fit = a.programs.fit()?;
+    let data = a.data.load(fit.as_ref())?;
+    let names = match &fit {
+        Some(f) => f.features().to_vec(),
+        None => data.feature_names(),
+    };
+    let programs = a.programs.load(&names, fit.as_ref())?;
+    let slices = data.feature_slices();
+    let x = Columns::from_slices(&slices, data.table.n_rows())?;
     let preds: Vec<Vec<f64>> = programs
         .par_iter()
         .map_init(Evaluator::new, |ev, p| ev.eval(p, x))
@@ -46,9 +61,5 @@ pub fn run(a: Args) -> Result<()> {
             out.push('\n');
         }
     }
-    use std::io::Write;
-    std::io::stdout()
-        .lock()
-        .write_all(out.as_bytes())
-        .map_err(|e| normfit::Error::io("stdout", e))
+    super::write_output(std::path::Path::new("-"), &out)
 }

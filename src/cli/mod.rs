@@ -12,7 +12,7 @@ mod reproduce;
 mod score;
 mod sweep;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use normfit::Error;
 use std::ffi::OsString;
 
@@ -51,8 +51,16 @@ enum Command {
 }
 
 /// Runs the command line `args` and returns the process exit status.
+/// The command line's grammar, with the parameter defaults (from `Params`) in the help.
+fn command() -> clap::Command {
+    Cli::command().mut_subcommand("fit", |c| gpargs::with_defaults(c, &gpargs::fit_base()))
+}
+
 pub fn run(args: impl IntoIterator<Item = OsString>) -> i32 {
-    let cli = match Cli::try_parse_from(args) {
+    let cli = match command()
+        .try_get_matches_from(args)
+        .and_then(|m| Cli::from_arg_matches(&m))
+    {
         Ok(cli) => cli,
         Err(e) => return clap_error(e),
     };
@@ -84,11 +92,14 @@ fn fail(e: &Error) -> i32 {
 fn clap_error(e: clap::Error) -> i32 {
     use clap::error::ErrorKind;
     match e.kind() {
-        ErrorKind::DisplayHelp
-        | ErrorKind::DisplayVersion
-        | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
             let _ = e.print();
             0
+        }
+        // A bare `normfit` (or a subcommand group without one) is a usage error.
+        ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            eprintln!("normfit: error: a command is required (normfit --help lists them)");
+            2
         }
         _ => {
             let text = e.to_string();
@@ -128,12 +139,17 @@ pub(crate) fn number(
     }
 }
 
-/// Writes `text` to `path` atomically, or to stdout when `path` is `-`.
+/// Writes `text` to `path` atomically, or to stdout when `path` is `-`. A closed stdout pipe
+/// ends quietly (as Unix tools do); any other write error is a typed error.
 pub(crate) fn write_output(path: &std::path::Path, text: &str) -> normfit::Result<()> {
-    if path.as_os_str() == "-" {
-        print!("{text}");
-        Ok(())
-    } else {
-        normfit::io::write_atomic(path, text.as_bytes())
+    if path.as_os_str() != "-" {
+        return normfit::io::write_atomic(path, text.as_bytes());
+    }
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        Err(e) => Err(Error::io("stdout", format!("cannot write: {e}"))),
     }
 }

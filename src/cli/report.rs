@@ -1,4 +1,4 @@
-//! `normfit report --fits FILE.json [FILE.json ...] --out DIR [--zone-level L]`
+//! `normfit report --fits FILE.json [FILE.json ...] --out DIR [--data FILE.csv] [--zone-level L]`
 
 use normfit::Result;
 use normfit::report::{self, Options};
@@ -12,30 +12,38 @@ pub struct Args {
     /// Output directory for report.md, the CSV tables and the PNG charts.
     #[arg(long)]
     out: PathBuf,
-    /// Table 1's epicenter zone: the angles where BF >= this level (0 < level < 1).
-    #[arg(long, default_value_t = 0.6)]
-    zone_level: f64,
-    /// The check script's JSON, for gplearn's points on the error-against-time chart (skipped if absent).
-    #[arg(long, default_value = "fits/check_gplearn.json")]
-    gplearn_check: PathBuf,
-    /// scripts/compare_engines.py's JSON, for the engines section (skipped if absent).
-    #[arg(long, default_value = "fits/compare_engines.json")]
-    engines: PathBuf,
+    /// The training data of the fits, instead of the file each record names.
+    #[arg(long)]
+    data: Option<PathBuf>,
+    /// Table 1's epicenter zone: the angles where BF >= this level (0 < level < 1; default: the report's, 0.6).
+    #[arg(long, value_parser = super::number(zone_level), allow_hyphen_values = true)]
+    zone_level: Option<f64>,
+    /// The check script's JSON, for gplearn's points on the error-against-time chart (skipped if
+    /// absent) [default: fits/check_gplearn.json].
+    #[arg(long)]
+    gplearn_check: Option<PathBuf>,
+    /// scripts/compare_engines.py's JSON, for the engines section (skipped if absent) [default:
+    /// fits/compare_engines.json].
+    #[arg(long)]
+    engines: Option<PathBuf>,
+}
+
+fn zone_level(v: f64) -> Result<f64> {
+    if v > 0.0 && v < 1.0 {
+        Ok(v)
+    } else {
+        Err(normfit::Error::param("zone-level", v, "0 < level < 1"))
+    }
 }
 
 pub fn run(a: Args) -> Result<()> {
+    let d = Options::default();
     let opts = Options {
-        zone_level: a.zone_level,
-        gplearn_check: Some(a.gplearn_check),
-        engines: Some(a.engines),
+        zone_level: a.zone_level.unwrap_or(d.zone_level),
+        gplearn_check: a.gplearn_check.or(d.gplearn_check),
+        engines: a.engines.or(d.engines),
+        data: a.data,
     };
-    if !(opts.zone_level > 0.0 && opts.zone_level < 1.0) {
-        return Err(normfit::Error::param(
-            "zone-level",
-            a.zone_level,
-            "0 < level < 1",
-        ));
-    }
     report::write_report(&a.fits, &a.out, &opts, &|s| {
         eprintln!("normfit report: {s}")
     })?;

@@ -4,14 +4,14 @@
 //! everything else gplearn's defaults; the best R^2 of seeds 0..19) -> report -> generated Rust
 //! (`normalization.rs`).
 
-use super::fit::{GpArgs, fit_json};
-use super::gpargs::DataArgs;
-use clap::Parser as _;
+use normfit::dataset::Dataset;
+use normfit::gp::{Hooks, Params};
 use normfit::grid::{self, Range, Spec};
+use normfit::io::{csv_text, fmt_f64};
+use normfit::record::{self, FitRecord, RecordOptions};
 use normfit::report::{self, Options};
 use normfit::{Error, Result};
 use rayon::prelude::*;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -26,12 +26,6 @@ pub struct Args {
     /// Where the training grids go (default: data/ for --out fits, else DIR/data).
     #[arg(long)]
     data_dir: Option<PathBuf>,
-}
-
-#[derive(Debug, clap::Parser)]
-struct Defaults {
-    #[command(flatten)]
-    gp: GpArgs,
 }
 
 /// Seeds tried per range at the paper's settings.
@@ -53,58 +47,58 @@ pub fn run(a: Args) -> Result<()> {
     for (range, population) in [(Range::Low, 300), (Range::High, 400)] {
         let path = data_dir.join(format!("grid_{}.csv", range.name()));
         let rows = grid::compute(&Spec::paper(range).points())?;
-        normfit::io::write_atomic(&path, grid::to_csv(&rows, false).as_bytes())?;
+        normfit::io::write_atomic(&path, grid::to_csv(&rows, false)?.as_bytes())?;
         eprintln!(
             "normfit reproduce: wrote {} ({} rows)",
             path.display(),
             rows.len()
         );
-        let data = DataArgs {
-            data: path,
-            features: Some(vec!["n".into(), "k".into(), "Q".into()]),
-            target: Some("coef".into()),
-        };
+        let features: Vec<String> = ["n", "k", "Q"].iter().map(|s| s.to_string()).collect();
+        let src = Dataset::open(&path, Some(&features), Some("coef"), None)?;
         // Seeds run side by side, one thread each: cheaper than parallelizing each small
         // population, and the result of each seed is the same either way.
-        let runs: Vec<serde_json::Value> = (0..seeds)
+        let runs: Vec<FitRecord> = (0..seeds)
             .into_par_iter()
             .map(|s| {
-                let mut gp = Defaults::parse_from(["normfit"]).gp;
-                gp.population_size = population;
-                gp.generations = generations;
-                gp.random_state = Some(s);
-                gp.verbose = 0;
-                gp.n_jobs = Some(1);
-                let json = fit_json(&data, &gp, None)?;
+                let params = Params {
+                    population_size: population,
+                    generations,
+                    random_state: Some(s),
+                    n_jobs: Some(1),
+                    ..Params::default()
+                };
+                let rec = record::fit(&src, params, &RecordOptions::default(), Hooks::default())?;
                 eprintln!(
                     "normfit reproduce: {} range, population {population}, {generations} generations, seed {s}: R^2 {:.6} ({:.2} s)",
                     range.name(),
-                    json["r2"].as_f64().unwrap_or(f64::NAN),
-                    json["wall_s"].as_f64().unwrap_or(0.0)
+                    rec.r2,
+                    rec.wall_s
                 );
-                Ok(json)
+                Ok(rec)
             })
             .collect::<Result<_>>()?;
-        let mut best: Option<serde_json::Value> = None;
-        let mut csv = String::from("random_state,r2,raw_fitness,length,wall_s\n");
-        for (s, json) in runs.into_iter().enumerate() {
-            let r2 = json["r2"].as_f64().unwrap_or(f64::NEG_INFINITY);
-            let _ = writeln!(
-                csv,
-                "{s},{},{},{},{}",
-                json["r2"], json["raw_fitness"], json["length"], json["wall_s"]
-            );
-            if best
-                .as_ref()
-                .is_none_or(|b| r2 > b["r2"].as_f64().unwrap_or(f64::NEG_INFINITY))
-            {
-                best = Some(json);
+        let mut best: Option<FitRecord> = None;
+        let mut rows: Vec<Vec<String>> = Vec::new();
+        for (s, rec) in runs.into_iter().enumerate() {
+            rows.push(vec![
+                s.to_string(),
+                fmt_f64(rec.r2),
+                fmt_f64(rec.raw_fitness),
+                rec.length.to_string(),
+                fmt_f64(rec.wall_s),
+            ]);
+            // The best R^2 (a NaN never wins); the first seed on ties.
+            if best.as_ref().is_none_or(|b| rec.r2 > b.r2) {
+                best = Some(rec);
             }
         }
         let best = best.ok_or_else(|| Error::param("seeds", 0, ">= 1"))?;
         let out = a.out.join(format!("paper_{}.json", range.name()));
-        let text = serde_json::to_string_pretty(&best).expect("JSON") + "\n";
-        normfit::io::write_atomic(&out, text.as_bytes())?;
+        best.save(&out)?;
+        let csv = csv_text(
+            &["random_state", "r2", "raw_fitness", "length", "wall_s"],
+            &rows,
+        )?;
         normfit::io::write_atomic(
             &a.out.join(format!("seeds_{}.csv", range.name())),
             csv.as_bytes(),
@@ -112,8 +106,8 @@ pub fn run(a: Args) -> Result<()> {
         eprintln!(
             "normfit reproduce: {} <- seed {} (best R^2 {} of {seeds} seeds)",
             out.display(),
-            best["random_state"],
-            best["r2"]
+            best.random_state.map_or("?".into(), |s| s.to_string()),
+            fmt_f64(best.r2)
         );
         fit_paths.push(out);
     }

@@ -3,11 +3,11 @@
 //! A family of fits (every population size x generations x seed, everything else gplearn's
 //! defaults) for the error-against-run-time chart of `normfit report`.
 
-use super::fit::{GpArgs, fit_json};
 use super::gpargs::DataArgs;
-use clap::Parser as _;
+use normfit::gp::{Hooks, Params};
+use normfit::io::{csv_text, fmt_f64};
+use normfit::record::{self, RecordOptions};
 use normfit::{Error, Result};
-use std::fmt::Write as _;
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
@@ -28,48 +28,68 @@ pub struct Args {
     out: PathBuf,
 }
 
-/// gplearn's defaults as the fit command parses them.
-#[derive(Debug, clap::Parser)]
-struct Defaults {
-    #[command(flatten)]
-    gp: GpArgs,
-}
-
 pub fn run(a: Args) -> Result<()> {
     if a.seeds == 0 {
         return Err(Error::param("seeds", 0, ">= 1"));
     }
+    let src = a.data.load(None)?;
+    let settings = |population_size: usize, generations: usize, seed: u64| Params {
+        population_size,
+        generations,
+        random_state: Some(seed),
+        ..Params::default()
+    };
+    // Every setting is checked before the first run.
+    for &p in &a.population_size {
+        for &g in &a.generations {
+            record::check_request(&src, &settings(p, g, 0), &RecordOptions::default())?;
+        }
+    }
     normfit::io::ensure_dir(&a.out)?;
-    let mut csv = String::from(
-        "file,population_size,generations,random_state,raw_fitness,r2,length,wall_s\n",
-    );
+    let mut rows: Vec<Vec<String>> = Vec::new();
     let total = a.population_size.len() * a.generations.len() * a.seeds as usize;
-    let mut done = 0;
     for &p in &a.population_size {
         for &g in &a.generations {
             for s in 0..a.seeds {
-                let mut gp = Defaults::parse_from(["normfit"]).gp;
-                gp.population_size = p;
-                gp.generations = g;
-                gp.random_state = Some(s);
-                gp.verbose = 0;
-                let json = fit_json(&a.data, &gp, None)?;
+                let rec = record::fit(
+                    &src,
+                    settings(p, g, s),
+                    &RecordOptions::default(),
+                    Hooks::default(),
+                )?;
                 let name = format!("sweep_p{p}_g{g}_s{s}.json");
-                let text = serde_json::to_string_pretty(&json).expect("JSON") + "\n";
-                normfit::io::write_atomic(&a.out.join(&name), text.as_bytes())?;
-                done += 1;
+                rec.save(&a.out.join(&name))?;
                 eprintln!(
-                    "normfit sweep: [{done}/{total}] population {p}, {g} generations, seed {s}: R^2 {}, {:.2} s",
-                    json["r2"],
-                    json["wall_s"].as_f64().unwrap_or(0.0)
+                    "normfit sweep: [{}/{total}] population {p}, {g} generations, seed {s}: R^2 {}, {:.2} s",
+                    rows.len() + 1,
+                    fmt_f64(rec.r2),
+                    rec.wall_s
                 );
-                let _ = writeln!(
-                    csv,
-                    "{name},{p},{g},{s},{},{},{},{}",
-                    json["raw_fitness"], json["r2"], json["length"], json["wall_s"]
-                );
+                rows.push(vec![
+                    name,
+                    p.to_string(),
+                    g.to_string(),
+                    s.to_string(),
+                    fmt_f64(rec.raw_fitness),
+                    fmt_f64(rec.r2),
+                    rec.length.to_string(),
+                    fmt_f64(rec.wall_s),
+                ]);
             }
         }
     }
+    let csv = csv_text(
+        &[
+            "file",
+            "population_size",
+            "generations",
+            "random_state",
+            "raw_fitness",
+            "r2",
+            "length",
+            "wall_s",
+        ],
+        &rows,
+    )?;
     normfit::io::write_atomic(&a.out.join("sweep.csv"), csv.as_bytes())
 }

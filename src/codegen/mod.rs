@@ -15,7 +15,7 @@ pub mod emit;
 pub mod scene;
 
 use crate::error::{Error, Result};
-use crate::fitfile::Fit;
+use crate::record::Fit;
 use crate::report::tables;
 use dag::{Dag, Input};
 use emit::{Body, Helper, body, wrap};
@@ -33,46 +33,45 @@ pub struct FitInfo {
     pub max_energy_error: f64,
 }
 
+impl FitInfo {
+    /// A fit with its max energy error over the Table 2 cells of its Q range; a typed error if
+    /// codegen cannot take its inputs.
+    pub fn new(fit: Fit) -> Result<FitInfo> {
+        input_map(&fit)?;
+        let (lo, hi) = fit.range("Q").unwrap_or((0.1, 0.9));
+        let mut e = 0.0f64;
+        for c in tables::table2_cells(lo, hi)? {
+            e = e.max(c.max_energy_error(&fit.eval(&c.points())?));
+        }
+        Ok(FitInfo {
+            fit,
+            max_energy_error: e,
+        })
+    }
+}
+
 /// Loads fits and computes their max energy error over the Table 2 cells of their Q range.
 pub fn load_fits(paths: &[PathBuf]) -> Result<Vec<FitInfo>> {
     if paths.is_empty() {
         return Err(Error::param("fits", "(none)", "at least one fit file"));
     }
-    let all = tables::table2_cells(0.1, 0.9)?;
-    paths
-        .iter()
-        .map(|p| {
-            let fit = Fit::load(p)?;
-            input_map(&fit)?;
-            let (lo, hi) = fit.range("Q").unwrap_or((0.1, 0.9));
-            let mut e = 0.0f64;
-            for c in all
-                .iter()
-                .filter(|c| c.q >= lo - 1e-12 && c.q <= hi + 1e-12)
-            {
-                e = e.max(c.max_energy_error(&fit.eval(&c.points())?));
-            }
-            Ok(FitInfo {
-                fit,
-                max_energy_error: e,
-            })
-        })
-        .collect()
+    paths.iter().map(|p| FitInfo::new(Fit::load(p)?)).collect()
 }
 
 /// The generated function's variables: its parameters n, k, q, then the derived quantities.
 const VARS: [&str; 8] = ["n", "k", "q", "a", "a2", "s", "lnq", "acos_k"];
 
-/// Index into [`VARS`] of each of the fit's features.
+/// Index into [`VARS`] of each of the fit's features (by the data column behind it).
 fn input_map(fit: &Fit) -> Result<Vec<usize>> {
-    fit.features
+    fit.record
+        .columns
         .iter()
-        .map(|f| {
-            let name = if f == "Q" { "q" } else { f.as_str() };
+        .map(|c| {
+            let name = if c == "Q" { "q" } else { c.as_str() };
             VARS.iter().position(|v| *v == name).ok_or_else(|| {
                 Error::data(
                     fit.path.display(),
-                    format!("feature '{f}': codegen supports n, k, Q and a, a2, s, lnq, acos_k"),
+                    format!("column '{c}': codegen supports n, k, Q and a, a2, s, lnq, acos_k"),
                 )
             })
         })
@@ -179,15 +178,15 @@ fn fit_doc(info: &FitInfo, ops_before: usize, b: &Body, derived_ops: usize) -> S
         d,
         "/// Source: `{}` (engine {}, random_state {}, population {}, {} generations).",
         f.path.display(),
-        f.engine,
-        f.random_state.map_or("?".into(), |s| s.to_string()),
-        f.population_size,
-        f.generations
+        f.record.engine,
+        f.record.random_state.map_or("?".into(), |s| s.to_string()),
+        f.record.settings.population_size,
+        f.record.settings.generations
     );
     let _ = writeln!(
         d,
         "///\n/// * R^2 on its training data: {:.12}\n/// * Max energy error |coef * 2 pi * Int - 1| over integer n in [k+1, 1000], k = 1..5 and\n///   its Q levels: {:.4}",
-        f.r2, info.max_energy_error
+        f.record.r2, info.max_energy_error
     );
     let _ = writeln!(d, "/// * Domain (training ranges): {}", f.domain_text());
     if derived_ops > 0 {
@@ -209,7 +208,7 @@ fn fit_doc(info: &FitInfo, ops_before: usize, b: &Body, derived_ops: usize) -> S
         d,
         "///\n{GEOMETRY}\n///\n/// The program, in gplearn syntax:\n///\n/// ```text"
     );
-    for line in wrap(&f.program.to_gplearn(Some(&f.features)), 96) {
+    for line in wrap(&f.program.to_gplearn(Some(f.features())), 96) {
         let _ = writeln!(d, "/// {line}");
     }
     let _ = writeln!(d, "/// ```");
@@ -236,7 +235,7 @@ fn function(
     let all_fixed = inputs.iter().all(Option::is_some);
     let feature_inputs: Vec<Input> = map
         .iter()
-        .zip(&fit.features)
+        .zip(&fit.record.columns)
         .map(|(&v, f)| {
             if v < 3 {
                 return match inputs[v] {

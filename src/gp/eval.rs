@@ -24,15 +24,45 @@ pub const BLOCK: usize = 512;
 /// A set of feature columns, all of the same length.
 #[derive(Debug, Clone, Copy)]
 pub struct Columns<'a> {
-    cols: &'a [Vec<f64>],
+    cols: Cols<'a>,
     n_rows: usize,
 }
 
+/// Owned vectors or borrowed slices: either way, nothing is copied.
+#[derive(Debug, Clone, Copy)]
+enum Cols<'a> {
+    Vecs(&'a [Vec<f64>]),
+    Slices(&'a [&'a [f64]]),
+}
+
+fn check_lengths(mut lens: impl Iterator<Item = usize>, n_rows: usize) -> crate::Result<()> {
+    match lens.position(|l| l != n_rows) {
+        Some(j) => Err(crate::Error::data(
+            "columns",
+            format!("column X{j} does not have {n_rows} rows like the others"),
+        )),
+        None => Ok(()),
+    }
+}
+
 impl<'a> Columns<'a> {
-    /// The columns; they must all have `n_rows` values.
-    pub fn new(cols: &'a [Vec<f64>], n_rows: usize) -> Columns<'a> {
-        assert!(cols.iter().all(|c| c.len() == n_rows));
-        Columns { cols, n_rows }
+    /// Columns held in vectors; a typed error unless they all have `n_rows` values.
+    pub fn new(cols: &'a [Vec<f64>], n_rows: usize) -> crate::Result<Columns<'a>> {
+        check_lengths(cols.iter().map(Vec::len), n_rows)?;
+        Ok(Columns {
+            cols: Cols::Vecs(cols),
+            n_rows,
+        })
+    }
+
+    /// Columns borrowed as slices (e.g. from a larger table, or from numpy), without copying;
+    /// a typed error unless they all have `n_rows` values.
+    pub fn from_slices(cols: &'a [&'a [f64]], n_rows: usize) -> crate::Result<Columns<'a>> {
+        check_lengths(cols.iter().map(|c| c.len()), n_rows)?;
+        Ok(Columns {
+            cols: Cols::Slices(cols),
+            n_rows,
+        })
     }
 
     /// Number of rows.
@@ -42,12 +72,18 @@ impl<'a> Columns<'a> {
 
     /// Number of columns.
     pub fn n_cols(&self) -> usize {
-        self.cols.len()
+        match self.cols {
+            Cols::Vecs(c) => c.len(),
+            Cols::Slices(c) => c.len(),
+        }
     }
 
     /// Column `j`.
     pub fn col(&self, j: usize) -> &'a [f64] {
-        &self.cols[j]
+        match self.cols {
+            Cols::Vecs(c) => &c[j],
+            Cols::Slices(c) => c[j],
+        }
     }
 }
 
@@ -347,7 +383,7 @@ mod tests {
                     .collect()
             })
             .collect();
-        let x = Columns::new(&cols, n);
+        let x = Columns::new(&cols, n).unwrap();
         let mut ev = Evaluator::new();
         for text in [
             "add(mul(X0, X1), 0.5)",

@@ -266,6 +266,28 @@ pub fn r2_score(y: &[f64], y_pred: &[f64], w: Option<&[f64]>) -> f64 {
     1.0 - num / den
 }
 
+/// gplearn's `auto` parsimony coefficient: `np.cov(length, fitness)[1, 0] / np.var(length)`
+/// (sample covariance over population variance); 0 where it is undefined.
+pub fn covariant_parsimony(len: &[f64], fit: &[f64]) -> f64 {
+    let m = len.len().min(fit.len());
+    if m < 2 {
+        return 0.0;
+    }
+    let (len, fit) = (&len[..m], &fit[..m]);
+    let ml = np_sum(len) / m as f64;
+    let mf = np_sum(fit) / m as f64;
+    let prod: Vec<f64> = len
+        .iter()
+        .zip(fit)
+        .map(|(l, f)| (l - ml) * (f - mf))
+        .collect();
+    let cov = np_sum(&prod) / (m - 1) as f64;
+    let sq: Vec<f64> = len.iter().map(|l| (l - ml).powi(2)).collect();
+    let var = np_sum(&sq) / m as f64;
+    let c = cov / var;
+    if c.is_finite() { c } else { 0.0 }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

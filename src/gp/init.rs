@@ -24,6 +24,20 @@ impl InitMethod {
             InitMethod::Full => "full",
         }
     }
+
+    /// The method called `name` (gplearn's names; `half-and-half` is accepted too).
+    pub fn from_name(name: &str) -> crate::Result<InitMethod> {
+        match name {
+            "half and half" | "half-and-half" => Ok(InitMethod::HalfAndHalf),
+            "grow" => Ok(InitMethod::Grow),
+            "full" => Ok(InitMethod::Full),
+            other => Err(crate::Error::param(
+                "init_method",
+                crate::io::short(other),
+                "'half and half', grow or full",
+            )),
+        }
+    }
 }
 
 /// What programs are made of: the function set, the number of features and the constants.

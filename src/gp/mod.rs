@@ -4,24 +4,35 @@
 //! job: [`functions`] (the function set and its closures), [`program`] (flat prefix programs,
 //! their text forms), [`eval`] (vectorized evaluation over column buffers), [`init`] (random
 //! programs), [`operators`] (crossover and mutations), [`selection`] (tournaments),
-//! [`fitness`] (metrics as numpy computes them), [`random`] (per-program random streams) and
-//! [`regressor`] (parameters and the evolutionary loop).
+//! [`fitness`] (metrics as numpy computes them), [`random`] (per-program random streams),
+//! [`params`] (the parameter list, defaults and validation), [`problem`] (checked features,
+//! target and weights), [`variation`] (gplearn's operators and the optional offspring steps),
+//! [`archive`] (the optional Pareto archive), [`console`] (gplearn's verbose table) and
+//! [`regressor`] (the evolutionary loop that composes them).
 
+pub mod archive;
+pub mod console;
 pub mod eval;
 pub mod fitness;
 pub mod functions;
 pub mod init;
 pub mod operators;
 pub mod optimize;
+pub mod params;
+pub mod problem;
 pub mod program;
 pub mod random;
 pub mod regressor;
 pub mod selection;
+pub mod variation;
 
+pub use archive::FrontEntry;
 pub use eval::{Columns, Evaluator};
 pub use fitness::Metric;
 pub use functions::Function;
 pub use init::InitMethod;
 pub use optimize::ConstOpt;
+pub use params::{Params, Parsimony};
+pub use problem::Problem;
 pub use program::{Node, Program};
-pub use regressor::{FrontEntry, GenLog, Hooks, Params, Parsimony, SymbolicRegressor};
+pub use regressor::{GenLog, Hooks, Individual, SymbolicRegressor, check_features};

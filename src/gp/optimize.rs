@@ -15,7 +15,8 @@ use super::functions::{Function, PROTECT};
 use super::program::{Node, Program};
 
 /// Constant optimization settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct ConstOpt {
     /// Probability that an offspring's constants are optimized before it is scored.
     pub probability: f64,
@@ -207,13 +208,11 @@ pub fn optimize(
             .collect();
         let ys: Vec<f64> = pick.iter().map(|&r| y[r]).collect();
         let ws: Option<Vec<f64>> = w.map(|w| pick.iter().map(|&r| w[r]).collect());
-        return optimize(
-            program,
-            Columns::new(&cols, MAX_ROWS),
-            &ys,
-            ws.as_deref(),
-            iterations,
-        );
+        // Every column was just sampled to MAX_ROWS values, so this cannot fail.
+        return match Columns::new(&cols, MAX_ROWS) {
+            Ok(sub) => optimize(program, sub, &ys, ws.as_deref(), iterations),
+            Err(_) => program.clone(),
+        };
     }
     let nodes = program.nodes();
     let consts: Vec<usize> = (0..nodes.len())
@@ -312,7 +311,7 @@ mod tests {
             .map(|i| (2.5 * x0[i] + 0.5) / (1.0 + 0.75 * x1[i]))
             .collect();
         let cols = vec![x0, x1];
-        let x = Columns::new(&cols, n);
+        let x = Columns::new(&cols, n).unwrap();
         let start =
             Program::parse("div(add(mul(1.0, X0), 0.1), add(1.0, mul(0.2, X1)))", None).unwrap();
         let fitted = optimize(&start, x, &y, None, 50);

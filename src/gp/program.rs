@@ -286,6 +286,63 @@ impl std::fmt::Display for Program {
     }
 }
 
+/// What a feature name may be (for messages).
+pub const NAME_RULE: &str = "a word of ASCII letters, digits and '_' that does not start with a digit and is not a function name";
+
+/// Why `name` cannot name a feature, if it cannot: a name must be what the parser reads as one
+/// word (ASCII letters, digits and `_`, not starting with a digit) and not a function's name.
+pub fn name_problem(name: &str) -> Option<&'static str> {
+    let mut chars = name.chars();
+    match chars.next() {
+        None => Some("empty"),
+        Some(c) if c.is_ascii_digit() => Some("starts with a digit"),
+        Some(c) if !(c.is_ascii_alphabetic() || c == '_') => Some("not a word"),
+        _ if !chars.all(|c| c.is_ascii_alphanumeric() || c == '_') => Some("not a word"),
+        _ if Function::from_name(name).is_ok() => Some("a function name"),
+        _ => None,
+    }
+}
+
+/// The one check of feature names (a CSV header, `feature_names`, a fit record's features):
+/// each a valid name ([`name_problem`]), no name twice, and `X<j>` only as the name of feature
+/// `j` (programs may always say `X<j>`). `what` names the parameter in messages.
+pub fn check_feature_names(names: &[String], what: &str) -> Result<()> {
+    for (j, name) in names.iter().enumerate() {
+        if let Some(why) = name_problem(name) {
+            return Err(Error::param(
+                what,
+                format!("'{}' ({why})", crate::io::short(name)),
+                NAME_RULE,
+            ));
+        }
+        if names[..j].contains(name) {
+            return Err(Error::param(
+                what,
+                format!("'{name}' (twice)"),
+                "each name once",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// `X<j>` may name only feature `j`: programs may always say `X<j>`, so another meaning would
+/// make them ambiguous.
+pub fn check_positional_names(names: &[String], what: &str) -> Result<()> {
+    for (j, name) in names.iter().enumerate() {
+        if let Some(idx) = name.strip_prefix('X').and_then(|d| d.parse::<usize>().ok())
+            && idx != j
+        {
+            return Err(Error::param(
+                what,
+                format!("'{name}' for feature {j}"),
+                &format!("X<j> only as the name of feature j (here X{j})"),
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn feature_name(j: u32, names: Option<&[String]>) -> String {
     match names.and_then(|n| n.get(j as usize)) {
         Some(name) => name.clone(),

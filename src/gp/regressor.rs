@@ -1,9 +1,8 @@
-//! gplearn's `SymbolicRegressor`: parameters, defaults, validation and the evolutionary loop.
+//! gplearn's `SymbolicRegressor`: the evolutionary loop.
 //!
-//! One generation, as in gplearn's `_parallel_evolve`: for every program slot `i`, a method draw
-//! `u`; a parent by tournament; then crossover (with a second tournament for the donor) if
-//! `u < p_crossover`, else subtree, hoist or point mutation by the cumulative probabilities,
-//! else reproduction. The child is scored on its in-bag rows (`max_samples < 1`: a random
+//! One generation, as in gplearn's `_parallel_evolve`: for every program slot `i`, a child from
+//! [`GplearnVariation`] (tournaments, crossover and mutations), then the optional
+//! [`OffspringStep`](super::variation::OffspringStep)s. The child is scored on its in-bag rows (`max_samples < 1`: a random
 //! subset of `floor(max_samples * n)` rows, the rest give the out-of-bag fitness). Then the
 //! parsimony coefficient (fixed, or `auto`: `cov(length, fitness) / var(length)` of the new
 //! generation), the penalized fitness `raw - c * length * sign` used by the next tournaments,
@@ -17,281 +16,21 @@
 //! (reproduction, or a point mutation that drew no node, with `max_samples = 1`) keep the
 //! parent's fitness instead of being evaluated again.
 
+use super::archive::{FrontEntry, ParetoArchive};
+use super::console;
 use super::eval::{Columns, Evaluator};
 use super::fitness::{self, Metric, Scratch, np_sum};
-use super::functions::Function;
-use super::init::{InitMethod, Primitives, build_program};
-use super::operators::{crossover, hoist_mutation, point_mutation, subtree_mutation};
-use super::optimize::{ConstOpt, optimize};
+use super::init::{Primitives, build_program};
+use super::params::{Params, Parsimony};
+use super::problem::Problem;
 use super::program::Program;
 use super::random::{Rng, program_rng};
-use super::selection::tournament;
+use super::variation::{GplearnVariation, offspring_steps};
 use crate::error::{Error, Result};
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
-
-/// The parsimony coefficient: a fixed value or gplearn's `auto`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Parsimony {
-    /// A fixed coefficient.
-    Fixed(f64),
-    /// `cov(length, fitness) / var(length)` of each generation (Poli and McPhee's covariant
-    /// parsimony pressure).
-    Auto,
-}
-
-/// gplearn's `SymbolicRegressor` parameters with gplearn's names and defaults.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Params {
-    /// Programs per generation (1000).
-    pub population_size: usize,
-    /// Generations to evolve (20).
-    pub generations: usize,
-    /// Contenders per tournament (20).
-    pub tournament_size: usize,
-    /// Stop once the best raw fitness is at least this good (0.0).
-    pub stopping_criteria: f64,
-    /// Range of random constants, or `None` for no constants ((-1, 1)).
-    pub const_range: Option<(f64, f64)>,
-    /// Range of initial tree depths, inclusive ((2, 6)).
-    pub init_depth: (usize, usize),
-    /// Initialization method (half and half).
-    pub init_method: InitMethod,
-    /// Function set (add, sub, mul, div).
-    pub function_set: Vec<Function>,
-    /// Fitness metric (mean absolute error).
-    pub metric: Metric,
-    /// Parsimony coefficient (0.001).
-    pub parsimony_coefficient: Parsimony,
-    /// Probability of crossover (0.9).
-    pub p_crossover: f64,
-    /// Probability of subtree mutation (0.01).
-    pub p_subtree_mutation: f64,
-    /// Probability of hoist mutation (0.01).
-    pub p_hoist_mutation: f64,
-    /// Probability of point mutation (0.01).
-    pub p_point_mutation: f64,
-    /// Probability that point mutation replaces a node (0.05).
-    pub p_point_replace: f64,
-    /// Fraction of rows each program is scored on (1.0).
-    pub max_samples: f64,
-    /// Names of the features for printing programs (`None`: X0, X1, ...).
-    pub feature_names: Option<Vec<String>>,
-    /// Continue from the previous fit's last generation when fitting again (false).
-    pub warm_start: bool,
-    /// Threads: `None` uses rayon's global pool (`RAYON_NUM_THREADS`, else every core); `-1`
-    /// every core; `n > 0` that many. The result does not depend on it. (gplearn's default is 1
-    /// because joblib pays per process; rayon does not.)
-    pub n_jobs: Option<i64>,
-    /// 0: quiet; 1: gplearn's per-generation table on stderr.
-    pub verbose: u32,
-    /// Seed of the run (`None`: drawn from the clock, and recorded in the result).
-    pub random_state: Option<u64>,
-    /// Beyond gplearn (off by default): Levenberg-Marquardt on the constants of offspring, with
-    /// a probability, and of the final front.
-    pub optimize_constants: Option<ConstOpt>,
-    /// Beyond gplearn (off by default): keep the best program of every length seen and return
-    /// the non-dominated front of error against length.
-    pub pareto: bool,
-}
-
-impl Default for Params {
-    fn default() -> Params {
-        Params {
-            population_size: 1000,
-            generations: 20,
-            tournament_size: 20,
-            stopping_criteria: 0.0,
-            const_range: Some((-1.0, 1.0)),
-            init_depth: (2, 6),
-            init_method: InitMethod::HalfAndHalf,
-            function_set: vec![Function::Add, Function::Sub, Function::Mul, Function::Div],
-            metric: Metric::MeanAbsoluteError,
-            parsimony_coefficient: Parsimony::Fixed(0.001),
-            p_crossover: 0.9,
-            p_subtree_mutation: 0.01,
-            p_hoist_mutation: 0.01,
-            p_point_mutation: 0.01,
-            p_point_replace: 0.05,
-            max_samples: 1.0,
-            feature_names: None,
-            warm_start: false,
-            n_jobs: None,
-            verbose: 0,
-            random_state: None,
-            optimize_constants: None,
-            pareto: false,
-        }
-    }
-}
-
-fn check_prob(name: &str, p: f64) -> Result<()> {
-    if (0.0..=1.0).contains(&p) {
-        Ok(())
-    } else {
-        Err(Error::param(name, p, "0 <= p <= 1"))
-    }
-}
-
-impl Params {
-    /// Checks every parameter, as gplearn's `fit` does (its `ValueError`s are typed errors here).
-    pub fn validate(&self) -> Result<()> {
-        if self.population_size < 1 {
-            return Err(Error::param(
-                "population_size",
-                self.population_size,
-                ">= 1",
-            ));
-        }
-        if self.generations < 1 {
-            return Err(Error::param("generations", self.generations, ">= 1"));
-        }
-        if self.tournament_size < 1 {
-            return Err(Error::param(
-                "tournament_size",
-                self.tournament_size,
-                ">= 1",
-            ));
-        }
-        if !self.stopping_criteria.is_finite() {
-            return Err(Error::param(
-                "stopping_criteria",
-                self.stopping_criteria,
-                "a finite number",
-            ));
-        }
-        if let Some((lo, hi)) = self.const_range
-            && !(lo.is_finite() && hi.is_finite() && lo <= hi)
-        {
-            return Err(Error::param(
-                "const_range",
-                format!("({lo}, {hi})"),
-                "two finite numbers lo <= hi, or none",
-            ));
-        }
-        let (d0, d1) = self.init_depth;
-        if d0 > d1 {
-            return Err(Error::param(
-                "init_depth",
-                format!("({d0}, {d1})"),
-                "(min_depth, max_depth) in increasing order",
-            ));
-        }
-        if d1 > 64 {
-            return Err(Error::param(
-                "init_depth",
-                format!("({d0}, {d1})"),
-                "max_depth <= 64",
-            ));
-        }
-        if self.function_set.is_empty() {
-            return Err(Error::param(
-                "function_set",
-                "(empty)",
-                "at least one function",
-            ));
-        }
-        for (name, p) in [
-            ("p_crossover", self.p_crossover),
-            ("p_subtree_mutation", self.p_subtree_mutation),
-            ("p_hoist_mutation", self.p_hoist_mutation),
-            ("p_point_mutation", self.p_point_mutation),
-            ("p_point_replace", self.p_point_replace),
-        ] {
-            check_prob(name, p)?;
-        }
-        let total = self.method_probs()[3];
-        if total > 1.0 {
-            return Err(Error::param(
-                "p_crossover + p_subtree_mutation + p_hoist_mutation + p_point_mutation",
-                total,
-                "a total of 1.0 or less",
-            ));
-        }
-        if !(self.max_samples > 0.0 && self.max_samples <= 1.0) {
-            return Err(Error::param(
-                "max_samples",
-                self.max_samples,
-                "0 < max_samples <= 1",
-            ));
-        }
-        if let Parsimony::Fixed(c) = self.parsimony_coefficient
-            && !c.is_finite()
-        {
-            return Err(Error::param(
-                "parsimony_coefficient",
-                c,
-                "a finite number or auto",
-            ));
-        }
-        if let Some(o) = self.optimize_constants {
-            check_prob("optimize_probability", o.probability)?;
-            if o.iterations == 0 || o.iterations > 1000 {
-                return Err(Error::param(
-                    "optimize_iterations",
-                    o.iterations,
-                    "1 ..= 1000",
-                ));
-            }
-        }
-        if let Some(n) = self.n_jobs
-            && (n == 0 || n < -1)
-        {
-            return Err(Error::param("n_jobs", n, "-1 (every core) or a count >= 1"));
-        }
-        Ok(())
-    }
-
-    /// Cumulative method probabilities: crossover, subtree, hoist, point (gplearn's
-    /// `_method_probs`).
-    pub fn method_probs(&self) -> [f64; 4] {
-        let mut c = [
-            self.p_crossover,
-            self.p_subtree_mutation,
-            self.p_hoist_mutation,
-            self.p_point_mutation,
-        ];
-        for i in 1..4 {
-            c[i] += c[i - 1];
-        }
-        c
-    }
-
-    /// Every parameter as JSON, with gplearn's names and value spellings.
-    pub fn to_json(&self) -> serde_json::Value {
-        serde_json::json!({
-            "population_size": self.population_size,
-            "generations": self.generations,
-            "tournament_size": self.tournament_size,
-            "stopping_criteria": self.stopping_criteria,
-            "const_range": self.const_range.map(|(a, b)| vec![a, b]),
-            "init_depth": [self.init_depth.0, self.init_depth.1],
-            "init_method": self.init_method.name(),
-            "function_set": self.function_set.iter().map(|f| f.name()).collect::<Vec<_>>(),
-            "metric": self.metric.name(),
-            "parsimony_coefficient": match self.parsimony_coefficient {
-                Parsimony::Fixed(c) => serde_json::json!(c),
-                Parsimony::Auto => serde_json::json!("auto"),
-            },
-            "p_crossover": self.p_crossover,
-            "p_subtree_mutation": self.p_subtree_mutation,
-            "p_hoist_mutation": self.p_hoist_mutation,
-            "p_point_mutation": self.p_point_mutation,
-            "p_point_replace": self.p_point_replace,
-            "max_samples": self.max_samples,
-            "feature_names": self.feature_names,
-            "warm_start": self.warm_start,
-            "n_jobs": self.n_jobs,
-            "verbose": self.verbose,
-            "random_state": self.random_state,
-            "optimize_constants": self.optimize_constants.map(|o| serde_json::json!({
-                "probability": o.probability, "iterations": o.iterations,
-            })),
-            "pareto": self.pareto,
-        })
-    }
-}
 
 /// One program of a population with its fitness.
 #[derive(Debug, Clone, PartialEq)]
@@ -306,54 +45,35 @@ pub struct Individual {
     pub fitness: f64,
 }
 
-/// One generation's record, as gplearn's `run_details_`.
-#[derive(Debug, Clone, PartialEq)]
+/// One generation's record, as gplearn's `run_details_`; in a fit record's `log` (non-finite
+/// numbers are written as `null` and read back as NaN).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct GenLog {
     /// Generation index from 0.
+    #[serde(rename = "gen")]
     pub generation: usize,
     /// Mean program length.
     pub avg_length: f64,
     /// Mean raw fitness (over programs with finite fitness).
+    #[serde(deserialize_with = "crate::io::nullable_f64")]
     pub avg_fitness: f64,
     /// Length of the best program (best raw fitness).
     pub best_length: usize,
     /// Its raw fitness.
+    #[serde(deserialize_with = "crate::io::nullable_f64")]
     pub best_fitness: f64,
     /// Its out-of-bag fitness (`max_samples < 1` only).
     pub best_oob_fitness: Option<f64>,
     /// It, in gplearn syntax with full-precision constants.
     pub best_program: String,
     /// The parsimony coefficient used for this generation's penalized fitness.
+    #[serde(deserialize_with = "crate::io::nullable_f64")]
     pub parsimony_coefficient: f64,
     /// Seconds this generation took.
     pub generation_time: f64,
     /// Seconds since the fit started (across warm starts: since the first fit).
     pub elapsed_s: f64,
-}
-
-impl GenLog {
-    /// As JSON (non-finite numbers as null).
-    pub fn to_json(&self) -> serde_json::Value {
-        let num = |v: f64| {
-            if v.is_finite() {
-                serde_json::json!(v)
-            } else {
-                serde_json::Value::Null
-            }
-        };
-        serde_json::json!({
-            "gen": self.generation,
-            "avg_length": self.avg_length,
-            "avg_fitness": num(self.avg_fitness),
-            "best_length": self.best_length,
-            "best_fitness": num(self.best_fitness),
-            "best_oob_fitness": self.best_oob_fitness.map(num),
-            "best_program": self.best_program,
-            "parsimony_coefficient": num(self.parsimony_coefficient),
-            "generation_time": self.generation_time,
-            "elapsed_s": self.elapsed_s,
-        })
-    }
 }
 
 /// Hooks into a running fit.
@@ -384,20 +104,9 @@ struct State {
     elapsed: f64,
     stopped_early: bool,
     threads: usize,
-    /// Best program of each length seen (with `pareto`).
-    hof: std::collections::BTreeMap<usize, Individual>,
+    /// The Pareto archive (with `pareto`).
+    archive: Option<ParetoArchive>,
     front: Vec<FrontEntry>,
-}
-
-/// One member of the Pareto front: no shorter program has a better raw fitness.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FrontEntry {
-    /// The program.
-    pub program: Program,
-    /// Raw fitness on all rows.
-    pub raw_fitness: f64,
-    /// R^2 on all rows.
-    pub r2: f64,
 }
 
 /// Per-thread working memory.
@@ -422,7 +131,7 @@ impl SymbolicRegressor {
     /// `warm_start` and a previous fit, continues from its last generation up to
     /// `params.generations`.
     pub fn fit(&mut self, x: Columns<'_>, y: &[f64], sample_weight: Option<&[f64]>) -> Result<()> {
-        self.fit_with(x, y, sample_weight, Hooks::default())
+        self.fit_problem(&Problem::new(x, y, sample_weight)?, Hooks::default())
     }
 
     /// [`fit`](Self::fit) with hooks (stop flag, per-generation callback).
@@ -433,40 +142,27 @@ impl SymbolicRegressor {
         sample_weight: Option<&[f64]>,
         hooks: Hooks<'_>,
     ) -> Result<()> {
+        self.fit_problem(&Problem::new(x, y, sample_weight)?, hooks)
+    }
+
+    /// [`fit`](Self::fit) on a checked [`Problem`], with hooks.
+    pub fn fit_problem(&mut self, problem: &Problem<'_>, hooks: Hooks<'_>) -> Result<()> {
         let p = &self.params;
         p.validate()?;
-        let n = x.n_rows();
-        if n == 0 || y.len() != n {
-            return Err(Error::data(
-                "data",
-                format!("{} target values for {n} rows", y.len()),
-            ));
-        }
-        if x.n_cols() == 0 {
-            return Err(Error::data("data", "no feature columns"));
-        }
-        if let Some(w) = sample_weight
-            && (w.len() != n || w.iter().any(|v| !v.is_finite() || *v < 0.0) || np_sum(w) <= 0.0)
-        {
-            return Err(Error::param(
-                "sample_weight",
-                "(given)",
-                "one finite weight >= 0 per row, with a positive sum",
-            ));
-        }
+        let (n, n_cols) = (problem.n_rows(), problem.x().n_cols());
         if let Some(names) = &p.feature_names
-            && names.len() != x.n_cols()
+            && names.len() != n_cols
         {
             return Err(Error::param(
                 "feature_names",
                 names.len(),
-                &format!("exactly {} names, one per feature", x.n_cols()),
+                &format!("exactly {n_cols} names, one per feature"),
             ));
         }
         if ((p.max_samples * n as f64) as usize) < 1 {
             return Err(Error::param(
                 "max_samples",
-                p.max_samples,
+                crate::io::fmt_f64(p.max_samples),
                 &format!("at least 1 row of {n}: max_samples >= {}", 1.0 / n as f64),
             ));
         }
@@ -483,19 +179,14 @@ impl SymbolicRegressor {
             }
         };
         match pool {
-            Some(pool) => pool.install(|| self.evolve(x, y, sample_weight, hooks)),
-            None => self.evolve(x, y, sample_weight, hooks),
+            Some(pool) => pool.install(|| self.evolve(problem, hooks)),
+            None => self.evolve(problem, hooks),
         }
     }
 
-    fn evolve(
-        &mut self,
-        x: Columns<'_>,
-        y: &[f64],
-        sample_weight: Option<&[f64]>,
-        hooks: Hooks<'_>,
-    ) -> Result<()> {
+    fn evolve(&mut self, problem: &Problem<'_>, hooks: Hooks<'_>) -> Result<()> {
         let p = self.params.clone();
+        let (x, y, sample_weight) = (problem.x(), problem.y(), problem.w());
         let start = Instant::now();
         let mut state = match self.state.take() {
             Some(s) if p.warm_start => {
@@ -519,7 +210,7 @@ impl SymbolicRegressor {
                 elapsed: 0.0,
                 stopped_early: false,
                 threads: 1,
-                hof: Default::default(),
+                archive: p.pareto.then(ParetoArchive::new),
                 front: Vec::new(),
             },
         };
@@ -529,12 +220,13 @@ impl SymbolicRegressor {
             n_features: x.n_cols(),
             const_range: p.const_range,
         };
+        let variation = GplearnVariation::new(&p, &prims);
+        let steps = offspring_steps(&p);
         let n = x.n_rows();
         let n_in = (p.max_samples * n as f64) as usize;
-        let probs = p.method_probs();
         let metric = p.metric;
         if p.verbose > 0 && state.next_gen == 0 {
-            eprint!("{}", verbose_header());
+            eprint!("{}", console::verbose_header());
         }
         let elapsed0 = state.elapsed;
         let mut generation = state.next_gen;
@@ -550,15 +242,12 @@ impl SymbolicRegressor {
                         None,
                     )
                 } else {
-                    breed(&p, &prims, parents, &pen, probs, &mut rng)
+                    variation.breed(parents, &pen, &mut rng)
                 };
-                // Beyond gplearn: the draw is made only when enabled, so gplearn-mirror runs
-                // keep their random streams.
-                if let Some(opt) = p.optimize_constants
-                    && super::random::unit(&mut rng) < opt.probability
-                {
-                    program = optimize(&program, x, y, sample_weight, opt.iterations);
-                    reuse = None;
+                for step in &steps {
+                    if step.apply(&mut program, problem, &mut rng) {
+                        reuse = None;
+                    }
                 }
                 match reuse {
                     Some(parent) if n_in == n => Individual {
@@ -616,22 +305,17 @@ impl SymbolicRegressor {
                 elapsed_s: elapsed0 + start.elapsed().as_secs_f64(),
             };
             if p.verbose > 0 {
-                eprint!("{}", verbose_line(&log, p.generations, p.max_samples < 1.0));
+                eprint!(
+                    "{}",
+                    console::verbose_line(&log, p.generations, p.max_samples < 1.0)
+                );
             }
             if let Some(cb) = hooks.on_generation {
                 cb(&log);
             }
             let bf = log.best_fitness;
-            if p.pareto {
-                for ind in pop.iter().filter(|i| i.raw_fitness.is_finite()) {
-                    let slot = state
-                        .hof
-                        .entry(ind.program.len())
-                        .or_insert_with(|| ind.clone());
-                    if metric.better(ind.raw_fitness, slot.raw_fitness) {
-                        *slot = ind.clone();
-                    }
-                }
+            if let Some(archive) = state.archive.as_mut() {
+                archive.observe(&pop, metric);
             }
             state.log.push(log);
             state.population = pop;
@@ -650,8 +334,8 @@ impl SymbolicRegressor {
                 break;
             }
         }
-        if p.pareto {
-            state.front = pareto_front(&state.hof, &p, x, y, sample_weight);
+        if let Some(archive) = &state.archive {
+            state.front = archive.front(problem, metric, p.optimize_constants);
         }
         state.elapsed = elapsed0 + start.elapsed().as_secs_f64();
         self.state = Some(state);
@@ -724,74 +408,6 @@ pub fn check_features(program: &Program, n_features: usize) -> Result<()> {
     }
 }
 
-/// The non-dominated programs of the hall of fame, their constants optimized (with
-/// `optimize_constants`, five times the offspring budget) and rescored on all rows.
-fn pareto_front(
-    hof: &std::collections::BTreeMap<usize, Individual>,
-    p: &Params,
-    x: Columns<'_>,
-    y: &[f64],
-    w: Option<&[f64]>,
-) -> Vec<FrontEntry> {
-    let metric = p.metric;
-    let mut scratch = Scratch::default();
-    let mut eval = Evaluator::new();
-    let mut scored: Vec<FrontEntry> = hof
-        .values()
-        .map(|ind| {
-            let program = match p.optimize_constants {
-                Some(o) => optimize(&ind.program, x, y, w, 5 * o.iterations),
-                None => ind.program.clone(),
-            };
-            let pred = eval.eval(&program, x);
-            FrontEntry {
-                raw_fitness: metric.raw(y, &pred, w, &mut scratch),
-                r2: fitness::r2_score(y, &pred, None),
-                program,
-            }
-        })
-        .collect();
-    scored.sort_by_key(|e| e.program.len());
-    let mut front: Vec<FrontEntry> = Vec::new();
-    for e in scored {
-        if front
-            .last()
-            .is_none_or(|l| metric.better(e.raw_fitness, l.raw_fitness))
-        {
-            front.push(e);
-        }
-    }
-    front
-}
-
-/// One child from the previous generation; `Some(parent)` when it equals that parent.
-fn breed<'p>(
-    p: &Params,
-    prims: &Primitives,
-    parents: &'p [Individual],
-    pen: &[f64],
-    probs: [f64; 4],
-    rng: &mut Rng,
-) -> (Program, Option<&'p Individual>) {
-    let gib = p.metric.greater_is_better();
-    let method = super::random::unit(rng);
-    let parent = &parents[tournament(pen, p.tournament_size, gib, rng)];
-    if method < probs[0] {
-        let donor = &parents[tournament(pen, p.tournament_size, gib, rng)];
-        (crossover(&parent.program, &donor.program, rng), None)
-    } else if method < probs[1] {
-        let child = subtree_mutation(&parent.program, prims, p.init_depth, p.init_method, rng);
-        (child, None)
-    } else if method < probs[2] {
-        (hoist_mutation(&parent.program, rng), None)
-    } else if method < probs[3] {
-        let (child, changed) = point_mutation(&parent.program, prims, p.p_point_replace, rng);
-        (child, (!changed).then_some(parent))
-    } else {
-        (parent.program.clone(), Some(parent))
-    }
-}
-
 struct Scored {
     raw: f64,
     oob: Option<f64>,
@@ -845,31 +461,15 @@ fn score(
     }
 }
 
-/// gplearn's `auto` parsimony: `np.cov(length, fitness)[1, 0] / np.var(length)` (sample
-/// covariance over population variance), over the programs with finite fitness; 0 where it
-/// is undefined.
+/// gplearn's `auto` parsimony over the programs with finite fitness
+/// ([`fitness::covariant_parsimony`]).
 fn auto_parsimony(pop: &[Individual]) -> f64 {
     let (len, fit): (Vec<f64>, Vec<f64>) = pop
         .iter()
         .filter(|i| i.raw_fitness.is_finite())
         .map(|i| (i.program.len() as f64, i.raw_fitness))
         .unzip();
-    let m = len.len();
-    if m < 2 {
-        return 0.0;
-    }
-    let ml = np_sum(&len) / m as f64;
-    let mf = np_sum(&fit) / m as f64;
-    let prod: Vec<f64> = len
-        .iter()
-        .zip(&fit)
-        .map(|(l, f)| (l - ml) * (f - mf))
-        .collect();
-    let cov = np_sum(&prod) / (m - 1) as f64;
-    let sq: Vec<f64> = len.iter().map(|l| (l - ml).powi(2)).collect();
-    let var = np_sum(&sq) / m as f64;
-    let c = cov / var;
-    if c.is_finite() { c } else { 0.0 }
+    fitness::covariant_parsimony(&len, &fit)
 }
 
 /// Index of the best raw fitness (first on ties, as numpy's argmin / argmax).
@@ -888,187 +488,4 @@ fn clock_seed() -> u64 {
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_nanos() as u64 & 0x7FFF_FFFF)
         .unwrap_or(0)
-}
-
-/// gplearn's verbose header.
-pub fn verbose_header() -> String {
-    format!(
-        "    |{:^25}|{:^42}|\n{} {} {} {}\n{:>4} {:>8} {:>16} {:>8} {:>16} {:>16} {:>10}\n",
-        "Population Average",
-        "Best Individual",
-        "-".repeat(4),
-        "-".repeat(25),
-        "-".repeat(42),
-        "-".repeat(10),
-        "Gen",
-        "Length",
-        "Fitness",
-        "Length",
-        "Fitness",
-        "OOB Fitness",
-        "Time Left"
-    )
-}
-
-/// One line of gplearn's verbose table.
-pub fn verbose_line(log: &GenLog, generations: usize, oob: bool) -> String {
-    let remaining = (generations.saturating_sub(log.generation + 1)) as f64 * log.generation_time;
-    let left = if remaining > 60.0 {
-        format!("{:.2}m", remaining / 60.0)
-    } else {
-        format!("{remaining:.2}s")
-    };
-    let oob = match (oob, log.best_oob_fitness) {
-        (true, Some(v)) => fmt_g(v),
-        _ => "N/A".into(),
-    };
-    format!(
-        "{:>4} {:>8.2} {:>16} {:>8} {:>16} {:>16} {:>10}\n",
-        log.generation,
-        log.avg_length,
-        fmt_g(log.avg_fitness),
-        log.best_length,
-        fmt_g(log.best_fitness),
-        oob,
-        left
-    )
-}
-
-/// Python's `'{:g}'` (6 significant digits, trailing zeros removed).
-pub fn fmt_g(v: f64) -> String {
-    if !v.is_finite() {
-        return if v.is_nan() {
-            "nan".into()
-        } else if v > 0.0 {
-            "inf".into()
-        } else {
-            "-inf".into()
-        };
-    }
-    if v == 0.0 {
-        return "0".into();
-    }
-    let s = format!("{v:.5e}");
-    let (mant, e) = s.split_once('e').expect("exponent form");
-    let e: i32 = e.parse().expect("exponent");
-    if (-4..6).contains(&e) {
-        let decimals = (5 - e).max(0) as usize;
-        let f = format!("{v:.decimals$}");
-        trim_zeros(&f)
-    } else {
-        format!(
-            "{}e{}{:02}",
-            trim_zeros(mant),
-            if e < 0 { '-' } else { '+' },
-            e.abs()
-        )
-    }
-}
-
-fn trim_zeros(s: &str) -> String {
-    if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        s.to_string()
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn g_format_like_python() {
-        assert_eq!(fmt_g(0.123456789), "0.123457");
-        assert_eq!(fmt_g(1234567.0), "1.23457e+06");
-        assert_eq!(fmt_g(0.0001), "0.0001");
-        assert_eq!(fmt_g(0.00001234), "1.234e-05");
-        assert_eq!(fmt_g(2.5), "2.5");
-        assert_eq!(fmt_g(100.0), "100");
-    }
-
-    #[test]
-    fn defaults_are_gplearns() {
-        let p = Params::default();
-        assert_eq!(p.population_size, 1000);
-        assert_eq!(p.generations, 20);
-        assert_eq!(p.tournament_size, 20);
-        assert_eq!(p.init_depth, (2, 6));
-        assert_eq!(p.parsimony_coefficient, Parsimony::Fixed(0.001));
-        assert_eq!(p.method_probs(), [0.9, 0.91, 0.92, 0.93]);
-        p.validate().unwrap();
-    }
-
-    #[test]
-    fn invalid_parameters_are_typed_errors() {
-        let bad: Vec<(Params, &str)> = vec![
-            (
-                Params {
-                    p_crossover: 0.98,
-                    ..Params::default()
-                },
-                "total of 1.0",
-            ),
-            (
-                Params {
-                    init_depth: (5, 2),
-                    ..Params::default()
-                },
-                "init_depth",
-            ),
-            (
-                Params {
-                    function_set: vec![],
-                    ..Params::default()
-                },
-                "function_set",
-            ),
-            (
-                Params {
-                    population_size: 0,
-                    ..Params::default()
-                },
-                "population_size",
-            ),
-            (
-                Params {
-                    max_samples: 0.0,
-                    ..Params::default()
-                },
-                "max_samples",
-            ),
-            (
-                Params {
-                    p_point_replace: 1.5,
-                    ..Params::default()
-                },
-                "p_point_replace",
-            ),
-            (
-                Params {
-                    const_range: Some((1.0, -1.0)),
-                    ..Params::default()
-                },
-                "const_range",
-            ),
-            (
-                Params {
-                    n_jobs: Some(0),
-                    ..Params::default()
-                },
-                "n_jobs",
-            ),
-            (
-                Params {
-                    parsimony_coefficient: Parsimony::Fixed(f64::NAN),
-                    ..Params::default()
-                },
-                "parsimony_coefficient",
-            ),
-        ];
-        for (p, needle) in bad {
-            let e = p.validate().unwrap_err().to_string();
-            assert!(e.contains(needle), "{e}");
-        }
-    }
 }

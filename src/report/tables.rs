@@ -2,10 +2,10 @@
 //! residuals, and the stability of the integral and of each fit at the edges of its domain.
 
 use crate::error::{Error, Result};
-use crate::fitfile::Fit;
 use crate::integral;
 use crate::lobe::{Lobe, acos_root};
 use crate::paper;
+use crate::record::Fit;
 use rayon::prelude::*;
 
 /// The paper's published Table 1 (`Q,k,max_relative_error_percent`).

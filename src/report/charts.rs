@@ -1,0 +1,176 @@
+//! The report's PNG charts from the [`Report`] model (the `plots` feature): residual panels and
+//! heat maps per fit, Fig. 9, error against run time, the engines chart.
+
+use super::model::{Curve, Report};
+use super::plots::{Mark, Panel, Series, draw_panels, heat_map};
+use crate::error::Result;
+use std::path::Path;
+
+fn series(curves: &[Curve], mark: Mark) -> Vec<Series> {
+    curves
+        .iter()
+        .map(|c| Series {
+            label: c.label.clone(),
+            points: c.points.clone(),
+            mark,
+        })
+        .collect()
+}
+
+/// One series per label of `points`, in order of first appearance.
+fn grouped(points: Vec<(String, (f64, f64))>) -> Vec<Series> {
+    let mut labels: Vec<String> = Vec::new();
+    for (l, _) in &points {
+        if !labels.contains(l) {
+            labels.push(l.clone());
+        }
+    }
+    labels
+        .into_iter()
+        .map(|l| Series {
+            points: points.iter().filter(|p| p.0 == l).map(|p| p.1).collect(),
+            label: l,
+            mark: Mark::Points,
+        })
+        .collect()
+}
+
+/// Draws every chart of the report into `out`.
+pub fn draw_all(r: &Report, out: &Path) -> Result<()> {
+    for f in &r.fits {
+        let name = &f.fit.name;
+        let panels: Vec<Panel> = f
+            .residual_panels
+            .iter()
+            .map(|p| Panel {
+                title: format!("{name}: k = {}", p.k),
+                x_desc: "n (specular exponent)".into(),
+                y_desc: "relative residual (fit - coef) / coef".into(),
+                log_x: true,
+                log_y: false,
+                series: series(&p.curves, Mark::Line),
+            })
+            .collect();
+        draw_panels(
+            &out.join(format!("residuals_{name}.png")),
+            &panels,
+            (3, 2),
+            (1400, 1350),
+        )?;
+        let h = &f.heat_map;
+        heat_map(
+            &out.join(format!("heatmap_{name}.png")),
+            &format!("{name}: max |relative residual| over the training rows"),
+            &h.q.iter().map(|q| format!("Q = {q}")).collect::<Vec<_>>(),
+            &h.k.iter().map(|k| format!("k = {k}")).collect::<Vec<_>>(),
+            &h.values,
+            ("level Q", "degree k"),
+        )?;
+        let panel = |title: &str, y_desc: &str, pts: Vec<(f64, f64)>| Panel {
+            title: format!("{name}: {title}"),
+            x_desc: "elapsed wall time (s)".into(),
+            y_desc: y_desc.into(),
+            log_x: false,
+            log_y: true,
+            series: vec![Series {
+                label: String::new(),
+                points: pts,
+                mark: Mark::Line,
+            }],
+        };
+        let t = &f.timeline;
+        draw_panels(
+            &out.join(format!("error_vs_time_{name}.png")),
+            &[
+                panel(
+                    "best raw fitness",
+                    &format!("best raw fitness ({})", f.fit.record.settings.metric.name()),
+                    t.iter().map(|r| (r.elapsed_s, r.best_fitness)).collect(),
+                ),
+                panel(
+                    "1 - R^2",
+                    "1 - R^2 of the best program",
+                    t.iter().map(|r| (r.elapsed_s, 1.0 - r.r2)).collect(),
+                ),
+                panel(
+                    "max energy error",
+                    "max |coef * 2 pi * Int - 1|",
+                    t.iter()
+                        .map(|r| (r.elapsed_s, r.max_energy_error))
+                        .collect(),
+                ),
+            ],
+            (1, 3),
+            (1800, 560),
+        )?;
+    }
+    draw_panels(
+        &out.join("fig9.png"),
+        &[Panel {
+            title: "Energy error at k = 5, Q = 0.5 (paper's Fig. 9)".into(),
+            x_desc: "n (specular exponent)".into(),
+            y_desc: "coef * 2 pi * Int - 1".into(),
+            log_x: false,
+            log_y: false,
+            series: series(&r.fig9, Mark::Line),
+        }],
+        (1, 1),
+        (1100, 700),
+    )?;
+    let pick = |f: fn(&super::model::RunPoint) -> f64| -> Vec<(String, (f64, f64))> {
+        r.runs
+            .iter()
+            .map(|p| (p.label.clone(), (p.wall_s, f(p))))
+            .collect()
+    };
+    draw_panels(
+        &out.join("error_vs_time.png"),
+        &[
+            Panel {
+                title: "Final 1 - R^2 against run time".into(),
+                x_desc: "wall time of the run (s)".into(),
+                y_desc: "1 - R^2".into(),
+                log_x: true,
+                log_y: true,
+                series: grouped(pick(|p| p.one_minus_r2)),
+            },
+            Panel {
+                title: "Final max energy error against run time".into(),
+                x_desc: "wall time of the run (s)".into(),
+                y_desc: "max |coef * 2 pi * Int - 1|".into(),
+                log_x: true,
+                log_y: true,
+                series: grouped(pick(|p| p.max_energy_error)),
+            },
+        ],
+        (1, 2),
+        (1600, 650),
+    )?;
+    if let Some(e) = &r.engines {
+        let mut series: Vec<Series> = Vec::new();
+        for g in &e.groups {
+            match series.iter_mut().find(|s| s.label == g.engine) {
+                Some(s) => s.points.extend(g.points.iter().copied()),
+                None => series.push(Series {
+                    label: g.engine.clone(),
+                    points: g.points.clone(),
+                    mark: Mark::Points,
+                }),
+            }
+        }
+        draw_panels(
+            &out.join("engines_error_vs_time.png"),
+            &[Panel {
+                title: "Validation max energy error against run time, by engine".into(),
+                x_desc: "wall time of the run (s, one thread)".into(),
+                y_desc: "max |coef_fit / coef - 1| on 10^4 unseen points".into(),
+                log_x: true,
+                log_y: true,
+                series,
+            }],
+            (1, 1),
+            (1100, 700),
+        )?;
+    }
+    Ok(())
+}

@@ -1,0 +1,619 @@
+//! The report as data: every figure `normfit report` shows, computed once from the fit records
+//! and the library. The renderers ([`super::markdown`], [`super::csv_out`] and, with the
+//! `plots` feature, [`super::charts`]) only lay it out.
+
+use super::tables::{self, Cell, Edge, Residuals, StabilityRow, Table1Row, Table2Row};
+use crate::dataset::Table;
+use crate::error::{Error, Result};
+use crate::gp::Program;
+use crate::record::Fit;
+use crate::{integral, paper};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// Report options.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// The epicenter zone of Table 1: angles where `BF >= zone_level`.
+    pub zone_level: f64,
+    /// `fits/check_gplearn.json`, for gplearn's points on the error-against-time chart.
+    pub gplearn_check: Option<PathBuf>,
+    /// `fits/compare_engines.json` (scripts/compare_engines.py): the engines on the full domain.
+    pub engines: Option<PathBuf>,
+    /// The training data of every fit, instead of the one its record names.
+    pub data: Option<PathBuf>,
+}
+
+impl Default for Options {
+    fn default() -> Options {
+        Options {
+            zone_level: 0.6,
+            gplearn_check: Some(PathBuf::from("fits/check_gplearn.json")),
+            engines: Some(PathBuf::from("fits/compare_engines.json")),
+            data: None,
+        }
+    }
+}
+
+/// Points `(n, k, Q)`.
+pub type Points = Vec<(f64, f64, f64)>;
+
+/// A labelled curve `(x, y)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Curve {
+    /// Legend label.
+    pub label: String,
+    /// The points.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// One generation of a fit's error against run time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimelineRow {
+    /// Generation.
+    pub generation: usize,
+    /// Seconds since the run started.
+    pub elapsed_s: f64,
+    /// Best raw fitness.
+    pub best_fitness: f64,
+    /// R^2 of the generation's best program on the training rows.
+    pub r2: f64,
+    /// Its max energy error over the fit's Table 2 cells.
+    pub max_energy_error: f64,
+}
+
+/// The relative residual curves of one `k`: one curve per `Q`, against `n`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResidualPanel {
+    /// Degree.
+    pub k: f64,
+    /// `Q = ...`: `(n, (fit - coef) / coef)`.
+    pub curves: Vec<Curve>,
+}
+
+/// Max |relative residual| over the training rows of each `(Q, k)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeatMap {
+    /// Row levels Q.
+    pub q: Vec<f64>,
+    /// Column degrees k.
+    pub k: Vec<f64>,
+    /// `values[row][col]`; NaN where the training data has no row.
+    pub values: Vec<Vec<f64>>,
+}
+
+/// Everything the report says about one fit.
+#[derive(Debug, Clone)]
+pub struct FitReport {
+    /// The fit.
+    pub fit: Fit,
+    /// Residual statistics on its training data.
+    pub residuals: Residuals,
+    /// Its Table 2.
+    pub table2: Vec<Table2Row>,
+    /// Max energy error over its Table 2.
+    pub max_energy_error: f64,
+    /// Problems at its domain's edges.
+    pub edges: Vec<Edge>,
+    /// Relative residual curves, one panel per k.
+    pub residual_panels: Vec<ResidualPanel>,
+    /// The residual heat map.
+    pub heat_map: HeatMap,
+    /// Error against run time, one row per generation.
+    pub timeline: Vec<TimelineRow>,
+}
+
+/// A run's final error against its wall time (the across-fits chart).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunPoint {
+    /// Series label (`normfit fits`, `gplearn (check_gplearn runs)`, ...).
+    pub label: String,
+    /// Wall time of the run.
+    pub wall_s: f64,
+    /// `1 - R^2` of its final program.
+    pub one_minus_r2: f64,
+    /// Its max energy error.
+    pub max_energy_error: f64,
+}
+
+/// One engine and budget of `scripts/compare_engines.py`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EngineGroup {
+    /// Engine.
+    pub engine: String,
+    /// `population x generations`.
+    pub budget: String,
+    /// Runs.
+    pub runs: usize,
+    /// Median wall time.
+    pub wall_s: f64,
+    /// Median validation R^2.
+    pub val_r2: f64,
+    /// Median validation max energy error.
+    pub val_err: f64,
+    /// Best validation max energy error.
+    pub best_err: f64,
+    /// `(wall_s, validation max energy error)` of every run.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// The engines comparison.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Engines {
+    /// The JSON it came from.
+    pub path: String,
+    /// The task in words.
+    pub task: String,
+    /// Engine and budget groups, in order of first appearance.
+    pub groups: Vec<EngineGroup>,
+}
+
+/// The whole report.
+#[derive(Debug, Clone)]
+pub struct Report {
+    /// The options it was computed with.
+    pub options: Options,
+    /// One entry per fit, in the order given.
+    pub fits: Vec<FitReport>,
+    /// Table 1.
+    pub table1: Vec<Table1Row>,
+    /// Fig. 9: the energy error at k = 5, Q = 0.5 against n, for the paper's formula and each fit
+    /// that covers it.
+    pub fig9: Vec<Curve>,
+    /// Final errors against wall time: the fits and the check script's search runs.
+    pub runs: Vec<RunPoint>,
+    /// How many of `runs` come from the check script.
+    pub n_check_runs: usize,
+    /// The engines comparison, if its JSON was found.
+    pub engines: Option<Engines>,
+    /// The stiff and extreme cases of the integral.
+    pub stability: Vec<StabilityRow>,
+}
+
+/// The Table 2 cells of every Q level, computed once and shared by all fits.
+struct CellCache {
+    cells: Vec<Cell>,
+}
+
+impl CellCache {
+    fn new() -> Result<CellCache> {
+        Ok(CellCache {
+            cells: tables::table2_cells(0.1, 0.9)?,
+        })
+    }
+
+    fn for_range(&self, (lo, hi): (f64, f64)) -> Vec<Cell> {
+        self.cells
+            .iter()
+            .filter(|c| c.q >= lo - 1e-12 && c.q <= hi + 1e-12)
+            .cloned()
+            .collect()
+    }
+}
+
+/// Max energy error of `program` (over `fit`'s features) on `cells`.
+fn energy_error(fit: &Fit, program: &Program, cells: &[Cell]) -> Result<f64> {
+    let mut worst = 0.0f64;
+    for c in cells {
+        worst = worst.max(c.max_energy_error(&fit.eval_points(program, &c.points())?));
+    }
+    Ok(worst)
+}
+
+/// A fit's training data: its points `(n, k, Q)` and the target.
+fn training_data(fit: &Fit) -> Result<(Points, Vec<f64>)> {
+    let path = fit.data_path();
+    let table = Table::read_csv(path).map_err(|e| {
+        Error::data(
+            fit.path.display(),
+            format!("its data (field 'data'; --data overrides): {e}"),
+        )
+    })?;
+    let col = |name: &str| table.index(name).map(|j| table.columns[j].clone());
+    let (n, k, q, y) = (col("n")?, col("k")?, col("Q")?, col(&fit.record.target)?);
+    let pts = (0..table.n_rows()).map(|i| (n[i], k[i], q[i])).collect();
+    Ok((pts, y))
+}
+
+/// Sample exponents for residual curves: 1..10, then log-spaced to 1000.
+fn sample_n() -> Vec<f64> {
+    let mut v: Vec<f64> = (1..=10).map(f64::from).collect();
+    let mut x = 10f64;
+    while x < 1000.0 {
+        x *= 1.12;
+        v.push(x.min(1000.0).round());
+    }
+    v.dedup();
+    v
+}
+
+fn residual_panels(fit: &Fit) -> Result<Vec<ResidualPanel>> {
+    let (q_lo, q_hi) = fit.range("Q").unwrap_or((0.1, 0.9));
+    let qs = tables::q_levels(q_lo, q_hi);
+    let ns = sample_n();
+    (1..=5)
+        .map(|k| {
+            let k = k as f64;
+            let curves = qs
+                .iter()
+                .map(|&q| {
+                    let p: Points = ns.iter().map(|&n| (n, k, q)).collect();
+                    let v = fit.eval(&p)?;
+                    let points = p
+                        .iter()
+                        .zip(v)
+                        .map(|(&(n, _, _), fv)| {
+                            let c = integral::coef(n, k, q)?.coef;
+                            Ok((n, (fv - c) / c))
+                        })
+                        .collect::<Result<Vec<_>>>()?;
+                    Ok(Curve {
+                        label: format!("Q = {q}"),
+                        points,
+                    })
+                })
+                .collect::<Result<Vec<_>>>()?;
+            Ok(ResidualPanel { k, curves })
+        })
+        .collect()
+}
+
+fn heat_map(fit: &Fit, pts: &[(f64, f64, f64)], y: &[f64], pred: &[f64]) -> HeatMap {
+    let (q_lo, q_hi) = fit.range("Q").unwrap_or((0.1, 0.9));
+    let qs = tables::q_levels(q_lo, q_hi);
+    let mut cell: HashMap<(i64, i64), f64> = HashMap::new();
+    for ((&(_, k, q), &yv), &pv) in pts.iter().zip(y).zip(pred) {
+        let key = ((q * 1000.0).round() as i64, k.round() as i64);
+        let e = cell.entry(key).or_insert(0.0);
+        *e = e.max(((pv - yv) / yv).abs());
+    }
+    let ks: Vec<f64> = (1..=5).map(f64::from).collect();
+    let values = qs
+        .iter()
+        .map(|q| {
+            ks.iter()
+                .map(|&k| {
+                    *cell
+                        .get(&((q * 1000.0).round() as i64, k as i64))
+                        .unwrap_or(&f64::NAN)
+                })
+                .collect()
+        })
+        .collect();
+    HeatMap {
+        q: qs,
+        k: ks,
+        values,
+    }
+}
+
+fn timeline(
+    fit: &Fit,
+    pts: &[(f64, f64, f64)],
+    y: &[f64],
+    cells: &[Cell],
+) -> Result<Vec<TimelineRow>> {
+    let mut memo: HashMap<&str, (f64, f64)> = HashMap::new();
+    fit.record
+        .log
+        .iter()
+        .map(|l| {
+            let (r2, e) = match memo.get(l.best_program.as_str()) {
+                Some(v) => *v,
+                None => {
+                    let p = Program::parse(&l.best_program, Some(fit.features())).map_err(|e| {
+                        Error::data(
+                            fit.path.display(),
+                            format!("field 'log' generation {}: {e}", l.generation),
+                        )
+                    })?;
+                    let r2 = crate::gp::fitness::r2_score(y, &fit.eval_points(&p, pts)?, None);
+                    let e = energy_error(fit, &p, cells)?;
+                    memo.insert(&l.best_program, (r2, e));
+                    (r2, e)
+                }
+            };
+            Ok(TimelineRow {
+                generation: l.generation,
+                elapsed_s: l.elapsed_s,
+                best_fitness: l.best_fitness,
+                r2,
+                max_energy_error: e,
+            })
+        })
+        .collect()
+}
+
+fn fig9(fits: &[Fit]) -> Result<Vec<Curve>> {
+    let (k, q) = (5.0, 0.5);
+    let cell = Cell::new(q, k, 6.0)?;
+    let energy = |coef: &[f64]| -> Vec<(f64, f64)> {
+        cell.n
+            .iter()
+            .zip(coef.iter().zip(&cell.int))
+            .map(|(&n, (c, i))| (n, c * 2.0 * std::f64::consts::PI * i - 1.0))
+            .collect()
+    };
+    let pf: Vec<f64> = cell.n.iter().map(|&n| paper::coef_high(n, k, q)).collect();
+    let mut curves = vec![Curve {
+        label: "paper's formula".into(),
+        points: energy(&pf),
+    }];
+    for f in fits.iter().filter(|f| f.covers(500.0, k, q)) {
+        curves.push(Curve {
+            label: f.name.clone(),
+            points: energy(&f.eval(&cell.points())?),
+        });
+    }
+    Ok(curves)
+}
+
+/// gplearn's and normfit's search runs from the check script's JSON: (engine, grid, wall_s, r2,
+/// program).
+fn check_runs(path: &Path) -> Vec<(String, String, f64, f64, String)> {
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return Vec::new();
+    };
+    let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    if let Some(grids) = v.pointer("/search/grids").and_then(|g| g.as_object()) {
+        for (grid, g) in grids {
+            for engine in ["gplearn", "normfit"] {
+                for r in g
+                    .pointer(&format!("/runs/{engine}"))
+                    .and_then(|r| r.as_array())
+                    .into_iter()
+                    .flatten()
+                {
+                    let (Some(w), Some(r2), Some(p)) = (
+                        r["wall_s"].as_f64(),
+                        r["r2"].as_f64(),
+                        r["program"].as_str(),
+                    ) else {
+                        continue;
+                    };
+                    out.push((engine.to_string(), grid.clone(), w, r2, p.to_string()));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The check script's runs as points, their energy error over the Table 2 cells of their grid.
+fn check_points(path: &Path, host: Option<&Fit>, cache: &CellCache) -> Result<Vec<RunPoint>> {
+    let Some(host) = host else {
+        return Ok(Vec::new());
+    };
+    let names: Vec<String> = ["n", "k", "Q"].iter().map(|s| s.to_string()).collect();
+    let mut probe = host.clone();
+    probe.record.features = names.clone();
+    probe.record.columns = names.clone();
+    let mut out = Vec::new();
+    for (engine, grid, wall, r2, prog) in check_runs(path) {
+        let q_range = if grid.contains("low") {
+            (0.1, 0.4)
+        } else {
+            (0.5, 0.9)
+        };
+        let Ok(p) = Program::parse(&prog, Some(&names)) else {
+            continue;
+        };
+        out.push(RunPoint {
+            label: format!("{engine} (check_gplearn runs)"),
+            wall_s: wall,
+            one_minus_r2: 1.0 - r2,
+            max_energy_error: energy_error(&probe, &p, &cache.for_range(q_range))?,
+        });
+    }
+    Ok(out)
+}
+
+fn engines(path: &Path) -> Result<Option<Engines>> {
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return Ok(None);
+    };
+    let v: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| Error::data(path.display(), format!("not valid JSON: {e}")))?;
+    let runs = v["runs"].as_array().cloned().unwrap_or_default();
+    let budget = |r: &serde_json::Value| format!("{} x {}", r["population_size"], r["generations"]);
+    let mut keys: Vec<(String, String)> = Vec::new();
+    for r in &runs {
+        let key = (r["engine"].as_str().unwrap_or("?").to_string(), budget(r));
+        if !keys.contains(&key) {
+            keys.push(key);
+        }
+    }
+    let median = |mut xs: Vec<f64>| -> f64 {
+        xs.sort_by(f64::total_cmp);
+        if xs.is_empty() {
+            f64::NAN
+        } else {
+            xs[xs.len() / 2]
+        }
+    };
+    let groups = keys
+        .into_iter()
+        .map(|(engine, b)| {
+            let rs: Vec<&serde_json::Value> = runs
+                .iter()
+                .filter(|r| r["engine"].as_str() == Some(engine.as_str()) && budget(r) == b)
+                .collect();
+            let get = |k: &str| -> Vec<f64> { rs.iter().filter_map(|r| r[k].as_f64()).collect() };
+            let errs = get("val_max_energy_error");
+            EngineGroup {
+                runs: rs.len(),
+                wall_s: median(get("wall_s")),
+                val_r2: median(get("val_r2")),
+                val_err: median(errs.clone()),
+                best_err: errs.iter().copied().fold(f64::INFINITY, f64::min),
+                points: rs
+                    .iter()
+                    .filter_map(|r| {
+                        Some((r["wall_s"].as_f64()?, r["val_max_energy_error"].as_f64()?))
+                    })
+                    .collect(),
+                engine,
+                budget: b,
+            }
+        })
+        .collect();
+    Ok(Some(Engines {
+        path: path.display().to_string(),
+        task: v["task"].as_str().unwrap_or("").to_string(),
+        groups,
+    }))
+}
+
+/// Loads the fits (each overriding its data with `opts.data`), refusing two with one name
+/// (their outputs would overwrite each other).
+pub fn load_fits(fit_paths: &[PathBuf], opts: &Options) -> Result<Vec<Fit>> {
+    if fit_paths.is_empty() {
+        return Err(Error::param("fits", "(none)", "at least one fit file"));
+    }
+    let mut fits: Vec<Fit> = Vec::new();
+    for p in fit_paths {
+        let mut fit = Fit::load(p)?;
+        if let Some(d) = &opts.data {
+            fit.record.data = crate::record::absolute(d)?.display().to_string();
+        }
+        if !fit.data_path().is_file() {
+            return Err(Error::data(
+                fit.path.display(),
+                format!(
+                    "its data (field 'data'; --data overrides): {} is not a file",
+                    fit.data_path().display()
+                ),
+            ));
+        }
+        if let Some(other) = fits.iter().find(|f| f.name == fit.name) {
+            return Err(Error::param(
+                "fits",
+                format!("{} and {}", other.path.display(), p.display()),
+                "fit files with different names (the report's files are named after them)",
+            ));
+        }
+        fits.push(fit);
+    }
+    Ok(fits)
+}
+
+/// Computes the report of `fits`; `progress` receives one line per step.
+pub fn build(fits: Vec<Fit>, opts: &Options, progress: &dyn Fn(&str)) -> Result<Report> {
+    if !(opts.zone_level > 0.0 && opts.zone_level < 1.0) {
+        return Err(Error::param(
+            "zone_level",
+            crate::io::fmt_f64(opts.zone_level),
+            "0 < level < 1",
+        ));
+    }
+    progress("integrals for Table 2 (k = 1..5, Q = 0.1..0.9, n = k+1..1000)");
+    let cache = CellCache::new()?;
+    let mut reports = Vec::new();
+    for fit in &fits {
+        progress(&format!(
+            "{}: residuals, Table 2, edges, error against time",
+            fit.name
+        ));
+        let (pts, y) = training_data(fit)?;
+        let pred = fit.eval(&pts)?;
+        let cells = cache.for_range(fit.range("Q").unwrap_or((0.1, 0.9)));
+        let table2 = tables::table2(Some(fit), &cells)?;
+        reports.push(FitReport {
+            residuals: tables::residuals(&y, &pred),
+            max_energy_error: table2.iter().map(|r| r.fit).fold(0.0, f64::max),
+            table2,
+            edges: tables::edges(fit)?,
+            residual_panels: residual_panels(fit)?,
+            heat_map: heat_map(fit, &pts, &y, &pred),
+            timeline: timeline(fit, &pts, &y, &cells)?,
+            fit: fit.clone(),
+        });
+    }
+    progress("Table 1 (the lobe's approximation error in the epicenter zone)");
+    let table1 = tables::table1(opts.zone_level)?;
+    progress("Fig. 9, runs, engines, stability");
+    let mut runs: Vec<RunPoint> = reports
+        .iter()
+        .map(|r| RunPoint {
+            label: format!("{} fits", r.fit.record.engine),
+            wall_s: r.fit.record.wall_s,
+            one_minus_r2: 1.0 - r.residuals.r2,
+            max_energy_error: r.max_energy_error,
+        })
+        .collect();
+    let check = match &opts.gplearn_check {
+        Some(p) => check_points(p, fits.first(), &cache)?,
+        None => Vec::new(),
+    };
+    let n_check_runs = check.len();
+    runs.extend(check);
+    Ok(Report {
+        fig9: fig9(&fits)?,
+        engines: match &opts.engines {
+            Some(p) => engines(p)?,
+            None => None,
+        },
+        stability: tables::stability()?,
+        options: opts.clone(),
+        fits: reports,
+        table1,
+        runs,
+        n_check_runs,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn paper_low() -> Fit {
+        Fit::load(Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/fits/paper_low.json"
+        )))
+        .unwrap()
+    }
+
+    #[test]
+    fn the_model_recomputes_the_records_r2_and_covers_every_generation() {
+        let fit = paper_low();
+        let opts = Options {
+            gplearn_check: None,
+            engines: None,
+            ..Options::default()
+        };
+        let r = build(vec![fit.clone()], &opts, &|_| {}).unwrap();
+        let f = &r.fits[0];
+        assert_eq!(f.residuals.r2, fit.record.r2);
+        assert_eq!(f.timeline.len(), fit.record.log.len());
+        // Table 2 of the low range: Q = 0.1..0.4 times k = 1..5.
+        assert_eq!(f.table2.len(), 20);
+        assert!(f.table2.iter().all(|row| row.q <= 0.4 + 1e-12));
+        assert_eq!(
+            f.max_energy_error,
+            f.table2.iter().map(|row| row.fit).fold(0.0, f64::max)
+        );
+        // The last generation's best program is the record's program.
+        let last = f.timeline.last().unwrap();
+        assert_eq!(last.r2, fit.record.r2);
+        assert_eq!(last.max_energy_error, f.max_energy_error);
+        // One residual panel per k, one curve per Q level of the range.
+        assert_eq!(f.residual_panels.len(), 5);
+        assert!(f.residual_panels.iter().all(|p| p.curves.len() == 4));
+        assert_eq!(f.heat_map.values.len(), 4);
+        assert_eq!(r.runs.len(), 1);
+        assert_eq!(r.n_check_runs, 0);
+        // Fig. 9 is at Q = 0.5, outside the low range: only the paper's curve.
+        assert_eq!(r.fig9.len(), 1);
+    }
+
+    #[test]
+    fn two_fits_with_one_name_are_refused() {
+        let p = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/fits/paper_low.json"));
+        let e = load_fits(&[p.clone(), p], &Options::default()).unwrap_err();
+        assert!(e.to_string().contains("different names"), "{e}");
+    }
+}
