@@ -9,16 +9,24 @@
 /// Source: `fits/paper_low.json` (engine normfit, random_state 5, population 300, 1000 generations).
 ///
 /// * R^2 on its training data: 0.999865737544
-/// * Max energy error |coef * 2 pi * Int - 1| over integer n in [k+1, 1000], k = 1..5 and
-///   its Q levels: 0.1190
+/// * Max energy error |coef * 2 pi * Int - 1| (paper normalization) over its domain's
+///   k = 1, 2, 3, 4, 5; Q = 0.1, 0.2, 0.3, 0.4; integer n in [k+1, 1000]: 0.1190
 /// * Domain (training ranges): n in [1, 1000], k in [1, 5], Q in [0.1, 0.4]
 /// * Operations: 37 in the program, 26 after simplification (constant folding,
 ///   exact identities, shared subexpressions); the result is bit-for-bit the engine's.
 ///
-/// Valid in Phong geometry (lobe angle measured from the mirror direction R): there the
-/// normalized lobe's directional albedo is 1 at normal incidence and about cos(theta_i)
-/// beyond. In Blinn geometry (angle between N and H) it creates energy (albedo 3.77 at normal
-/// incidence for n = 50, k = 3, Q = 0.5), so do not use it there.
+/// Valid uses. The coefficient is the projected-area normalization of the lobe around its
+/// axis, integral over the hemisphere of coef F(theta) cos(theta) d omega = 1, so it serves:
+///
+/// * a Phong lobe around the mirror direction r of the view: f = coef F(angle(r, l)); its
+///   directional albedo is 1 at normal incidence (`normfit furnace --use phong`);
+/// * the NDF of a microfacet BRDF, D(h) = coef F(theta_h) in f = D G F / (4 cos_i cos_o);
+///   with G = F = 1 the albedo is 1 at normal incidence when the lobe ends before
+///   theta_h = 45 degrees, as narrow lobes do (`normfit furnace --use microfacet`).
+///
+/// Not valid: the plain BRDF f = coef F(theta_h) without the microfacet factors creates
+/// energy (albedo 3.77 at normal incidence for n = 50, k = 3, Q = 0.5); that form needs
+/// `normfit coef --use blinn-brdf`.
 ///
 /// The program, in gplearn syntax:
 ///
@@ -67,16 +75,24 @@ pub fn coef_paper_low(n: f64, k: f64, q: f64) -> f64 {
 /// Source: `fits/paper_high.json` (engine normfit, random_state 15, population 400, 1000 generations).
 ///
 /// * R^2 on its training data: 0.999984096588
-/// * Max energy error |coef * 2 pi * Int - 1| over integer n in [k+1, 1000], k = 1..5 and
-///   its Q levels: 0.0578
+/// * Max energy error |coef * 2 pi * Int - 1| (paper normalization) over its domain's
+///   k = 1, 2, 3, 4, 5; Q = 0.5, 0.6, 0.7, 0.8, 0.9; integer n in [k+1, 1000]: 0.0578
 /// * Domain (training ranges): n in [1, 1000], k in [1, 5], Q in [0.5, 0.9]
 /// * Operations: 94 in the program, 48 after simplification (constant folding,
 ///   exact identities, shared subexpressions); the result is bit-for-bit the engine's.
 ///
-/// Valid in Phong geometry (lobe angle measured from the mirror direction R): there the
-/// normalized lobe's directional albedo is 1 at normal incidence and about cos(theta_i)
-/// beyond. In Blinn geometry (angle between N and H) it creates energy (albedo 3.77 at normal
-/// incidence for n = 50, k = 3, Q = 0.5), so do not use it there.
+/// Valid uses. The coefficient is the projected-area normalization of the lobe around its
+/// axis, integral over the hemisphere of coef F(theta) cos(theta) d omega = 1, so it serves:
+///
+/// * a Phong lobe around the mirror direction r of the view: f = coef F(angle(r, l)); its
+///   directional albedo is 1 at normal incidence (`normfit furnace --use phong`);
+/// * the NDF of a microfacet BRDF, D(h) = coef F(theta_h) in f = D G F / (4 cos_i cos_o);
+///   with G = F = 1 the albedo is 1 at normal incidence when the lobe ends before
+///   theta_h = 45 degrees, as narrow lobes do (`normfit furnace --use microfacet`).
+///
+/// Not valid: the plain BRDF f = coef F(theta_h) without the microfacet factors creates
+/// energy (albedo 3.77 at normal incidence for n = 50, k = 3, Q = 0.5); that form needs
+/// `normfit coef --use blinn-brdf`.
 ///
 /// The program, in gplearn syntax:
 ///

@@ -6,7 +6,7 @@
 //! Rows are ordered by `n`, then `k`, then `Q`.
 
 use crate::error::{Error, Result};
-use crate::integral::{self, Coef};
+use crate::integral::{self, Coef, Normalization};
 use crate::io::fmt_f64;
 use rayon::prelude::*;
 
@@ -94,14 +94,47 @@ pub struct Row {
     pub q: f64,
     /// The coefficient with its integral.
     pub coef: Coef,
+    /// Which normalization `coef` is.
+    pub normalization: Normalization,
+}
+
+/// The target column of a grid of `norm`: `coef` for the paper's coefficient, `coef_blinn` for
+/// the Blinn BRDF's (so a fit on it records which one it fits).
+pub fn target_column(norm: Normalization) -> &'static str {
+    match norm {
+        Normalization::Paper => "coef",
+        Normalization::BlinnBrdf => "coef_blinn",
+    }
+}
+
+/// The normalization whose grid names its target `column` (the paper's for any other name).
+pub fn normalization_of(column: &str) -> Normalization {
+    if column == target_column(Normalization::BlinnBrdf) {
+        Normalization::BlinnBrdf
+    } else {
+        Normalization::Paper
+    }
 }
 
 /// Computes every point of `points` (in parallel; the order is kept). The first invalid point
 /// is reported.
 pub fn compute(points: &[(f64, f64, f64)]) -> Result<Vec<Row>> {
+    compute_for(points, Normalization::Paper)
+}
+
+/// [`compute`] for either normalization.
+pub fn compute_for(points: &[(f64, f64, f64)], norm: Normalization) -> Result<Vec<Row>> {
     points
         .par_iter()
-        .map(|&(n, k, q)| integral::coef(n, k, q).map(|coef| Row { n, k, q, coef }))
+        .map(|&(n, k, q)| {
+            integral::coef_for(n, k, q, norm).map(|coef| Row {
+                n,
+                k,
+                q,
+                coef,
+                normalization: norm,
+            })
+        })
         .collect()
 }
 
@@ -116,17 +149,30 @@ pub fn to_csv(rows: &[Row], detail: bool) -> Result<String> {
 pub fn to_csv_with(rows: &[Row], detail: bool, derived: bool) -> Result<String> {
     // Without derived columns: n,k,Q,coef[,int,int_err] (the committed grids' layout); with
     // them: n,k,Q,<derived>[,int,int_err],coef.
+    let target = target_column(
+        rows.first()
+            .map_or(Normalization::Paper, |r| r.normalization),
+    );
+    if rows
+        .iter()
+        .any(|r| target_column(r.normalization) != target)
+    {
+        return Err(crate::Error::data(
+            "grid",
+            "rows of two normalizations in one table",
+        ));
+    }
     let mut names: Vec<&str> = vec!["n", "k", "Q"];
     if derived {
         names.extend(crate::derived::NAMES);
     } else {
-        names.push("coef");
+        names.push(target);
     }
     if detail {
         names.extend(["int", "int_err"]);
     }
     if derived {
-        names.push("coef");
+        names.push(target);
     }
     let mut table: Vec<Vec<String>> = Vec::with_capacity(rows.len());
     for r in rows {

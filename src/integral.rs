@@ -47,6 +47,45 @@ pub const CLOSED_FORM_MAX_K: f64 = 50.0;
 /// `|d ln Int / d ln a| <= ~3`): part of every error bound.
 const INPUT_REL_ERR: f64 = 64.0 * EPS;
 
+/// Which normalization: the integral a coefficient makes equal to 1.
+///
+/// * [`Normalization::Paper`]: `Int = integral_0^min(gran, pi/2) F(t) cos t sin t dt`, the
+///   paper's coefficient. It is the projected-area normalization of the lobe around its axis,
+///   `integral coef F(theta) cos(theta) d omega = 1`, so it serves a Phong lobe around the mirror
+///   direction and the NDF `D(h) = coef F(theta_h)` of a microfacet BRDF.
+/// * [`Normalization::BlinnBrdf`]: `Int_b = integral_0^(pi/2) F(theta/2) cos theta sin theta
+///   d theta`, the normalization of the plain BRDF `f = c F(theta_h)` with the view along the
+///   normal (`theta_h = theta_o / 2`), so that its albedo is 1 at normal incidence.
+///
+/// Either way `coef = 1 / (2 pi Int)`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Normalization {
+    /// The paper's coefficient (Phong lobe, microfacet NDF).
+    #[default]
+    Paper,
+    /// The plain Blinn BRDF `c F(theta_h)`.
+    BlinnBrdf,
+}
+
+impl Normalization {
+    /// `paper` or `blinn-brdf`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Normalization::Paper => "paper",
+            Normalization::BlinnBrdf => "blinn-brdf",
+        }
+    }
+
+    /// The frequency multiplier `m` of the scaled integral (`beta = 2 m / a`).
+    fn multiplier(self) -> f64 {
+        match self {
+            Normalization::Paper => 1.0,
+            Normalization::BlinnBrdf => 2.0,
+        }
+    }
+}
+
 /// How a value of `Int` was obtained.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Method {
@@ -77,7 +116,11 @@ pub struct Integral {
     pub method: Method,
 }
 
-/// The integral in the lobe's angle: `J = integral_0^U cos^k(u) sin(beta u) du`.
+/// The integral in the lobe's angle: `J = integral_0^U cos^k(u) sin(beta u) du`, with
+/// `beta = 2 m / a` and `U = min(pi/2, a pi / (2 m))`: `m = 1` for the paper's `Int = J / (2a)`
+/// (the integrand `cos t sin t = sin(2t) / 2`), `m = 2` for the Blinn BRDF's
+/// `Int_b = J / a` (in `t = theta / 2` the integrand is `2 F(t) cos 2t sin 2t = F(t) sin 4t`, up to
+/// `t = pi/4`).
 struct Scaled {
     k: f64,
     beta: f64,
@@ -90,14 +133,23 @@ struct Scaled {
 }
 
 impl Scaled {
-    fn new(lobe: &Lobe) -> Scaled {
+    fn new(lobe: &Lobe, norm: Normalization) -> Scaled {
+        let m = norm.multiplier();
         let a = lobe.a;
-        let clipped = a < 1.0;
+        let clipped = a < m;
         Scaled {
             k: lobe.k,
-            beta: 2.0 / a,
-            upper: if clipped { FRAC_PI_2 * a } else { FRAC_PI_2 },
-            gap: if clipped { FRAC_PI_2 * (1.0 - a) } else { 0.0 },
+            beta: 2.0 * m / a,
+            upper: if clipped {
+                FRAC_PI_2 * a / m
+            } else {
+                FRAC_PI_2
+            },
+            gap: if clipped {
+                FRAC_PI_2 * (1.0 - a / m)
+            } else {
+                0.0
+            },
             clipped,
         }
     }
@@ -199,8 +251,13 @@ impl Scaled {
 /// `Int(n, k, Q)` with an error bound: the closed form where `k` is an integer and its rounding
 /// bound is below [`CLOSED_FORM_MAX_REL_ERR`], tanh-sinh quadrature otherwise.
 pub fn int(n: f64, k: f64, q: f64) -> Result<Integral> {
+    int_for(n, k, q, Normalization::Paper)
+}
+
+/// The integral of `norm` with an error bound, computed as [`int`] computes the paper's.
+pub fn int_for(n: f64, k: f64, q: f64, norm: Normalization) -> Result<Integral> {
     let lobe = Lobe::new(n, k, q)?;
-    let scaled = Scaled::new(&lobe);
+    let scaled = Scaled::new(&lobe, norm);
     let (j, j_err, method) = match scaled.closed_form() {
         Some((j, e)) if j > 0.0 && e <= CLOSED_FORM_MAX_REL_ERR * j => (j, e, Method::ClosedForm),
         _ => {
@@ -208,22 +265,42 @@ pub fn int(n: f64, k: f64, q: f64) -> Result<Integral> {
             (j, e, Method::Quadrature)
         }
     };
-    finish(&lobe, j, j_err, method)
+    finish(&lobe, norm, j, j_err, method)
 }
 
 /// `Int` by one method only (for cross-checks): `None` where the closed form does not apply.
 pub fn int_with(n: f64, k: f64, q: f64, method: Method) -> Result<Option<Integral>> {
+    int_for_with(n, k, q, Normalization::Paper, method)
+}
+
+/// [`int_with`] for either normalization.
+pub fn int_for_with(
+    n: f64,
+    k: f64,
+    q: f64,
+    norm: Normalization,
+    method: Method,
+) -> Result<Option<Integral>> {
     let lobe = Lobe::new(n, k, q)?;
-    let scaled = Scaled::new(&lobe);
+    let scaled = Scaled::new(&lobe, norm);
     let jj = match method {
         Method::ClosedForm => scaled.closed_form(),
         Method::Quadrature => Some(scaled.quadrature()),
     };
-    jj.map(|(j, e)| finish(&lobe, j, e, method)).transpose()
+    jj.map(|(j, e)| finish(&lobe, norm, j, e, method))
+        .transpose()
 }
 
-fn finish(lobe: &Lobe, j: f64, j_err: f64, method: Method) -> Result<Integral> {
-    let value = j / (2.0 * lobe.a);
+fn finish(
+    lobe: &Lobe,
+    norm: Normalization,
+    j: f64,
+    j_err: f64,
+    method: Method,
+) -> Result<Integral> {
+    // (j m) / (2a): for the paper's m = 1 exactly the old j / (2a), bit for bit.
+    let m = norm.multiplier();
+    let value = j * m / (2.0 * lobe.a);
     if !(value.is_finite() && value > 0.0 && (1.0 / (2.0 * PI * value)).is_finite()) {
         return Err(Error::param(
             "n",
@@ -231,7 +308,7 @@ fn finish(lobe: &Lobe, j: f64, j_err: f64, method: Method) -> Result<Integral> {
             "a value whose coefficient is representable in f64 (n up to about 1e290)",
         ));
     }
-    let err = j_err / (2.0 * lobe.a) + (INPUT_REL_ERR + 2.0 * EPS) * value;
+    let err = j_err * m / (2.0 * lobe.a) + (INPUT_REL_ERR + 2.0 * EPS) * value;
     Ok(Integral { value, err, method })
 }
 
@@ -253,6 +330,11 @@ pub fn coef(n: f64, k: f64, q: f64) -> Result<Coef> {
     Ok(coef_from(int))
 }
 
+/// The coefficient of `norm`: `1 / (2 pi Int)` of that normalization's integral.
+pub fn coef_for(n: f64, k: f64, q: f64, norm: Normalization) -> Result<Coef> {
+    Ok(coef_from(int_for(n, k, q, norm)?))
+}
+
 /// The coefficient from a computed integral.
 pub fn coef_from(int: Integral) -> Coef {
     let coef = 1.0 / (2.0 * PI * int.value);
@@ -267,6 +349,35 @@ pub fn coef_from(int: Integral) -> Coef {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn blinn_closed_form_and_quadrature_agree() {
+        for &(n, k, q) in &[
+            (50.0, 3.0, 0.5),
+            (1000.0, 5.0, 0.9),
+            (3.0, 4.0, 0.2),
+            (1.0, 1.0, 0.5),
+            (2.0, 20.0, 0.1),
+        ] {
+            let cf = int_for_with(n, k, q, Normalization::BlinnBrdf, Method::ClosedForm)
+                .unwrap()
+                .unwrap();
+            let qd = int_for_with(n, k, q, Normalization::BlinnBrdf, Method::Quadrature)
+                .unwrap()
+                .unwrap();
+            assert!(
+                (cf.value - qd.value).abs() <= 1e-12 * cf.value,
+                "{n} {k} {q}: {cf:?} {qd:?}"
+            );
+        }
+        // n = k = 1, Q any: F = cos, Int_b = integral_0^(pi/2) cos(t/2) cos t sin t dt
+        // = (1/4) integral (sin(5t/2) + sin(3t/2)) dt = (4 + 2 sqrt 2) / 15.
+        let v = int_for(1.0, 1.0, 0.5, Normalization::BlinnBrdf)
+            .unwrap()
+            .value;
+        let exact = (4.0 + 2.0 * 2f64.sqrt()) / 15.0;
+        assert!((v - exact).abs() < 1e-14, "{v} {exact}");
+    }
 
     /// Independent check: direct quadrature in the original angle t.
     fn int_in_t(n: f64, k: f64, q: f64) -> f64 {

@@ -58,6 +58,7 @@ pub mod codegen;
 pub mod dataset;
 pub mod derived;
 pub mod error;
+pub mod furnace;
 pub mod gp;
 pub mod grid;
 pub mod integral;

@@ -23,6 +23,7 @@ use crate::gp::program::{check_feature_names, check_positional_names};
 use crate::gp::{
     Columns, Evaluator, GenLog, Hooks, Params, Program, SymbolicRegressor, check_features,
 };
+use crate::integral::Normalization;
 use crate::io::{finite_or_text, fmt_f64};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -100,6 +101,11 @@ pub struct FitRecord {
     pub target: String,
     /// Threads the run used.
     pub threads: usize,
+    /// The coefficient fitted: `paper` (the paper's, for a Phong lobe or a microfacet NDF) or
+    /// `blinn-brdf` (the plain BRDF `c F(theta_h)`'s; a target column named `coef_blinn`, as
+    /// `grid --use blinn-brdf` writes it).
+    #[serde(rename = "use", default)]
+    pub normalization: Normalization,
     /// normfit's version.
     pub version: String,
     /// Seconds the run took.
@@ -353,6 +359,7 @@ impl FitRecord {
             settings: params.clone(),
             target: table.names[target].clone(),
             threads: reg.threads(),
+            normalization: crate::grid::normalization_of(&table.names[target]),
             version: env!("CARGO_PKG_VERSION").into(),
             wall_s: reg.wall_s(),
         })
@@ -505,6 +512,34 @@ fn relative_to(target: &Path, base: &Path) -> PathBuf {
     out
 }
 
+/// At most 64 evenly spread values of `inside` (already inside `[lo, hi]`); `lo`, the middle and
+/// `hi` when there are none.
+fn samples(inside: Vec<f64>, lo: f64, hi: f64) -> Vec<f64> {
+    let mut v = if inside.is_empty() {
+        vec![lo, 0.5 * (lo + hi), hi]
+    } else if inside.len() > 64 {
+        let step = (inside.len() - 1) as f64 / 63.0;
+        (0..64)
+            .map(|i| inside[(i as f64 * step).round() as usize])
+            .collect()
+    } else {
+        inside
+    };
+    v.dedup();
+    v
+}
+
+/// The integers of `[lo, hi]` (at most about 10^4 of them, evenly thinned beyond).
+fn integers(lo: f64, hi: f64) -> Vec<f64> {
+    let (a, b) = (lo.ceil(), hi.floor());
+    if !(a.is_finite() && b.is_finite()) || a > b {
+        return Vec::new();
+    }
+    let step = ((b - a) / 1e4).max(1.0).round();
+    let count = ((b - a) / step) as usize + 1;
+    (0..count).map(|i| a + step * i as f64).collect()
+}
+
 /// The value of data column `name` at material `(n, k, Q)`: the parameters themselves or a
 /// derived quantity; `None` for any other column.
 fn material_quantity(name: &str, n: f64, k: f64, q: f64) -> Option<f64> {
@@ -572,6 +607,36 @@ impl Fit {
             .domain
             .get(self.record.column_of(name))
             .map(|r| (r[0], r[1]))
+    }
+
+    /// Sample degrees inside the fit's `k` range: its integers, or its ends and middle when it
+    /// holds none (the paper's 1..5 when no range is recorded).
+    pub fn k_samples(&self) -> Vec<f64> {
+        let (lo, hi) = self.range("k").unwrap_or((1.0, 5.0));
+        samples(integers(lo, hi), lo, hi)
+    }
+
+    /// Sample levels inside the fit's `Q` range: the paper's levels 0.1..0.9 there, or its ends
+    /// and middle when it holds none.
+    pub fn q_samples(&self) -> Vec<f64> {
+        let (lo, hi) = self.range("Q").unwrap_or((0.1, 0.9));
+        let levels: Vec<f64> = (1..=9)
+            .map(|i| i as f64 / 10.0)
+            .filter(|q| *q >= lo - 1e-12 && *q <= hi + 1e-12)
+            .collect();
+        samples(levels, lo, hi)
+    }
+
+    /// The `n` range of the fit at degree `k`: its `n` range, from `k + 1` where it was trained
+    /// on `n >= k + 1` only; `None` where that is empty.
+    pub fn n_span(&self, k: f64) -> Option<(f64, f64)> {
+        let (lo, hi) = self.range("n").unwrap_or((1.0, 1000.0));
+        let lo = if self.needs_n_above_k() {
+            lo.max(k + 1.0)
+        } else {
+            lo
+        };
+        (lo <= hi).then_some((lo, hi))
     }
 
     /// Whether the fit was trained on `n >= k + 1` only (then it covers only that).

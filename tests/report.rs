@@ -46,6 +46,7 @@ fn report_has_every_section_and_matches_independent_tables() {
         "fits/paper_high.json",
         "--out",
         dir.to_str().unwrap(),
+        "--paper",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();

@@ -1,10 +1,25 @@
 //! `normfit codegen --fits FILE.json [FILE.json ...] [--scene SCENE.json] [--module NAME] --out FILE.rs`
 
 use normfit::Result;
-use normfit::codegen::{self, Scene};
+use normfit::codegen::{self, FixedValue, Scene};
 use std::path::PathBuf;
 
+const SCENE_HELP: &str = "Scene file (--scene): a JSON object with 'materials' (fixed materials: a constant each) \
+and/or 'textured' (a specialized function each), each a list of materials:
+
+  {\"materials\": [{\"name\": \"brushed_steel\", \"n\": 120, \"k\": 3, \"Q\": 0.6}],
+   \"textured\": [{\"name\": \"car_paint\", \"n\": [20, 400], \"k\": 2, \"Q\": [0.5, 0.7], \"use\": \"microfacet\"}]}
+
+Fields of a material: name (a Rust identifier, not a keyword; the constant is <NAME>_COEF, the function \
+coef_<name>), n (> 0), k (> 0), Q (0 < Q < 1): each a number, or [lo, hi] under 'textured'; use (optional): \
+phong (default), microfacet or blinn-brdf, the coefficient the material needs. Any other field is an error.
+
+Each material is checked against every fit's whole domain (n, k, Q ranges and its n >= k + 1 rule); of the \
+fits that cover it, the one with the lowest energy error at the material (against the exact coefficient) \
+serves it, and the generated comment says which and why.";
+
 #[derive(Debug, clap::Args)]
+#[command(after_long_help = SCENE_HELP, after_help = SCENE_HELP)]
 pub struct Args {
     /// Fit files; each gives `pub fn coef_<stem>(n, k, q)` (without a scene).
     #[arg(long, num_args = 1.., required = true)]
@@ -18,10 +33,26 @@ pub struct Args {
     /// Output Rust file ('-' for stdout).
     #[arg(long)]
     out: PathBuf,
+    /// What fixed materials' constants hold: fit (the serving fit's value, as textured
+    /// materials compute it) or exact (the exact coefficient). [default: fit]
+    #[arg(long, value_enum)]
+    fixed: Option<Fixed>,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum Fixed {
+    Fit,
+    Exact,
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let scene = a.scene.as_deref().map(Scene::load).transpose()?;
+    let mut scene = a.scene.as_deref().map(Scene::load).transpose()?;
+    if let Some(s) = scene.as_mut() {
+        s.fixed = match a.fixed {
+            Some(Fixed::Exact) => FixedValue::Exact,
+            Some(Fixed::Fit) | None => FixedValue::Fit,
+        };
+    }
     let fits = codegen::load_fits(&a.fits)?;
     let src = codegen::generate(&fits, scene.as_ref(), a.module.as_deref())?;
     super::write_output(&a.out, &src)?;

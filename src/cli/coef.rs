@@ -1,35 +1,49 @@
-//! `normfit coef --n N --k K --Q Q [--method exact|paper|fit | --fit FILE] [--json]`
+//! `normfit coef --n N --k K --Q Q [--use phong|microfacet|blinn-brdf] [--method exact|paper|fit |
+//! --fit FILE] [--json]`
 
+use normfit::furnace::Use;
+use normfit::integral::{self, Normalization};
 use normfit::record::Fit;
-use normfit::{integral, io::fmt_f64, lobe, paper};
+use normfit::{Error, Result, io::fmt_f64, lobe, paper};
 use std::path::{Path, PathBuf};
 
-#[derive(Debug, clap::Args)]
-pub struct Args {
+/// The material and where its coefficient comes from (shared with `furnace`).
+#[derive(Debug, Clone, clap::Args)]
+pub struct Material {
     /// Specular exponent n (> 0).
     #[arg(long, value_parser = super::number(lobe::check_n), allow_hyphen_values = true)]
-    n: f64,
+    pub n: f64,
     /// Degree k of the angle-based lobe (> 0).
     #[arg(long, value_parser = super::number(lobe::check_k), allow_hyphen_values = true)]
-    k: f64,
+    pub k: f64,
     /// Level Q at which the lobes coincide (0 < Q < 1).
     #[arg(long = "Q", visible_alias = "q", value_parser = super::number(lobe::check_q), allow_hyphen_values = true)]
-    q: f64,
+    pub q: f64,
     /// exact: the integral (closed form or quadrature); paper: the paper's fitted formulas;
     /// fit: normfit's single formula (fits/best_full.json, built in). [default: exact]
     #[arg(long, value_enum, conflicts_with = "fit")]
-    method: Option<Method>,
+    pub method: Option<Method>,
     /// A fit record: that fit's formula, inside its domain only (outside it: exit 2 naming the
     /// bound).
     #[arg(long)]
-    fit: Option<PathBuf>,
-    /// Print one JSON object: n, k, Q, method, coef (and int, int_err for exact; fit for --fit).
+    pub fit: Option<PathBuf>,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    material: Material,
+    /// The use the coefficient is for: phong and microfacet take the paper's coefficient (the
+    /// default), blinn-brdf the plain BRDF c F(theta_h)'s.
+    #[arg(long = "use")]
+    use_: Option<Use>,
+    /// Print one JSON object: n, k, Q, use, method, coef (and int, int_err for exact; fit for --fit).
     #[arg(long)]
     json: bool,
 }
 
-#[derive(Debug, Clone, Copy, clap::ValueEnum)]
-enum Method {
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Method {
     Exact,
     Paper,
     /// The one formula over Q in [0.1, 0.9], k in [1, 5], n in [k+1, 1000]: fits/best_full.json.
@@ -39,65 +53,120 @@ enum Method {
 /// `fits/best_full.json`, built into the binary so `--method fit` works from anywhere.
 const BEST_FULL: &str = include_str!("../../fits/best_full.json");
 
-/// A fit's value at the point, its domain enforced.
-fn fit_value(fit: &Fit, a: &Args) -> normfit::Result<f64> {
-    fit.check_domain(a.n, a.k, a.q)?;
-    Ok(fit.eval(&[(a.n, a.k, a.q)])?[0])
+/// A coefficient and how it was obtained.
+pub struct Value {
+    /// The coefficient.
+    pub coef: f64,
+    /// `exact`, `paper` or `fit`.
+    pub method: &'static str,
+    /// What the text output names as its source.
+    pub source: String,
+    /// With `exact`: the integral.
+    pub exact: Option<integral::Coef>,
 }
 
-pub fn run(a: Args) -> normfit::Result<()> {
-    let line = if let Some(path) = &a.fit {
-        let fit = Fit::load(path)?;
-        let c = fit_value(&fit, &a)?;
-        if a.json {
-            serde_json::json!({
-                "n": a.n, "k": a.k, "Q": a.q, "method": "fit", "fit": path.display().to_string(),
-                "coef": c,
-            })
-            .to_string()
-        } else {
-            format!("coef = {} ({})", fmt_f64(c), path.display())
+/// A fit's value at the material, its domain and normalization enforced.
+fn fit_value(fit: &Fit, m: &Material, norm: Normalization) -> Result<f64> {
+    if fit.record.normalization != norm {
+        return Err(Error::param(
+            "use",
+            norm.name(),
+            &format!(
+                "the normalization {} fits ({})",
+                fit.path.display(),
+                fit.record.normalization.name()
+            ),
+        ));
+    }
+    fit.check_domain(m.n, m.k, m.q)?;
+    Ok(fit.eval(&[(m.n, m.k, m.q)])?[0])
+}
+
+impl Material {
+    /// The coefficient of `norm` for the material, by the method asked for.
+    pub fn coefficient(&self, norm: Normalization) -> Result<Value> {
+        if let Some(path) = &self.fit {
+            let fit = Fit::load(path)?;
+            return Ok(Value {
+                coef: fit_value(&fit, self, norm)?,
+                method: "fit",
+                source: path.display().to_string(),
+                exact: None,
+            });
         }
-    } else {
-        match a.method.unwrap_or(Method::Exact) {
+        Ok(match self.method.unwrap_or(Method::Exact) {
             Method::Exact => {
-                let c = integral::coef(a.n, a.k, a.q)?;
-                if a.json {
-                    serde_json::json!({
-                        "n": a.n, "k": a.k, "Q": a.q, "method": "exact", "coef": c.coef,
-                        "int": c.int.value, "int_err": c.int.err,
-                    })
-                    .to_string()
-                } else {
-                    format!(
-                        "coef = {} (+- {:.1e}); Int = {} (+- {:.1e}, {})",
-                        fmt_f64(c.coef),
-                        c.coef_err,
-                        fmt_f64(c.int.value),
-                        c.int.err,
-                        c.int.method.name()
-                    )
+                let c = integral::coef_for(self.n, self.k, self.q, norm)?;
+                Value {
+                    coef: c.coef,
+                    method: "exact",
+                    source: "exact".into(),
+                    exact: Some(c),
                 }
             }
             Method::Fit => {
                 let fit = Fit::parse(BEST_FULL, Path::new("fits/best_full.json"))?;
-                let c = fit_value(&fit, &a)?;
-                if a.json {
-                    serde_json::json!({"n": a.n, "k": a.k, "Q": a.q, "method": "fit", "coef": c})
-                        .to_string()
-                } else {
-                    format!("coef = {} (fits/best_full.json)", fmt_f64(c))
+                Value {
+                    coef: fit_value(&fit, self, norm)?,
+                    method: "fit",
+                    source: "fits/best_full.json".into(),
+                    exact: None,
                 }
             }
             Method::Paper => {
-                let c = paper::paper_coef(a.n, a.k, a.q)?;
-                if a.json {
-                    serde_json::json!({"n": a.n, "k": a.k, "Q": a.q, "method": "paper", "coef": c})
-                        .to_string()
-                } else {
-                    format!("coef = {} (paper formula)", fmt_f64(c))
+                if norm != Normalization::Paper {
+                    return Err(Error::param(
+                        "method",
+                        "paper",
+                        &format!(
+                            "exact or --fit for {} (the paper's formula is the paper's coefficient)",
+                            norm.name()
+                        ),
+                    ));
+                }
+                Value {
+                    coef: paper::paper_coef(self.n, self.k, self.q)?,
+                    method: "paper",
+                    source: "paper formula".into(),
+                    exact: None,
                 }
             }
+        })
+    }
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let m = &a.material;
+    let norm = a.use_.map_or(Normalization::Paper, Use::normalization);
+    let v = m.coefficient(norm)?;
+    let use_name = a.use_.map_or("phong, microfacet", Use::name);
+    let line = if a.json {
+        let mut j = serde_json::json!({
+            "n": m.n, "k": m.k, "Q": m.q, "method": v.method, "coef": v.coef,
+        });
+        // The contract keys stay as they were; `use` only when asked for.
+        if let Some(u) = a.use_ {
+            j["use"] = serde_json::json!(u.name());
+        }
+        if let Some(c) = v.exact {
+            j["int"] = serde_json::json!(c.int.value);
+            j["int_err"] = serde_json::json!(c.int.err);
+        }
+        if let Some(f) = &m.fit {
+            j["fit"] = serde_json::json!(f.display().to_string());
+        }
+        j.to_string()
+    } else {
+        match v.exact {
+            Some(c) => format!(
+                "coef = {} (+- {:.1e}); Int = {} (+- {:.1e}, {}); for {use_name}",
+                fmt_f64(c.coef),
+                c.coef_err,
+                fmt_f64(c.int.value),
+                c.int.err,
+                c.int.method.name()
+            ),
+            None => format!("coef = {} ({}); for {use_name}", fmt_f64(v.coef), v.source),
         }
     };
     super::write_output(Path::new("-"), &(line + "\n"))

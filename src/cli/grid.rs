@@ -23,6 +23,10 @@ pub struct Args {
     /// Also write derived per-material columns before coef: a, a2, s, lnq, acos_k, w_rel.
     #[arg(long)]
     derived: bool,
+    /// The coefficient's use: phong and microfacet take the paper's (column coef, the default),
+    /// blinn-brdf the plain BRDF's (column coef_blinn; fits on it record that use).
+    #[arg(long = "use")]
+    use_: Option<normfit::furnace::Use>,
     /// Instead of a grid: N random points (k in [1, 5], Q in [0.1, 0.9], n log-uniform in
     /// [k+1, 1000]); to stdout unless --out.
     #[arg(long)]
@@ -30,7 +34,8 @@ pub struct Args {
     /// Seed of --random.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Output CSV file ('-' for stdout). Default: data/grid_<range>.csv; with custom lists and no
+    /// Output CSV file ('-' for stdout). Default: data/grid_<range>.csv (grid_<range>_blinn.csv
+    /// with --use blinn-brdf); with custom lists and no
     /// range, stdout.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -48,12 +53,7 @@ pub fn run(a: Args) -> normfit::Result<()> {
             return Err(normfit::Error::param("random", 0, "a count >= 1"));
         }
         let pts = grid::random_points(count, a.seed);
-        return write_points(
-            &pts,
-            a.detail,
-            a.derived,
-            a.out.unwrap_or_else(|| "-".into()),
-        );
+        return write_points(&pts, &a, a.out.clone().unwrap_or_else(|| "-".into()));
     }
     let custom = a.n.is_some() || a.k.is_some() || a.q.is_some();
     let range = a.range.map(|r| match r {
@@ -81,9 +81,8 @@ pub fn run(a: Args) -> normfit::Result<()> {
         };
         return write_points(
             &spec.points(),
-            a.detail,
-            a.derived,
-            a.out.unwrap_or_else(|| "-".into()),
+            &a,
+            a.out.clone().unwrap_or_else(|| "-".into()),
         );
     }
     if let (true, Some(out)) = (ranges.len() > 1, &a.out) {
@@ -103,22 +102,25 @@ pub fn run(a: Args) -> normfit::Result<()> {
             Some(p) => p.clone(),
             None => {
                 normfit::io::ensure_dir(std::path::Path::new("data"))?;
-                PathBuf::from(format!("data/grid_{}.csv", r.name()))
+                // Another normalization never overwrites the paper's grids.
+                let suffix = match a.use_.map(|u| u.normalization()) {
+                    Some(normfit::integral::Normalization::BlinnBrdf) => "_blinn",
+                    _ => "",
+                };
+                PathBuf::from(format!("data/grid_{}{suffix}.csv", r.name()))
             }
         };
-        write_points(&spec.points(), a.detail, a.derived, out)?;
+        write_points(&spec.points(), &a, out)?;
     }
     Ok(())
 }
 
-fn write_points(
-    points: &[(f64, f64, f64)],
-    detail: bool,
-    derived: bool,
-    out: PathBuf,
-) -> normfit::Result<()> {
-    let rows = grid::compute(points)?;
-    super::write_output(&out, &grid::to_csv_with(&rows, detail, derived)?)?;
+fn write_points(points: &[(f64, f64, f64)], a: &Args, out: PathBuf) -> normfit::Result<()> {
+    let norm = a.use_.map_or(normfit::integral::Normalization::Paper, |u| {
+        u.normalization()
+    });
+    let rows = grid::compute_for(points, norm)?;
+    super::write_output(&out, &grid::to_csv_with(&rows, a.detail, a.derived)?)?;
     if out.as_os_str() != "-" {
         eprintln!("normfit: wrote {} rows to {}", rows.len(), out.display());
     }

@@ -5,6 +5,7 @@ mod codegen;
 mod coef;
 mod evalprog;
 mod fit;
+mod furnace;
 mod gpargs;
 mod grid;
 mod report;
@@ -31,6 +32,8 @@ enum Command {
     Grid(grid::Args),
     /// Compute one coefficient coef(n, k, Q), exactly or with the paper's formula.
     Coef(coef::Args),
+    /// The white-furnace test: the directional albedo of the normalized lobe as a BRDF.
+    Furnace(furnace::Args),
     /// Fit a program with the native gplearn-compatible SymbolicRegressor.
     Fit(Box<fit::Args>),
     /// Print the predictions of one program, or of one program per line of a file.
@@ -68,6 +71,7 @@ pub fn run(args: impl IntoIterator<Item = OsString>) -> i32 {
         Command::Grid(a) => grid::run(a),
         Command::Coef(a) => coef::run(a),
         Command::Fit(a) => fit::run(*a),
+        Command::Furnace(a) => furnace::run(a),
         Command::EvalProgram(a) => evalprog::run(a),
         Command::Score(a) => score::run(a),
         Command::Report(a) => report::run(a),

@@ -26,6 +26,10 @@ pub struct Args {
     /// fits/compare_engines.json].
     #[arg(long)]
     engines: Option<PathBuf>,
+    /// Include the paper's own sections: Table 1, the integral's stability table, the engines
+    /// comparison and the check script's runs (reproduce passes it).
+    #[arg(long)]
+    paper: bool,
 }
 
 fn zone_level(v: f64) -> Result<f64> {
@@ -43,6 +47,8 @@ pub fn run(a: Args) -> Result<()> {
         gplearn_check: a.gplearn_check.or(d.gplearn_check),
         engines: a.engines.or(d.engines),
         data: a.data,
+        paper: a.paper,
+        quick: false,
     };
     report::write_report(&a.fits, &a.out, &opts, &|s| {
         eprintln!("normfit report: {s}")

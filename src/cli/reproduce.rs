@@ -111,7 +111,11 @@ pub fn run(a: Args) -> Result<()> {
         );
         fit_paths.push(out);
     }
-    let opts = Options::default();
+    let opts = Options {
+        paper: true,
+        quick: a.quick,
+        ..Options::default()
+    };
     // The single full-domain formula (issue 7) is fitted separately (`normfit fit ... --out
     // fits/best_full.json`, see the README); when present it joins the report beside the paper's.
     let best = a.out.join("best_full.json");

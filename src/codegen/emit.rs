@@ -90,6 +90,18 @@ fn within(v: f64, lo: f64, hi: f64) -> bool {
     }
 }
 
+/// `text` made safe inside a comment: control characters (a newline would end the comment and
+/// start code) become spaces, backticks quotes.
+pub fn doc_text(text: &str) -> String {
+    text.chars()
+        .map(|c| match c {
+            c if c.is_control() => ' ',
+            '`' => '\'',
+            c => c,
+        })
+        .collect()
+}
+
 /// A Rust float literal that parses back to exactly `v`.
 pub fn literal(v: f64) -> String {
     if v.is_nan() {

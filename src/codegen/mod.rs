@@ -15,11 +15,12 @@ pub mod emit;
 pub mod scene;
 
 use crate::error::{Error, Result};
+use crate::integral::Normalization;
 use crate::record::Fit;
 use crate::report::tables;
 use dag::{Dag, Input};
 use emit::{Body, Helper, body, wrap};
-pub use scene::{Material, Param, Scene};
+pub use scene::{FixedValue, Material, Param, Scene};
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -29,8 +30,10 @@ use std::path::PathBuf;
 pub struct FitInfo {
     /// The fit.
     pub fit: Fit,
-    /// Max energy error over its Table 2 cells (as in the report).
+    /// Max energy error over its Table 2 cells inside its domain (as in the report).
     pub max_energy_error: f64,
+    /// Those cells, in words.
+    pub cells_text: String,
 }
 
 impl FitInfo {
@@ -38,14 +41,15 @@ impl FitInfo {
     /// codegen cannot take its inputs.
     pub fn new(fit: Fit) -> Result<FitInfo> {
         input_map(&fit)?;
-        let (lo, hi) = fit.range("Q").unwrap_or((0.1, 0.9));
+        let cells = tables::domain_cells(&fit)?;
         let mut e = 0.0f64;
-        for c in tables::table2_cells(lo, hi)? {
+        for c in &cells {
             e = e.max(c.max_energy_error(&fit.eval(&c.points())?));
         }
         Ok(FitInfo {
             fit,
             max_energy_error: e,
+            cells_text: tables::cells_text(&cells),
         })
     }
 }
@@ -165,11 +169,32 @@ const HEADER: &str =
 // no panics, no unsafe.
 ";
 
-const GEOMETRY: &str =
-    "/// Valid in Phong geometry (lobe angle measured from the mirror direction R): there the
-/// normalized lobe's directional albedo is 1 at normal incidence and about cos(theta_i)
-/// beyond. In Blinn geometry (angle between N and H) it creates energy (albedo 3.77 at normal
-/// incidence for n = 50, k = 3, Q = 0.5), so do not use it there.";
+/// The valid uses of a coefficient of `norm`, stated precisely, as doc-comment lines.
+pub fn uses_doc(norm: Normalization) -> &'static str {
+    match norm {
+        Normalization::Paper => {
+            "/// Valid uses. The coefficient is the projected-area normalization of the lobe around its
+/// axis, integral over the hemisphere of coef F(theta) cos(theta) d omega = 1, so it serves:
+///
+/// * a Phong lobe around the mirror direction r of the view: f = coef F(angle(r, l)); its
+///   directional albedo is 1 at normal incidence (`normfit furnace --use phong`);
+/// * the NDF of a microfacet BRDF, D(h) = coef F(theta_h) in f = D G F / (4 cos_i cos_o);
+///   with G = F = 1 the albedo is 1 at normal incidence when the lobe ends before
+///   theta_h = 45 degrees, as narrow lobes do (`normfit furnace --use microfacet`).
+///
+/// Not valid: the plain BRDF f = coef F(theta_h) without the microfacet factors creates
+/// energy (albedo 3.77 at normal incidence for n = 50, k = 3, Q = 0.5); that form needs
+/// `normfit coef --use blinn-brdf`."
+        }
+        Normalization::BlinnBrdf => {
+            "/// Valid use. The coefficient normalizes the plain BRDF f = c F(theta_h) (theta_h the angle
+/// between N and H): integral over the hemisphere of c F(theta_h(o)) cos(theta_o) d omega_o = 1
+/// with the view along the normal (theta_h = theta_o / 2), so its albedo is 1 at normal
+/// incidence (`normfit furnace --use blinn-brdf`). It is not the coefficient of a Phong lobe
+/// or of a microfacet NDF (those take the paper's coefficient)."
+        }
+    }
+}
 
 fn fit_doc(info: &FitInfo, ops_before: usize, b: &Body, derived_ops: usize) -> String {
     let f = &info.fit;
@@ -185,8 +210,11 @@ fn fit_doc(info: &FitInfo, ops_before: usize, b: &Body, derived_ops: usize) -> S
     );
     let _ = writeln!(
         d,
-        "///\n/// * R^2 on its training data: {:.12}\n/// * Max energy error |coef * 2 pi * Int - 1| over integer n in [k+1, 1000], k = 1..5 and\n///   its Q levels: {:.4}",
-        f.record.r2, info.max_energy_error
+        "///\n/// * R^2 on its training data: {:.12}\n/// * Max energy error |coef * 2 pi * Int - 1| ({} normalization) over its domain's\n///   {}: {:.4}",
+        f.record.r2,
+        f.record.normalization.name(),
+        info.cells_text,
+        info.max_energy_error
     );
     let _ = writeln!(d, "/// * Domain (training ranges): {}", f.domain_text());
     if derived_ops > 0 {
@@ -206,7 +234,8 @@ fn fit_doc(info: &FitInfo, ops_before: usize, b: &Body, derived_ops: usize) -> S
     }
     let _ = writeln!(
         d,
-        "///\n{GEOMETRY}\n///\n/// The program, in gplearn syntax:\n///\n/// ```text"
+        "///\n{}\n///\n/// The program, in gplearn syntax:\n///\n/// ```text",
+        uses_doc(f.record.normalization)
     );
     for line in wrap(&f.program.to_gplearn(Some(f.features())), 96) {
         let _ = writeln!(d, "/// {line}");
@@ -307,16 +336,18 @@ pub fn generate(fits: &[FitInfo], scene: Option<&Scene>, module: Option<&str>) -
         }
         Some(scene) => {
             for m in &scene.materials {
-                let info = scene::choose(m, fits)?;
-                items.push(scene::constant(m, info)?);
+                let choice = scene::choose(m, fits)?;
+                items.push(scene::constant(m, &choice, scene.fixed)?);
             }
             for m in &scene.textured {
-                let info = scene::choose(m, fits)?;
+                let choice = scene::choose(m, fits)?;
+                let info = choice.info;
                 let fixed = [m.n.fixed(), m.k.fixed(), m.q.fixed()];
                 let name = format!("coef_{}", m.ident);
                 let before = function_ops(&info.fit);
-                let doc =
-                    |b: &Body, d: usize| scene::textured_doc(m, info, &fit_doc(info, before, b, d));
+                let doc = |b: &Body, d: usize| {
+                    scene::textured_doc(m, &choice, &fit_doc(info, before, b, d))
+                };
                 items.push(function(&name, &doc, &info.fit, fixed, &mut helpers)?);
             }
         }

@@ -2,13 +2,21 @@
 //!
 //! ```json
 //! {"materials": [{"name": "brushed_steel", "n": 120, "k": 3, "Q": 0.6}],
-//!  "textured": [{"name": "car_paint", "n": [20, 400], "k": 2, "Q": [0.5, 0.7]}]}
+//!  "textured": [{"name": "car_paint", "n": [20, 400], "k": 2, "Q": [0.5, 0.7], "use": "microfacet"}]}
 //! ```
 //!
-//! Each of n, k, Q is a number or a `[lo, hi]` range; `materials` take numbers only.
+//! Each of n, k, Q is a number or a `[lo, hi]` range; `materials` take numbers only. `use`
+//! (optional: `phong`, the default, `microfacet` or `blinn-brdf`) says which coefficient the
+//! material needs; only fits of that coefficient serve it. Any other field is an error.
+//!
+//! Every material is checked against each fit's whole domain (its n, k, Q ranges and its
+//! `n >= k + 1` rule, over the material's whole ranges); of the fits that cover it, the one with
+//! the lowest energy error at the material (against the exact coefficient; over a 5-point grid
+//! of each range for a textured material) serves it, and a comment says which and why.
 
 use super::FitInfo;
 use crate::error::{Error, Result};
+use crate::furnace::Use;
 use crate::io::fmt_f64;
 use serde_json::Value;
 use std::fmt::Write as _;
@@ -61,6 +69,18 @@ pub struct Material {
     pub k: Param,
     /// Level.
     pub q: Param,
+    /// How the coefficient is used (which normalization it needs).
+    pub use_: Use,
+}
+
+/// What a fixed material's constant holds (`codegen --fixed`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FixedValue {
+    /// The serving fit's value (the default: what the textured path computes too).
+    #[default]
+    Fit,
+    /// The exact coefficient (closed form or quadrature).
+    Exact,
 }
 
 /// A scene.
@@ -70,6 +90,8 @@ pub struct Scene {
     pub materials: Vec<Material>,
     /// Textured materials: a specialized function each.
     pub textured: Vec<Material>,
+    /// What the fixed materials' constants hold.
+    pub fixed: FixedValue,
 }
 
 impl Scene {
@@ -104,6 +126,7 @@ impl Scene {
         let scene = Scene {
             materials: list("materials", false)?,
             textured: list("textured", true)?,
+            fixed: FixedValue::Fit,
         };
         if scene.materials.is_empty() && scene.textured.is_empty() {
             return Err(Error::data(&origin, "the scene lists no materials"));
@@ -125,12 +148,47 @@ impl Scene {
     }
 }
 
+/// The fields a material may have.
+const FIELDS: [&str; 5] = ["name", "n", "k", "Q", "use"];
+
 fn material(v: &Value, origin: &str, list: &str, ranges: bool) -> Result<Material> {
+    let obj = v
+        .as_object()
+        .ok_or_else(|| Error::data(origin, format!("a '{list}' entry is not an object")))?;
     let name = v
         .get("name")
         .and_then(Value::as_str)
         .ok_or_else(|| Error::data(origin, format!("a '{list}' entry has no 'name'")))?
         .to_string();
+    if let Some(f) = obj.keys().find(|k| !FIELDS.contains(&k.as_str())) {
+        return Err(Error::data(
+            origin,
+            format!(
+                "material '{}': unknown field '{}' (allowed: {})",
+                crate::io::short(&name),
+                crate::io::short(f),
+                FIELDS.join(", ")
+            ),
+        ));
+    }
+    let use_ = match v.get("use") {
+        None => Use::Phong,
+        Some(Value::String(u)) => Use::from_name(u).map_err(|e| {
+            Error::data(
+                origin,
+                format!("material '{}': {e}", crate::io::short(&name)),
+            )
+        })?,
+        Some(_) => {
+            return Err(Error::data(
+                origin,
+                format!(
+                    "material '{}': use must be phong, microfacet or blinn-brdf",
+                    crate::io::short(&name)
+                ),
+            ));
+        }
+    };
     let ident = super::ident(&name, "material name")
         .map_err(|e| Error::data(origin, format!("material '{name}': {e}")))?;
     let param = |key: &str, lo_ok: &dyn Fn(f64) -> bool, allowed: &str| -> Result<Param> {
@@ -176,72 +234,235 @@ fn material(v: &Value, origin: &str, list: &str, ranges: bool) -> Result<Materia
         q: param("Q", &unit, "0 < Q < 1")?,
         name,
         ident,
+        use_,
     })
 }
 
-/// The first fit whose domain covers the material's values or ranges; otherwise an error naming
-/// the material and every bound it violates.
-pub fn choose<'a>(m: &Material, fits: &'a [FitInfo]) -> Result<&'a FitInfo> {
-    let mut why = Vec::new();
-    for info in fits {
-        let f = &info.fit;
-        let mut violated = Vec::new();
-        for (p, param) in [("n", m.n), ("k", m.k), ("Q", m.q)] {
-            let (lo, hi) = param.bounds();
-            if let Some((flo, fhi)) = f.range(p) {
-                if lo < flo {
-                    violated.push(format!("{p} >= {}", fmt_f64(flo)));
-                }
-                if hi > fhi {
-                    violated.push(format!("{p} <= {}", fmt_f64(fhi)));
-                }
+/// The first bound of `fit`'s domain that the material's values or ranges violate, in words
+/// naming the parameter, the material's value and the bound.
+fn violation(m: &Material, info: &FitInfo) -> Option<String> {
+    let f = &info.fit;
+    if f.record.normalization != m.use_.normalization() {
+        return Some(format!(
+            "it fits the {} coefficient, and a {} material needs the {}",
+            f.record.normalization.name(),
+            m.use_.name(),
+            m.use_.normalization().name()
+        ));
+    }
+    for (p, param) in [("n", m.n), ("k", m.k), ("Q", m.q)] {
+        let (lo, hi) = param.bounds();
+        if let Some((flo, fhi)) = f.range(p) {
+            if lo < flo {
+                return Some(format!(
+                    "{p} = {} but {p} >= {}",
+                    param.text(),
+                    fmt_f64(flo)
+                ));
+            }
+            if hi > fhi {
+                return Some(format!(
+                    "{p} = {} but {p} <= {}",
+                    param.text(),
+                    fmt_f64(fhi)
+                ));
             }
         }
-        if violated.is_empty() {
-            return Ok(info);
+    }
+    // The n >= k + 1 rule over the whole box: the smallest n against the largest k.
+    let (n_lo, k_hi) = (m.n.bounds().0, m.k.bounds().1);
+    if f.needs_n_above_k() && n_lo < k_hi + 1.0 {
+        return Some(format!(
+            "n = {} but n >= k + 1 (= {} at k = {})",
+            m.n.text(),
+            fmt_f64(k_hi + 1.0),
+            fmt_f64(k_hi)
+        ));
+    }
+    None
+}
+
+/// Points spread over the material's values and ranges (5 per range, log-spaced in n).
+fn sample_points(m: &Material) -> Vec<(f64, f64, f64)> {
+    let spread = |p: Param, log: bool| -> Vec<f64> {
+        match p {
+            Param::Fixed(v) => vec![v],
+            Param::Range(lo, hi) => (0..5)
+                .map(|i| {
+                    let t = i as f64 / 4.0;
+                    if log {
+                        (lo.ln() + t * (hi.ln() - lo.ln())).exp().clamp(lo, hi)
+                    } else {
+                        lo + t * (hi - lo)
+                    }
+                })
+                .collect(),
         }
-        why.push(format!("{} needs {}", f.name, violated.join(" and ")));
+    };
+    let mut pts = Vec::new();
+    for &n in &spread(m.n, true) {
+        for &k in &spread(m.k, false) {
+            for &q in &spread(m.q, false) {
+                pts.push((n, k, q));
+            }
+        }
+    }
+    pts
+}
+
+/// The energy error `|coef_fit / coef_exact - 1|` of `info` over the material's sample points.
+fn energy_error(m: &Material, info: &FitInfo) -> Result<f64> {
+    let pts = sample_points(m);
+    let vals = info.fit.eval(&pts)?;
+    let norm = m.use_.normalization();
+    let mut worst = 0.0f64;
+    for (&(n, k, q), v) in pts.iter().zip(vals) {
+        let exact = crate::integral::coef_for(n, k, q, norm)?.coef;
+        let e = (v / exact - 1.0).abs();
+        worst = worst.max(if e.is_finite() { e } else { f64::INFINITY });
+    }
+    Ok(worst)
+}
+
+/// The fit that serves a material, and why it was chosen.
+#[derive(Debug, Clone)]
+pub struct Choice<'a> {
+    /// The fit.
+    pub info: &'a FitInfo,
+    /// Its energy error at the material.
+    pub energy_error: f64,
+    /// The reason, for the generated comment.
+    pub why: String,
+}
+
+/// Of the fits whose whole domain covers the material, the one with the lowest energy error at
+/// it (the first on ties); otherwise an error naming the material, the parameter, its value and
+/// each fit's bound, and the gap between the fits' Q ranges only when the material's Q lies in it.
+pub fn choose<'a>(m: &Material, fits: &'a [FitInfo]) -> Result<Choice<'a>> {
+    let mut why = Vec::new();
+    let mut covering: Vec<(&FitInfo, f64)> = Vec::new();
+    for info in fits {
+        match violation(m, info) {
+            Some(v) => why.push(format!("{}: {v}", info.fit.name)),
+            None => covering.push((info, energy_error(m, info)?)),
+        }
+    }
+    let best = covering
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.1.total_cmp(&b.1.1).then(a.0.cmp(&b.0)))
+        .map(|(i, _)| i);
+    if let Some(i) = best {
+        let (info, e) = covering[i];
+        let others: Vec<String> = covering
+            .iter()
+            .filter(|(o, _)| !std::ptr::eq(*o, info))
+            .map(|(o, oe)| format!("`{}` {oe:.2e}", o.fit.name))
+            .collect();
+        let why = if others.is_empty() {
+            format!(
+                "the only fit whose domain covers it (energy error {e:.2e} here{})",
+                if m.textured() {
+                    ", max over its ranges"
+                } else {
+                    ""
+                }
+            )
+        } else {
+            format!(
+                "the lowest energy error |coef_fit / coef - 1| here{}: {e:.2e} (against {})",
+                if m.textured() {
+                    ", max over its ranges"
+                } else {
+                    ""
+                },
+                others.join(", ")
+            )
+        };
+        return Ok(Choice {
+            info,
+            energy_error: e,
+            why,
+        });
     }
     let mut msg = format!(
         "material '{}' (n = {}, k = {}, Q = {}) is outside every fit's domain: {}",
-        m.name,
+        crate::io::short(&m.name),
         m.n.text(),
         m.k.text(),
         m.q.text(),
         why.join("; ")
     );
+    // The gap: a Q the fits' Q ranges leave uncovered, with ranges on both sides of it.
+    let ranges: Vec<(f64, f64)> = fits.iter().filter_map(|i| i.fit.range("Q")).collect();
+    let covered = |q: f64| ranges.iter().any(|&(a, b)| q >= a && q <= b);
     let (qlo, qhi) = m.q.bounds();
-    let covers = |q: f64| {
-        fits.iter()
-            .any(|i| i.fit.range("Q").is_some_and(|(a, b)| q >= a && q <= b))
-    };
-    if covers(qlo) && covers(qhi) {
-        msg += "; its Q range crosses a gap between the fits' Q ranges (the paper's fits leave 0.4 < Q < 0.5 uncovered)";
+    let probes = [qlo, 0.5 * (qlo + qhi), qhi];
+    if let Some(&q) = probes
+        .iter()
+        .find(|&&q| !covered(q) && ranges.iter().any(|r| r.1 < q) && ranges.iter().any(|r| r.0 > q))
+    {
+        let below = ranges
+            .iter()
+            .filter(|r| r.1 < q)
+            .map(|r| r.1)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let above = ranges
+            .iter()
+            .filter(|r| r.0 > q)
+            .map(|r| r.0)
+            .fold(f64::INFINITY, f64::min);
+        msg += &format!(
+            "; Q = {} lies in the gap {} < Q < {} between the fits' Q ranges",
+            fmt_f64(q),
+            fmt_f64(below),
+            fmt_f64(above)
+        );
     }
     Err(Error::data("scene", msg))
 }
 
-/// `pub const <NAME>_COEF: f64` for a fixed material, with the exact coefficient and the fit's
-/// relative error at that point in its doc comment.
-pub fn constant(m: &Material, info: &FitInfo) -> Result<String> {
-    let (n, k, q) = (
-        m.n.fixed().expect("fixed"),
-        m.k.fixed().expect("fixed"),
-        m.q.fixed().expect("fixed"),
-    );
-    let value = info.fit.eval(&[(n, k, q)])?[0];
-    let exact = crate::integral::coef(n, k, q)?.coef;
+impl Material {
+    /// Whether any parameter is a range.
+    pub fn textured(&self) -> bool {
+        [self.n, self.k, self.q]
+            .iter()
+            .any(|p| matches!(p, Param::Range(..)))
+    }
+}
+
+/// `pub const <NAME>_COEF: f64` for a fixed material: the fit's value or (with
+/// [`FixedValue::Exact`]) the exact coefficient; its comment shows both, their relative error,
+/// and which fit serves the material and why.
+pub fn constant(m: &Material, choice: &Choice<'_>, fixed: FixedValue) -> Result<String> {
+    let (Some(n), Some(k), Some(q)) = (m.n.fixed(), m.k.fixed(), m.q.fixed()) else {
+        return Err(Error::data(
+            "scene",
+            format!("material '{}' has a range", crate::io::short(&m.name)),
+        ));
+    };
+    let info = choice.info;
+    let fit_value = info.fit.eval(&[(n, k, q)])?[0];
+    let exact = crate::integral::coef_for(n, k, q, m.use_.normalization())?.coef;
+    let (value, holds) = match fixed {
+        FixedValue::Fit => (fit_value, "the fit's value"),
+        FixedValue::Exact => (exact, "the exact coefficient"),
+    };
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "/// `{}`: n = {}, k = {}, Q = {}; the fit `{}` gives this value (exact coef = {},\n/// relative error of the fit here {:.2e}).",
-        m.name,
+        "/// `{}`: n = {}, k = {}, Q = {} ({} use); holds {holds}.\n/// Fit `{}`: {}; exact: {}; relative error of the fit {:.2e}.\n/// Served by `{}`: {}.",
+        super::emit::doc_text(&m.name),
         fmt_f64(n),
         fmt_f64(k),
         fmt_f64(q),
+        m.use_.name(),
         info.fit.name,
+        fmt_f64(fit_value),
         fmt_f64(exact),
-        (value - exact) / exact
+        (fit_value - exact) / exact,
+        info.fit.name,
+        choice.why
     );
     let _ = writeln!(
         s,
@@ -253,16 +474,18 @@ pub fn constant(m: &Material, info: &FitInfo) -> Result<String> {
 }
 
 /// The doc comment of a textured material's function.
-pub fn textured_doc(m: &Material, info: &FitInfo, fit_doc: &str) -> String {
+pub fn textured_doc(m: &Material, choice: &Choice<'_>, fit_doc: &str) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "/// Normalization coefficient of the textured material `{}`: n = {}, k = {}, Q = {}\n/// (ranges are the arguments; fixed values are folded in). Only meaningful inside those\n/// ranges, which the fit `{}` covers.\n///",
-        m.name,
+        "/// Normalization coefficient of the textured material `{}`: n = {}, k = {}, Q = {}\n/// ({} use; ranges are the arguments, fixed values are folded in). Only meaningful inside\n/// those ranges, which the fit `{}` covers; served by it as {}.\n///",
+        super::emit::doc_text(&m.name),
         m.n.text(),
         m.k.text(),
         m.q.text(),
-        info.fit.name
+        m.use_.name(),
+        choice.info.fit.name,
+        choice.why
     );
     s + fit_doc
 }

@@ -65,6 +65,7 @@ pub fn draw_all(r: &Report, out: &Path) -> Result<()> {
             &h.k.iter().map(|k| format!("k = {k}")).collect::<Vec<_>>(),
             &h.values,
             ("level Q", "degree k"),
+            "max |relative residual| (log scale)",
         )?;
         let panel = |title: &str, y_desc: &str, pts: Vec<(f64, f64)>| Panel {
             title: format!("{name}: {title}"),
@@ -104,19 +105,34 @@ pub fn draw_all(r: &Report, out: &Path) -> Result<()> {
             (1800, 560),
         )?;
     }
-    draw_panels(
-        &out.join("fig9.png"),
-        &[Panel {
-            title: "Energy error at k = 5, Q = 0.5 (paper's Fig. 9)".into(),
-            x_desc: "n (specular exponent)".into(),
-            y_desc: "coef * 2 pi * Int - 1".into(),
+    if r.options.paper || r.fig9.len() > 1 {
+        draw_panels(
+            &out.join("fig9.png"),
+            &[Panel {
+                title: "Energy error at k = 5, Q = 0.5 (paper's Fig. 9)".into(),
+                x_desc: "n (specular exponent)".into(),
+                y_desc: "coef * 2 pi * Int - 1".into(),
+                log_x: false,
+                log_y: false,
+                series: series(&r.fig9, Mark::Line),
+            }],
+            (1, 1),
+            (1100, 700),
+        )?;
+    }
+    let furnace: Vec<Panel> = r
+        .furnace
+        .iter()
+        .map(|p| Panel {
+            title: format!("White furnace: {} use", p.use_.name()),
+            x_desc: "incidence angle theta_i (degrees)".into(),
+            y_desc: "directional albedo".into(),
             log_x: false,
             log_y: false,
-            series: series(&r.fig9, Mark::Line),
-        }],
-        (1, 1),
-        (1100, 700),
-    )?;
+            series: series(&p.curves, Mark::Line),
+        })
+        .collect();
+    draw_panels(&out.join("furnace.png"), &furnace, (1, 3), (1800, 600))?;
     let pick = |f: fn(&super::model::RunPoint) -> f64| -> Vec<(String, (f64, f64))> {
         r.runs
             .iter()

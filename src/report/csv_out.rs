@@ -8,15 +8,6 @@ use crate::error::Result;
 use crate::io::{csv_text, fmt_f64, write_atomic};
 use std::path::Path;
 
-/// A number, or an empty field for NaN (a value that does not exist).
-fn num(v: f64) -> String {
-    if v.is_nan() {
-        String::new()
-    } else {
-        fmt_f64(v)
-    }
-}
-
 fn opt(v: Option<f64>) -> String {
     v.map(fmt_f64).unwrap_or_default()
 }
@@ -80,8 +71,8 @@ pub fn write_all(r: &Report, out: &Path) -> Result<()> {
                     fmt_f64(t.q),
                     fmt_f64(t.k),
                     opt(t.published),
-                    num(t.paper_formula),
-                    num(t.fit),
+                    opt(t.paper_formula),
+                    fmt_f64(t.fit),
                 ]
             })
             .collect();
@@ -111,55 +102,58 @@ pub fn write_all(r: &Report, out: &Path) -> Result<()> {
             &rows,
         )?;
     }
-    let rows: Vec<Vec<String>> = r
-        .table1
-        .iter()
-        .map(|t| {
-            vec![
-                fmt_f64(t.q),
-                fmt_f64(t.k),
-                opt(t.published_percent),
-                fmt_f64(t.computed_percent),
-            ]
-        })
-        .collect();
-    write(
-        out,
-        "table1.csv",
-        &["Q", "k", "published_percent", "computed_percent"],
-        &rows,
-    )?;
-    let rows: Vec<Vec<String>> = r
-        .stability
-        .iter()
-        .map(|s| {
-            vec![
-                fmt_f64(s.n),
-                fmt_f64(s.k),
-                fmt_f64(s.q),
-                s.reference.clone(),
-                fmt_f64(s.ours),
-                fmt_f64(s.rel_err),
-                fmt_f64(s.rel_estimate),
-                s.method.to_string(),
-            ]
-        })
-        .collect();
-    write(
-        out,
-        "stability.csv",
-        &[
-            "n",
-            "k",
-            "Q",
-            "reference",
-            "ours",
-            "rel_err",
-            "rel_estimate",
-            "method",
-        ],
-        &rows,
-    )
+    if let Some(t1) = &r.table1 {
+        let rows: Vec<Vec<String>> = t1
+            .iter()
+            .map(|t| {
+                vec![
+                    fmt_f64(t.q),
+                    fmt_f64(t.k),
+                    opt(t.published_percent),
+                    fmt_f64(t.computed_percent),
+                ]
+            })
+            .collect();
+        write(
+            out,
+            "table1.csv",
+            &["Q", "k", "published_percent", "computed_percent"],
+            &rows,
+        )?;
+    }
+    if let Some(st) = &r.stability {
+        let rows: Vec<Vec<String>> = st
+            .iter()
+            .map(|s| {
+                vec![
+                    fmt_f64(s.n),
+                    fmt_f64(s.k),
+                    fmt_f64(s.q),
+                    s.reference.clone(),
+                    fmt_f64(s.ours),
+                    fmt_f64(s.rel_err),
+                    fmt_f64(s.rel_estimate),
+                    s.method.to_string(),
+                ]
+            })
+            .collect();
+        write(
+            out,
+            "stability.csv",
+            &[
+                "n",
+                "k",
+                "Q",
+                "reference",
+                "ours",
+                "rel_err",
+                "rel_estimate",
+                "method",
+            ],
+            &rows,
+        )?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -21,6 +21,13 @@ pub fn render(r: &Report, charts: bool) -> String {
             .collect::<Vec<_>>()
             .join(", ")
     );
+    if r.options.quick {
+        let _ = writeln!(
+            md,
+            "**A quick run (`reproduce --quick`): few generations and seeds, not the paper's settings; \
+             its figures say nothing about the paper's fits.**\n"
+        );
+    }
     if !charts {
         let _ = writeln!(
             md,
@@ -31,7 +38,9 @@ pub fn render(r: &Report, charts: bool) -> String {
     for f in &r.fits {
         table2(&mut md, f);
     }
-    table1(&mut md, &r.table1, r.options.zone_level);
+    if let Some(t1) = &r.table1 {
+        table1(&mut md, t1, r.options.zone_level);
+    }
     let image = |md: &mut String, alt: &str, file: &str| {
         if charts {
             let _ = writeln!(md, "![{alt}]({file})\n");
@@ -56,11 +65,19 @@ pub fn render(r: &Report, charts: bool) -> String {
             &format!("heatmap_{n}.png"),
         );
     }
-    let _ = writeln!(
-        md,
-        "### Fig. 9: energy error over n in [6, 1000] at k = 5, Q = 0.5\n"
-    );
-    image(&mut md, "Fig. 9", "fig9.png");
+    // Fig. 9 is the paper's point (k = 5, Q = 0.5): shown with --paper or when a fit covers it.
+    if r.options.paper || r.fig9.len() > 1 {
+        let _ = writeln!(
+            md,
+            "### Fig. 9: energy error over n in [6, 1000] at k = 5, Q = 0.5\n"
+        );
+        image(&mut md, "Fig. 9", "fig9.png");
+        for (name, why) in &r.fig9_absent {
+            let _ = writeln!(md, "`{name}` is not in Fig. 9: {why}.\n");
+        }
+    }
+    furnace(&mut md, r);
+    image(&mut md, "white furnace", "furnace.png");
     let _ = writeln!(
         md,
         "## Error against run time\n\nFor every fit: the best program's raw fitness, 1 - R^2 and max energy error \
@@ -105,6 +122,41 @@ pub fn render(r: &Report, charts: bool) -> String {
     }
     stability(&mut md, r);
     md
+}
+
+fn furnace(md: &mut String, r: &Report) {
+    let _ = writeln!(
+        md,
+        "## White furnace (`normfit furnace`)\n\nDirectional albedo of the normalized lobe at the centre of each fit's domain, \
+         by incidence angle, for the three uses: phong (f = coef F(angle(r, l))), microfacet (D = coef F(theta_h) in \
+         D / (4 cos_i cos_o), G = F = 1) and blinn-brdf (f = c F(theta_h), c from `coef --use blinn-brdf`); with the exact \
+         coefficient and with each fit of that use's coefficient.\n\n| use | curve | 0 deg | 30 deg | 60 deg | 80 deg |\n|---|---|---|---|---|---|"
+    );
+    for p in &r.furnace {
+        for c in &p.curves {
+            let at = |deg: f64| {
+                c.points
+                    .iter()
+                    .find(|(a, _)| *a == deg)
+                    .map_or("-".into(), |(_, v)| format!("{v:.6}"))
+            };
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {} | {} |",
+                p.use_.name(),
+                c.label,
+                at(0.0),
+                at(30.0),
+                at(60.0),
+                at(80.0)
+            );
+        }
+    }
+    let _ = writeln!(md);
+}
+
+fn opt4(v: Option<f64>) -> String {
+    v.map_or("-".into(), |v| format!("{v:.4}"))
 }
 
 fn summary(md: &mut String, r: &Report) {
@@ -153,28 +205,54 @@ fn summary(md: &mut String, r: &Report) {
 
 fn table2(md: &mut String, s: &FitReport) {
     let f = &s.fit;
+    // The paper's columns only where some cell is the paper's own (same cells, same coefficient).
+    let papers = s.table2.iter().any(|r| r.published.is_some());
     let _ = writeln!(
         md,
-        "## Table 2: `{}` (`table2_{}.csv`)\n\nMax over integer n in [k+1, 1000] of |coef * 2 pi * Int - 1|.\n\n| Q | k | published | paper's formula | {} |\n|---|---|---|---|---|",
-        f.name, f.name, f.name
+        "## Table 2: `{}` (`table2_{}.csv`)\n\nMax over its domain's {} of |coef * 2 pi * Int - 1| ({} normalization).\n",
+        f.name,
+        f.name,
+        s.cells_text,
+        f.record.normalization.name()
     );
-    for r in &s.table2 {
+    if papers {
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {:.4} | {:.4} |",
-            r.q,
-            r.k,
-            r.published.map_or("-".into(), |v| format!("{v}")),
-            r.paper_formula,
-            r.fit
+            "| Q | k | published | paper's formula | {} |\n|---|---|---|---|---|",
+            f.name
         );
+    } else {
+        let _ = writeln!(md, "| Q | k | {} |\n|---|---|---|", f.name);
     }
-    let worst_pf = s.table2.iter().map(|r| r.paper_formula).fold(0.0, f64::max);
-    let _ = writeln!(
-        md,
-        "\nMaximum: paper's formula {worst_pf:.4}, `{}` {:.4}.\n",
-        f.name, s.max_energy_error
-    );
+    for r in &s.table2 {
+        if papers {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {:.4} |",
+                r.q,
+                r.k,
+                r.published.map_or("-".into(), |v| format!("{v}")),
+                opt4(r.paper_formula),
+                r.fit
+            );
+        } else {
+            let _ = writeln!(md, "| {} | {} | {:.4} |", r.q, r.k, r.fit);
+        }
+    }
+    let worst_pf = s
+        .table2
+        .iter()
+        .filter_map(|r| r.paper_formula)
+        .fold(f64::NAN, f64::max);
+    if papers && worst_pf.is_finite() {
+        let _ = writeln!(
+            md,
+            "\nMaximum: paper's formula {worst_pf:.4}, `{}` {:.4}.\n",
+            f.name, s.max_energy_error
+        );
+    } else {
+        let _ = writeln!(md, "\nMaximum: `{}` {:.4}.\n", f.name, s.max_energy_error);
+    }
 }
 
 fn table1(md: &mut String, t1: &[Table1Row], level: f64) {
@@ -199,49 +277,54 @@ fn table1(md: &mut String, t1: &[Table1Row], level: f64) {
 }
 
 fn stability(md: &mut String, r: &Report) {
-    let rows = &r.stability;
-    let worst = rows.iter().map(|r| r.rel_err).fold(0.0, f64::max);
-    let bounded = rows
-        .iter()
-        .filter(|r| r.rel_err <= r.rel_estimate + 1.2e-16)
-        .count();
-    let _ = writeln!(
-        md,
-        "## Stability\n\n### Stiff and extreme cases of Int (`stability.csv`)\n\n{} extreme points of `data/reference_int.csv` \
-         (30-digit mpmath): worst relative error {worst:.2e}; the error estimate bounds the error at {bounded} of {} \
-         (within the reference's own f64 rounding).\n\n| n | k | Q | 30-digit reference | ours | relative error | our estimate | method |\n|---|---|---|---|---|---|---|---|",
-        rows.len(),
-        rows.len()
-    );
-    for r in rows {
+    let _ = writeln!(md, "## Stability\n");
+    if let Some(rows) = &r.stability {
+        let worst = rows.iter().map(|r| r.rel_err).fold(0.0, f64::max);
+        let bounded = rows
+            .iter()
+            .filter(|r| r.rel_err <= r.rel_estimate + 1.2e-16)
+            .count();
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {:.1e} | {:.1e} | {} |",
-            fmt_f64(r.n),
-            fmt_f64(r.k),
-            fmt_f64(r.q),
-            r.reference,
-            fmt_f64(r.ours),
-            r.rel_err,
-            r.rel_estimate,
-            r.method
+            "### Stiff and extreme cases of Int (`stability.csv`)\n\n{} extreme points of `data/reference_int.csv` \
+             (30-digit mpmath): worst relative error {worst:.2e}; the error estimate bounds the error at {bounded} of {} \
+             (within the reference's own f64 rounding).\n\n| n | k | Q | 30-digit reference | ours | relative error | our estimate | method |\n|---|---|---|---|---|---|---|---|",
+            rows.len(),
+            rows.len()
         );
+        for r in rows {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {} | {:.1e} | {:.1e} | {} |",
+                fmt_f64(r.n),
+                fmt_f64(r.k),
+                fmt_f64(r.q),
+                r.reference,
+                fmt_f64(r.ours),
+                r.rel_err,
+                r.rel_estimate,
+                r.method
+            );
+        }
+        let _ = writeln!(md);
     }
-    let _ = writeln!(md, "\n### Each fit at the edges of its domain\n");
+    let _ = writeln!(md, "### Each fit at the edges of its domain\n");
     for s in &r.fits {
         let _ = writeln!(
             md,
-            "`{}`: n = k+1 and n = 1000 at both ends of its Q range; flags: negative, non-finite, or not increasing in n over integer n in [k+1, 1000].\n\n| k | Q | fit at n=k+1 | exact | fit at n=1000 | exact | flags |\n|---|---|---|---|---|---|---|",
+            "`{}`: the ends of its n range (from k+1) at both ends of its Q range, for each of its k; flags: negative, non-finite, or not increasing in n.\n\n| k | Q | n from | fit there | exact | n to | fit there | exact | flags |\n|---|---|---|---|---|---|---|---|---|",
             s.fit.name
         );
         for e in &s.edges {
             let _ = writeln!(
                 md,
-                "| {} | {} | {:.4} | {:.4} | {:.2} | {:.2} | {} |",
-                e.k,
-                e.q,
+                "| {} | {} | {} | {:.4} | {:.4} | {} | {:.2} | {:.2} | {} |",
+                fmt_f64(e.k),
+                fmt_f64(e.q),
+                fmt_f64(e.n_lo),
                 e.at_k1,
                 e.exact_k1,
+                fmt_f64(e.n_hi),
                 e.at_1000,
                 e.exact_1000,
                 if e.flags.is_empty() {

@@ -22,6 +22,11 @@ pub struct Options {
     pub engines: Option<PathBuf>,
     /// The training data of every fit, instead of the one its record names.
     pub data: Option<PathBuf>,
+    /// Include the paper's own sections: Table 1, the integral's stability table, the engines
+    /// comparison and the check script's runs (`report --paper`, which `reproduce` passes).
+    pub paper: bool,
+    /// The fits are `reproduce --quick`'s (few generations and seeds): said at the top.
+    pub quick: bool,
 }
 
 impl Default for Options {
@@ -31,6 +36,8 @@ impl Default for Options {
             gplearn_check: Some(PathBuf::from("fits/check_gplearn.json")),
             engines: Some(PathBuf::from("fits/compare_engines.json")),
             data: None,
+            paper: false,
+            quick: false,
         }
     }
 }
@@ -87,6 +94,8 @@ pub struct HeatMap {
 pub struct FitReport {
     /// The fit.
     pub fit: Fit,
+    /// Its Table 2 cells, in words (inside its domain).
+    pub cells_text: String,
     /// Residual statistics on its training data.
     pub residuals: Residuals,
     /// Its Table 2.
@@ -148,6 +157,16 @@ pub struct Engines {
     pub groups: Vec<EngineGroup>,
 }
 
+/// One use's white-furnace curves: albedo against incidence angle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FurnacePanel {
+    /// The use.
+    pub use_: crate::furnace::Use,
+    /// `exact at <material>` and `<fit> at <material>` (fits of that use's coefficient only):
+    /// `(theta_i in degrees, albedo)`.
+    pub curves: Vec<Curve>,
+}
+
 /// The whole report.
 #[derive(Debug, Clone)]
 pub struct Report {
@@ -155,40 +174,23 @@ pub struct Report {
     pub options: Options,
     /// One entry per fit, in the order given.
     pub fits: Vec<FitReport>,
-    /// Table 1.
-    pub table1: Vec<Table1Row>,
+    /// Table 1 (with `paper`).
+    pub table1: Option<Vec<Table1Row>>,
     /// Fig. 9: the energy error at k = 5, Q = 0.5 against n, for the paper's formula and each fit
     /// that covers it.
     pub fig9: Vec<Curve>,
+    /// The fits absent from Fig. 9, with the reason.
+    pub fig9_absent: Vec<Absent>,
+    /// The white-furnace test at the centre of each fit's domain, for the three uses.
+    pub furnace: Vec<FurnacePanel>,
     /// Final errors against wall time: the fits and the check script's search runs.
     pub runs: Vec<RunPoint>,
     /// How many of `runs` come from the check script.
     pub n_check_runs: usize,
     /// The engines comparison, if its JSON was found.
     pub engines: Option<Engines>,
-    /// The stiff and extreme cases of the integral.
-    pub stability: Vec<StabilityRow>,
-}
-
-/// The Table 2 cells of every Q level, computed once and shared by all fits.
-struct CellCache {
-    cells: Vec<Cell>,
-}
-
-impl CellCache {
-    fn new() -> Result<CellCache> {
-        Ok(CellCache {
-            cells: tables::table2_cells(0.1, 0.9)?,
-        })
-    }
-
-    fn for_range(&self, (lo, hi): (f64, f64)) -> Vec<Cell> {
-        self.cells
-            .iter()
-            .filter(|c| c.q >= lo - 1e-12 && c.q <= hi + 1e-12)
-            .cloned()
-            .collect()
-    }
+    /// The stiff and extreme cases of the integral (with `paper`).
+    pub stability: Option<Vec<StabilityRow>>,
 }
 
 /// Max energy error of `program` (over `fit`'s features) on `cells`.
@@ -215,26 +217,31 @@ fn training_data(fit: &Fit) -> Result<(Points, Vec<f64>)> {
     Ok((pts, y))
 }
 
-/// Sample exponents for residual curves: 1..10, then log-spaced to 1000.
-fn sample_n() -> Vec<f64> {
-    let mut v: Vec<f64> = (1..=10).map(f64::from).collect();
-    let mut x = 10f64;
-    while x < 1000.0 {
-        x *= 1.12;
-        v.push(x.min(1000.0).round());
+/// Sample exponents in `[lo, hi]`: the integers up to 10 there, then log-spaced.
+fn sample_n(lo: f64, hi: f64) -> Vec<f64> {
+    let mut v: Vec<f64> = vec![lo];
+    v.extend((1..=10).map(f64::from).filter(|&n| n > lo && n < hi));
+    let mut x = v.last().copied().unwrap_or(lo).max(lo);
+    let ratio = (hi / lo.max(1e-300)).powf(1.0 / 60.0).max(1.12);
+    while x * ratio < hi {
+        x *= ratio;
+        v.push(x.round().max(x.min(10.0)));
     }
+    v.push(hi);
+    v.sort_by(f64::total_cmp);
     v.dedup();
     v
 }
 
 fn residual_panels(fit: &Fit) -> Result<Vec<ResidualPanel>> {
-    let (q_lo, q_hi) = fit.range("Q").unwrap_or((0.1, 0.9));
-    let qs = tables::q_levels(q_lo, q_hi);
-    let ns = sample_n();
-    (1..=5)
-        .map(|k| {
-            let k = k as f64;
-            let curves = qs
+    let norm = fit.record.normalization;
+    fit.k_samples()
+        .into_iter()
+        .filter_map(|k| fit.n_span(k).map(|span| (k, span)))
+        .map(|(k, (lo, hi))| {
+            let ns = sample_n(lo, hi);
+            let curves = fit
+                .q_samples()
                 .iter()
                 .map(|&q| {
                     let p: Points = ns.iter().map(|&n| (n, k, q)).collect();
@@ -243,7 +250,7 @@ fn residual_panels(fit: &Fit) -> Result<Vec<ResidualPanel>> {
                         .iter()
                         .zip(v)
                         .map(|(&(n, _, _), fv)| {
-                            let c = integral::coef(n, k, q)?.coef;
+                            let c = integral::coef_for(n, k, q, norm)?.coef;
                             Ok((n, (fv - c) / c))
                         })
                         .collect::<Result<Vec<_>>>()?;
@@ -258,28 +265,23 @@ fn residual_panels(fit: &Fit) -> Result<Vec<ResidualPanel>> {
         .collect()
 }
 
+/// The index of the sample nearest to `v`.
+fn nearest(samples: &[f64], v: f64) -> Option<usize> {
+    (0..samples.len()).min_by(|&a, &b| (samples[a] - v).abs().total_cmp(&(samples[b] - v).abs()))
+}
+
+/// Max |relative residual| of the training rows, each binned to its nearest sample `(Q, k)` of
+/// the fit's domain; NaN where no row falls.
 fn heat_map(fit: &Fit, pts: &[(f64, f64, f64)], y: &[f64], pred: &[f64]) -> HeatMap {
-    let (q_lo, q_hi) = fit.range("Q").unwrap_or((0.1, 0.9));
-    let qs = tables::q_levels(q_lo, q_hi);
-    let mut cell: HashMap<(i64, i64), f64> = HashMap::new();
+    let (qs, ks) = (fit.q_samples(), fit.k_samples());
+    let mut values = vec![vec![f64::NAN; ks.len()]; qs.len()];
     for ((&(_, k, q), &yv), &pv) in pts.iter().zip(y).zip(pred) {
-        let key = ((q * 1000.0).round() as i64, k.round() as i64);
-        let e = cell.entry(key).or_insert(0.0);
-        *e = e.max(((pv - yv) / yv).abs());
+        if let (Some(r), Some(c)) = (nearest(&qs, q), nearest(&ks, k)) {
+            let e = ((pv - yv) / yv).abs();
+            let cell = &mut values[r][c];
+            *cell = if cell.is_nan() { e } else { cell.max(e) };
+        }
     }
-    let ks: Vec<f64> = (1..=5).map(f64::from).collect();
-    let values = qs
-        .iter()
-        .map(|q| {
-            ks.iter()
-                .map(|&k| {
-                    *cell
-                        .get(&((q * 1000.0).round() as i64, k as i64))
-                        .unwrap_or(&f64::NAN)
-                })
-                .collect()
-        })
-        .collect();
     HeatMap {
         q: qs,
         k: ks,
@@ -324,7 +326,11 @@ fn timeline(
         .collect()
 }
 
-fn fig9(fits: &[Fit]) -> Result<Vec<Curve>> {
+/// A fit's name and why it is left out of a figure.
+pub type Absent = (String, String);
+
+/// Fig. 9's curves, and the fits left out with the reason.
+fn fig9(fits: &[Fit]) -> Result<(Vec<Curve>, Vec<Absent>)> {
     let (k, q) = (5.0, 0.5);
     let cell = Cell::new(q, k, 6.0)?;
     let energy = |coef: &[f64]| -> Vec<(f64, f64)> {
@@ -339,13 +345,78 @@ fn fig9(fits: &[Fit]) -> Result<Vec<Curve>> {
         label: "paper's formula".into(),
         points: energy(&pf),
     }];
-    for f in fits.iter().filter(|f| f.covers(500.0, k, q)) {
-        curves.push(Curve {
-            label: f.name.clone(),
-            points: energy(&f.eval(&cell.points())?),
-        });
+    let mut absent = Vec::new();
+    for f in fits {
+        let why = if f.record.normalization != crate::integral::Normalization::Paper {
+            Some(format!(
+                "it fits the {} coefficient, not the paper's",
+                f.record.normalization.name()
+            ))
+        } else {
+            [6.0, 1000.0]
+                .iter()
+                .find_map(|&n| f.check_domain(n, k, q).err())
+                .map(|e| format!("n in [6, 1000] at k = 5, Q = 0.5 is outside its domain ({e})"))
+        };
+        match why {
+            Some(reason) => absent.push((f.name.clone(), reason)),
+            None => curves.push(Curve {
+                label: f.name.clone(),
+                points: energy(&f.eval(&cell.points())?),
+            }),
+        }
     }
-    Ok(curves)
+    Ok((curves, absent))
+}
+
+/// A material at the centre of a fit's domain: its middle degree and level, the geometric
+/// middle of its n range there.
+pub fn domain_centre(fit: &Fit) -> Option<(f64, f64, f64)> {
+    let ks = fit.k_samples();
+    let qs = fit.q_samples();
+    let k = *ks.get(ks.len() / 2)?;
+    let q = *qs.get(qs.len() / 2)?;
+    let (lo, hi) = fit.n_span(k)?;
+    Some(((lo.max(1e-300) * hi).sqrt().round().clamp(lo, hi), k, q))
+}
+
+fn furnace(fits: &[Fit]) -> Result<Vec<FurnacePanel>> {
+    use crate::furnace::{Use, albedo};
+    let angles: Vec<f64> = (0..18).map(|i| 5.0 * i as f64).collect();
+    let curve = |label: String, m: (f64, f64, f64), u: Use, c: f64| -> Result<Curve> {
+        let points = angles
+            .iter()
+            .map(|&deg| Ok((deg, albedo(m.0, m.1, m.2, u, c, deg)?.albedo)))
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Curve { label, points })
+    };
+    Use::ALL
+        .iter()
+        .map(|&u| {
+            let mut curves = Vec::new();
+            for f in fits {
+                let Some(m) = domain_centre(f) else {
+                    continue;
+                };
+                let at = format!(
+                    "n = {}, k = {}, Q = {}",
+                    crate::io::fmt_f64(m.0),
+                    crate::io::fmt_f64(m.1),
+                    crate::io::fmt_f64(m.2)
+                );
+                let exact = integral::coef_for(m.0, m.1, m.2, u.normalization())?.coef;
+                let label = format!("exact at {at}");
+                if !curves.iter().any(|c: &Curve| c.label == label) {
+                    curves.push(curve(label, m, u, exact)?);
+                }
+                if f.record.normalization == u.normalization() {
+                    let c = f.eval(&[m])?[0];
+                    curves.push(curve(format!("{} at {at}", f.name), m, u, c)?);
+                }
+            }
+            Ok(FurnacePanel { use_: u, curves })
+        })
+        .collect()
 }
 
 /// gplearn's and normfit's search runs from the check script's JSON: (engine, grid, wall_s, r2,
@@ -383,7 +454,7 @@ fn check_runs(path: &Path) -> Vec<(String, String, f64, f64, String)> {
 }
 
 /// The check script's runs as points, their energy error over the Table 2 cells of their grid.
-fn check_points(path: &Path, host: Option<&Fit>, cache: &CellCache) -> Result<Vec<RunPoint>> {
+fn check_points(path: &Path, host: Option<&Fit>) -> Result<Vec<RunPoint>> {
     let Some(host) = host else {
         return Ok(Vec::new());
     };
@@ -391,13 +462,23 @@ fn check_points(path: &Path, host: Option<&Fit>, cache: &CellCache) -> Result<Ve
     let mut probe = host.clone();
     probe.record.features = names.clone();
     probe.record.columns = names.clone();
+    let runs = check_runs(path);
+    if runs.is_empty() {
+        return Ok(Vec::new());
+    }
+    let cells = |lo: f64, hi: f64| -> Result<Vec<Cell>> {
+        let mut v = Vec::new();
+        for q in tables::q_levels(lo, hi) {
+            for k in 1..=5 {
+                v.push(Cell::new(q, k as f64, k as f64 + 1.0)?);
+            }
+        }
+        Ok(v)
+    };
+    let (low, high) = (cells(0.1, 0.4)?, cells(0.5, 0.9)?);
     let mut out = Vec::new();
-    for (engine, grid, wall, r2, prog) in check_runs(path) {
-        let q_range = if grid.contains("low") {
-            (0.1, 0.4)
-        } else {
-            (0.5, 0.9)
-        };
+    for (engine, grid, wall, r2, prog) in runs {
+        let grid_cells = if grid.contains("low") { &low } else { &high };
         let Ok(p) = Program::parse(&prog, Some(&names)) else {
             continue;
         };
@@ -405,7 +486,7 @@ fn check_points(path: &Path, host: Option<&Fit>, cache: &CellCache) -> Result<Ve
             label: format!("{engine} (check_gplearn runs)"),
             wall_s: wall,
             one_minus_r2: 1.0 - r2,
-            max_energy_error: energy_error(&probe, &p, &cache.for_range(q_range))?,
+            max_energy_error: energy_error(&probe, &p, grid_cells)?,
         });
     }
     Ok(out)
@@ -509,8 +590,6 @@ pub fn build(fits: Vec<Fit>, opts: &Options, progress: &dyn Fn(&str)) -> Result<
             "0 < level < 1",
         ));
     }
-    progress("integrals for Table 2 (k = 1..5, Q = 0.1..0.9, n = k+1..1000)");
-    let cache = CellCache::new()?;
     let mut reports = Vec::new();
     for fit in &fits {
         progress(&format!(
@@ -519,9 +598,10 @@ pub fn build(fits: Vec<Fit>, opts: &Options, progress: &dyn Fn(&str)) -> Result<
         ));
         let (pts, y) = training_data(fit)?;
         let pred = fit.eval(&pts)?;
-        let cells = cache.for_range(fit.range("Q").unwrap_or((0.1, 0.9)));
-        let table2 = tables::table2(Some(fit), &cells)?;
+        let cells = tables::domain_cells(fit)?;
+        let table2 = tables::table2(fit, &cells)?;
         reports.push(FitReport {
+            cells_text: tables::cells_text(&cells),
             residuals: tables::residuals(&y, &pred),
             max_energy_error: table2.iter().map(|r| r.fit).fold(0.0, f64::max),
             table2,
@@ -532,9 +612,13 @@ pub fn build(fits: Vec<Fit>, opts: &Options, progress: &dyn Fn(&str)) -> Result<
             fit: fit.clone(),
         });
     }
-    progress("Table 1 (the lobe's approximation error in the epicenter zone)");
-    let table1 = tables::table1(opts.zone_level)?;
-    progress("Fig. 9, runs, engines, stability");
+    let table1 = if opts.paper {
+        progress("Table 1 (the lobe's approximation error in the epicenter zone)");
+        Some(tables::table1(opts.zone_level)?)
+    } else {
+        None
+    };
+    progress("Fig. 9, runs");
     let mut runs: Vec<RunPoint> = reports
         .iter()
         .map(|r| RunPoint {
@@ -544,19 +628,28 @@ pub fn build(fits: Vec<Fit>, opts: &Options, progress: &dyn Fn(&str)) -> Result<
             max_energy_error: r.max_energy_error,
         })
         .collect();
-    let check = match &opts.gplearn_check {
-        Some(p) => check_points(p, fits.first(), &cache)?,
-        None => Vec::new(),
+    let check = match (&opts.gplearn_check, opts.paper) {
+        (Some(p), true) => check_points(p, fits.first())?,
+        _ => Vec::new(),
     };
     let n_check_runs = check.len();
     runs.extend(check);
+    let (fig9, fig9_absent) = fig9(&fits)?;
+    progress("white furnace");
     Ok(Report {
-        fig9: fig9(&fits)?,
-        engines: match &opts.engines {
-            Some(p) => engines(p)?,
-            None => None,
+        furnace: furnace(&fits)?,
+        fig9,
+        fig9_absent,
+        engines: match (&opts.engines, opts.paper) {
+            (Some(p), true) => engines(p)?,
+            _ => None,
         },
-        stability: tables::stability()?,
+        stability: if opts.paper {
+            progress("stability");
+            Some(tables::stability()?)
+        } else {
+            None
+        },
         options: opts.clone(),
         fits: reports,
         table1,

@@ -98,16 +98,42 @@ fn range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-fn tick(v: f64, log: bool) -> String {
+/// A power of ten as a reader writes it: `0.001` .. `10000` plainly, `1e-5`, `1e6` beyond.
+fn power_of_ten(e: i64) -> String {
+    match e {
+        -3..=-1 => format!("{:.*}", (-e) as usize, 10f64.powi(e as i32)),
+        0..=4 => format!("{}", 10i64.pow(e as u32)),
+        _ => format!("1e{e}"),
+    }
+}
+
+/// A plain number with two significant digits (`20`, `0.35`, `4.5e-5`).
+fn plain(v: f64) -> String {
+    if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e5) {
+        return format!("{v:.1e}");
+    }
+    let digits = (1 - v.abs().log10().floor() as i64).max(0) as usize;
+    let t = format!("{v:.digits$}");
+    if t.contains('.') {
+        t.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        t
+    }
+}
+
+/// The label of a tick at `v` (a log10 value on a log axis whose range spans `span` decades):
+/// powers of ten only where the axis spans a decade or more, else plain values.
+fn tick(v: f64, log: bool, span: f64) -> String {
     if !log && v.abs() < 1e-12 {
         return "0".into();
     }
     if log {
-        let p = 10f64.powf(v);
         if (v - v.round()).abs() < 1e-9 {
-            format!("1e{}", v.round() as i64)
+            power_of_ten(v.round() as i64)
+        } else if span < 1.0 {
+            plain(10f64.powf(v))
         } else {
-            format!("{p:.1e}")
+            String::new()
         }
     } else if v != 0.0 && (v.abs() < 9.9e-4 || v.abs() >= 1e5) {
         format!("{v:.1e}")
@@ -169,8 +195,8 @@ fn draw_panel<DB: DrawingBackend>(
         .y_desc(p.y_desc.as_str())
         .label_style(("sans-serif", 15))
         .axis_desc_style(("sans-serif", 16))
-        .x_label_formatter(&|v| tick(*v, lx))
-        .y_label_formatter(&|v| tick(*v, ly))
+        .x_label_formatter(&|v| tick(*v, lx, x1 - x0))
+        .y_label_formatter(&|v| tick(*v, ly, y1 - y0))
         .x_labels(7)
         .y_labels(7)
         .draw()?;
@@ -200,7 +226,16 @@ fn draw_panel<DB: DrawingBackend>(
     Ok(())
 }
 
-/// A heat map of `values[row][col]` (colour on a log scale), with each cell's value written in it.
+fn heat_colour(t: f64) -> RGBColor {
+    RGBColor(
+        (60.0 + 195.0 * t) as u8,
+        (200.0 - 150.0 * t) as u8,
+        (90.0 - 40.0 * t) as u8,
+    )
+}
+
+/// A heat map of `values[row][col]` (colour on a log scale, shown by a labelled colour bar), with
+/// each cell's value written in it. A NaN cell (no data there) is left blank and marked so.
 pub fn heat_map(
     path: &Path,
     title: &str,
@@ -208,13 +243,15 @@ pub fn heat_map(
     cols: &[String],
     values: &[Vec<f64>],
     (row_desc, col_desc): (&str, &str),
+    scale_desc: &str,
 ) -> Result<()> {
     register_font();
     let tmp = tmp_path(path);
     {
-        let root =
-            BitMapBackend::new(&tmp, (900, 120 + 70 * rows.len() as u32)).into_drawing_area();
+        let root = BitMapBackend::new(&tmp, (1040, 120 + 70 * rows.len().max(2) as u32))
+            .into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(path, e))?;
+        let (main, bar) = root.split_horizontally(880);
         let logs: Vec<f64> = values
             .iter()
             .flatten()
@@ -222,7 +259,7 @@ pub fn heat_map(
             .map(|v| v.log10())
             .collect();
         let (lo, hi) = range(logs.into_iter());
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(&main)
             .caption(title, ("sans-serif", 20))
             .margin(12)
             .x_label_area_size(48)
@@ -244,32 +281,64 @@ pub fn heat_map(
             .map_err(|e| err(path, e))?;
         for (r, row) in values.iter().enumerate() {
             for (c, &v) in row.iter().enumerate() {
-                let t = if v > 0.0 && v.is_finite() {
-                    ((v.log10() - lo) / (hi - lo)).clamp(0.0, 1.0)
-                } else {
-                    1.0
-                };
-                let color = RGBColor(
-                    (60.0 + 195.0 * t) as u8,
-                    (200.0 - 150.0 * t) as u8,
-                    (90.0 - 40.0 * t) as u8,
-                );
                 let (x, y) = (c as f64, r as f64);
+                let (fill, text) = if v.is_nan() {
+                    (RGBColor(235, 235, 235), "no rows".to_string())
+                } else {
+                    let t = if v > 0.0 && v.is_finite() {
+                        ((v.log10() - lo) / (hi - lo)).clamp(0.0, 1.0)
+                    } else {
+                        1.0
+                    };
+                    (heat_colour(t), format!("{v:.2e}"))
+                };
                 chart
                     .draw_series(std::iter::once(Rectangle::new(
                         [(x, y), (x + 1.0, y + 1.0)],
-                        color.filled(),
+                        fill.filled(),
                     )))
                     .map_err(|e| err(path, e))?;
                 chart
                     .draw_series(std::iter::once(Text::new(
-                        format!("{v:.2e}"),
+                        text,
                         (x + 0.3, y + 0.6),
                         ("sans-serif", 16).into_font().color(&BLACK),
                     )))
                     .map_err(|e| err(path, e))?;
             }
         }
+        // The colour bar: the same log scale, its ticks at powers of ten or plain values.
+        let mut scale = ChartBuilder::on(&bar)
+            .margin_top(44)
+            .margin_bottom(60)
+            .margin_right(30)
+            .y_label_area_size(90)
+            .build_cartesian_2d(0f64..1f64, lo..hi)
+            .map_err(|e| err(path, e))?;
+        scale
+            .configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .y_desc(scale_desc)
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 14))
+            .y_label_formatter(&|v| tick(*v, true, hi - lo))
+            .y_labels(6)
+            .draw()
+            .map_err(|e| err(path, e))?;
+        let steps = 64;
+        scale
+            .draw_series((0..steps).map(|i| {
+                let (a, b) = (
+                    lo + (hi - lo) * i as f64 / steps as f64,
+                    lo + (hi - lo) * (i + 1) as f64 / steps as f64,
+                );
+                Rectangle::new(
+                    [(0.0, a), (1.0, b)],
+                    heat_colour((i as f64 + 0.5) / steps as f64).filled(),
+                )
+            }))
+            .map_err(|e| err(path, e))?;
         root.present().map_err(|e| err(path, e))?;
     }
     finish(&tmp, path)

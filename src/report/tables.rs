@@ -2,7 +2,7 @@
 //! residuals, and the stability of the integral and of each fit at the edges of its domain.
 
 use crate::error::{Error, Result};
-use crate::integral;
+use crate::integral::{self, Normalization};
 use crate::lobe::{Lobe, acos_root};
 use crate::paper;
 use crate::record::Fit;
@@ -42,7 +42,8 @@ pub fn q_levels(lo: f64, hi: f64) -> Vec<f64> {
         .collect()
 }
 
-/// The energy-error set of one `(Q, k)` cell: integer `n` in `[k+1, 1000]` with `Int` there.
+/// The energy-error set of one `(Q, k)` cell: exponents `n` with the integral of the
+/// normalization there.
 #[derive(Debug, Clone)]
 pub struct Cell {
     /// Level.
@@ -51,24 +52,64 @@ pub struct Cell {
     pub k: f64,
     /// Exponents.
     pub n: Vec<f64>,
-    /// `Int(n, k, Q)` for each.
+    /// The normalization's integral for each (`coef * 2 pi * int = 1` exactly).
     pub int: Vec<f64>,
+    /// Which normalization.
+    pub normalization: Normalization,
 }
 
 impl Cell {
-    /// The cell for `(q, k)` with `n` from `n_lo` to 1000 (integers).
+    /// The paper's cell for `(q, k)`: the integers `n` from `n_lo` to 1000.
     pub fn new(q: f64, k: f64, n_lo: f64) -> Result<Cell> {
-        let n: Vec<f64> = (n_lo.ceil() as i64..=1000).map(|v| v as f64).collect();
+        Cell::span(q, k, n_lo, 1000.0, Normalization::Paper)
+    }
+
+    /// The cell for `(q, k)` over the integers `n` in `[n_lo, n_hi]` (the two ends when there
+    /// is no integer between them), for `norm`.
+    pub fn span(q: f64, k: f64, n_lo: f64, n_hi: f64, norm: Normalization) -> Result<Cell> {
+        let (lo, hi) = (n_lo.ceil(), n_hi.floor());
+        let mut n: Vec<f64> = if lo <= hi {
+            if hi - lo > 1e6 {
+                return Err(Error::param(
+                    "n",
+                    format!(
+                        "[{}, {}]",
+                        crate::io::fmt_f64(n_lo),
+                        crate::io::fmt_f64(n_hi)
+                    ),
+                    "a range of at most 10^6 integers for a table cell",
+                ));
+            }
+            (lo as i64..=hi as i64).map(|v| v as f64).collect()
+        } else {
+            vec![n_lo, n_hi]
+        };
+        n.dedup();
         let int = n
             .iter()
-            .map(|&n| integral::int(n, k, q).map(|i| i.value))
+            .map(|&n| integral::int_for(n, k, q, norm).map(|i| i.value))
             .collect::<Result<Vec<_>>>()?;
-        Ok(Cell { q, k, n, int })
+        Ok(Cell {
+            q,
+            k,
+            n,
+            int,
+            normalization: norm,
+        })
     }
 
     /// The points `(n, k, Q)`.
     pub fn points(&self) -> Vec<(f64, f64, f64)> {
         self.n.iter().map(|&n| (n, self.k, self.q)).collect()
+    }
+
+    /// Whether this is the paper's Table 2 cell: its normalization, `n` over every integer in
+    /// `[k+1, 1000]`, `k` and `Q` of the paper's table.
+    pub fn is_papers(&self) -> bool {
+        self.normalization == Normalization::Paper
+            && self.n.first() == Some(&(self.k + 1.0))
+            && self.n.last() == Some(&1000.0)
+            && published(TABLE2_PAPER, self.q, self.k).is_some()
     }
 
     /// `max_n |coef_n * 2 pi Int_n - 1|` for the coefficients `coef` (one per `n`); infinite if any
@@ -84,27 +125,68 @@ impl Cell {
     }
 }
 
-/// The Table 2 cells (k = 1..5, the paper's Q levels in `[q_lo, q_hi]`, n in [k+1, 1000]).
-pub fn table2_cells(q_lo: f64, q_hi: f64) -> Result<Vec<Cell>> {
+/// The Table 2 cells of a fit, inside its domain only: its degrees and levels
+/// ([`Fit::k_samples`], [`Fit::q_samples`]), `n` over the integers of `[k+1, 1000]` (the paper's
+/// definition) within its `n` range, its normalization.
+pub fn domain_cells(fit: &Fit) -> Result<Vec<Cell>> {
     let mut specs = Vec::new();
-    for q in q_levels(q_lo, q_hi) {
-        for k in 1..=5 {
-            specs.push((q, k as f64));
+    for q in fit.q_samples() {
+        for k in fit.k_samples() {
+            if let Some((lo, hi)) = fit.n_span(k) {
+                let (lo, hi) = (lo.max(k + 1.0), hi.min(1000.0));
+                if lo <= hi {
+                    specs.push((q, k, lo, hi));
+                }
+            }
         }
     }
+    let norm = fit.record.normalization;
     specs
         .par_iter()
-        .map(|&(q, k)| Cell::new(q, k, k + 1.0))
+        .map(|&(q, k, lo, hi)| Cell::span(q, k, lo, hi, norm))
         .collect()
 }
 
-/// The paper's decoded formula for the cell's `Q` range.
-pub fn paper_formula(n: f64, k: f64, q: f64) -> f64 {
-    if q <= 0.45 {
-        paper::coef_low(n, k, q)
+/// The domain of `cells` in words: `k = 1..5, Q = 0.1..0.4, integer n in [k+1, 1000]`.
+pub fn cells_text(cells: &[Cell]) -> String {
+    let list = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v.iter()
+            .map(|x| crate::io::fmt_f64(*x))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let n_lo: Vec<String> = cells
+        .iter()
+        .filter_map(|c| c.n.first().map(|n| n - c.k))
+        .map(|d| d.to_string())
+        .collect();
+    let n_from = if !n_lo.is_empty() && n_lo.iter().all(|d| d == "1") {
+        "k+1".to_string()
     } else {
-        paper::coef_high(n, k, q)
-    }
+        crate::io::fmt_f64(
+            cells
+                .iter()
+                .filter_map(|c| c.n.first().copied())
+                .fold(f64::INFINITY, f64::min),
+        )
+    };
+    let n_to = cells
+        .iter()
+        .filter_map(|c| c.n.last().copied())
+        .fold(f64::NEG_INFINITY, f64::max);
+    format!(
+        "k = {}; Q = {}; integer n in [{n_from}, {}]",
+        list(cells.iter().map(|c| c.k).collect()),
+        list(cells.iter().map(|c| c.q).collect()),
+        crate::io::fmt_f64(n_to)
+    )
+}
+
+/// The paper's decoded formula, where the paper gives one (its two `Q` ranges).
+pub fn paper_formula(n: f64, k: f64, q: f64) -> Option<f64> {
+    paper::paper_coef(n, k, q).ok()
 }
 
 /// One row of a fit's Table 2.
@@ -114,30 +196,37 @@ pub struct Table2Row {
     pub q: f64,
     /// Degree.
     pub k: f64,
-    /// The paper's published value, if any.
+    /// The paper's published value (only for the paper's own cells).
     pub published: Option<f64>,
-    /// Max energy error of the paper's decoded formula.
-    pub paper_formula: f64,
+    /// Max energy error of the paper's decoded formula (only for the paper's own cells).
+    pub paper_formula: Option<f64>,
     /// Max energy error of the fit.
     pub fit: f64,
 }
 
-/// Table 2 for a fit (or `None`: the paper's formula alone) over the cells.
-pub fn table2(fit: Option<&Fit>, cells: &[Cell]) -> Result<Vec<Table2Row>> {
+/// Table 2 of a fit over its cells.
+pub fn table2(fit: &Fit, cells: &[Cell]) -> Result<Vec<Table2Row>> {
     cells
         .iter()
         .map(|c| {
-            let pf: Vec<f64> = c.n.iter().map(|&n| paper_formula(n, c.k, c.q)).collect();
-            let fit_err = match fit {
-                Some(f) => c.max_energy_error(&f.eval(&c.points())?),
-                None => f64::NAN,
-            };
+            let papers = c.is_papers();
+            let pf = papers
+                .then(|| {
+                    c.n.iter()
+                        .map(|&n| paper_formula(n, c.k, c.q))
+                        .collect::<Option<Vec<f64>>>()
+                })
+                .flatten();
             Ok(Table2Row {
                 q: c.q,
                 k: c.k,
-                published: published(TABLE2_PAPER, c.q, c.k),
-                paper_formula: c.max_energy_error(&pf),
-                fit: fit_err,
+                published: if papers {
+                    published(TABLE2_PAPER, c.q, c.k)
+                } else {
+                    None
+                },
+                paper_formula: pf.map(|v| c.max_energy_error(&v)),
+                fit: c.max_energy_error(&fit.eval(&c.points())?),
             })
         })
         .collect()
@@ -268,28 +357,44 @@ pub struct Edge {
     pub k: f64,
     /// Level (an end of the fit's Q range).
     pub q: f64,
-    /// The fit at n = k + 1.
+    /// The smallest n of the edge (`k + 1`, or the domain's lower end above it).
+    pub n_lo: f64,
+    /// The largest n of the edge (the domain's upper end).
+    pub n_hi: f64,
+    /// The fit at `n_lo`.
     pub at_k1: f64,
-    /// The fit at n = 1000.
+    /// The fit at `n_hi`.
     pub at_1000: f64,
-    /// Exact coefficient at n = k + 1 and n = 1000.
+    /// Exact coefficient at `n_lo`.
     pub exact_k1: f64,
-    /// Exact at n = 1000.
+    /// Exact at `n_hi`.
     pub exact_1000: f64,
     /// Problems found: negative, non-finite, non-monotone in n.
     pub flags: Vec<String>,
 }
 
-/// Edges of a fit's domain: k = 1..5 inside its k range, Q at both ends, n from k + 1 to 1000.
+/// Edges of a fit's domain: each of its degrees ([`Fit::k_samples`]), Q at both ends of its
+/// range, `n` over the integers of its `n` range for that `k` (at most 1000 of them).
 pub fn edges(fit: &Fit) -> Result<Vec<Edge>> {
     let (q_lo, q_hi) = fit.range("Q").unwrap_or((0.1, 0.9));
-    let (k_lo, k_hi) = fit.range("k").unwrap_or((1.0, 5.0));
+    let norm = fit.record.normalization;
     let mut out = Vec::new();
-    for k in (k_lo.ceil() as i64)..=(k_hi.floor() as i64) {
-        let k = k as f64;
+    for k in fit.k_samples() {
+        let Some((lo, hi)) = fit.n_span(k) else {
+            continue;
+        };
+        let (lo, hi) = (lo.max(k + 1.0), hi);
+        if lo > hi {
+            continue;
+        }
+        let step = ((hi - lo) / 999.0).max(1.0);
+        let ns: Vec<f64> = (0..1000)
+            .map(|i| lo + step * i as f64)
+            .take_while(|&n| n <= hi)
+            .chain(std::iter::once(hi))
+            .collect();
         for q in [q_lo, q_hi] {
-            let pts: Vec<(f64, f64, f64)> =
-                ((k as i64 + 1)..=1000).map(|n| (n as f64, k, q)).collect();
+            let pts: Vec<(f64, f64, f64)> = ns.iter().map(|&n| (n, k, q)).collect();
             let v = fit.eval(&pts)?;
             let mut flags = Vec::new();
             if v.iter().any(|x| !x.is_finite()) {
@@ -301,16 +406,18 @@ pub fn edges(fit: &Fit) -> Result<Vec<Edge>> {
             if let Some(i) = v.windows(2).position(|w| w[1] < w[0]) {
                 flags.push(format!(
                     "non-monotone in n (decreases after n = {})",
-                    pts[i].0
+                    crate::io::fmt_f64(pts[i].0)
                 ));
             }
             out.push(Edge {
                 k,
                 q,
-                at_k1: v[0],
-                at_1000: *v.last().expect("n range is not empty"),
-                exact_k1: integral::coef(k + 1.0, k, q)?.coef,
-                exact_1000: integral::coef(1000.0, k, q)?.coef,
+                n_lo: lo,
+                n_hi: hi,
+                at_k1: v.first().copied().unwrap_or(f64::NAN),
+                at_1000: v.last().copied().unwrap_or(f64::NAN),
+                exact_k1: integral::coef_for(lo, k, q, norm)?.coef,
+                exact_1000: integral::coef_for(hi, k, q, norm)?.coef,
                 flags,
             });
         }
