@@ -6,6 +6,44 @@ use crate::gp::program::check_feature_names;
 use crate::gp::{Columns, Problem};
 use std::path::{Path, PathBuf};
 
+/// Largest CSV read (1 GiB): a larger file, or an endless one such as `/dev/zero`, is an error.
+pub const MAX_CSV_BYTES: u64 = 1 << 30;
+
+/// Longest CSV line read (1 MiB).
+pub const MAX_LINE_BYTES: u64 = 1 << 20;
+
+/// A reader that fails once more than `left` bytes have been read, or a line grows longer than
+/// [`MAX_LINE_BYTES`].
+struct Capped<R> {
+    inner: R,
+    left: u64,
+    line: u64,
+}
+
+impl<R: std::io::Read> std::io::Read for Capped<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        if self.left == 0 {
+            return Err(std::io::Error::other(format!(
+                "larger than the {} MiB allowed",
+                MAX_CSV_BYTES >> 20
+            )));
+        }
+        let want = buf.len().min(self.left.min(usize::MAX as u64) as usize);
+        let got = self.inner.read(&mut buf[..want])?;
+        self.left -= got as u64;
+        for &b in &buf[..got] {
+            self.line = if b == b'\n' { 0 } else { self.line + 1 };
+        }
+        if self.line > MAX_LINE_BYTES {
+            return Err(std::io::Error::other(format!(
+                "a line longer than the {} MiB allowed",
+                MAX_LINE_BYTES >> 20
+            )));
+        }
+        Ok(got)
+    }
+}
+
 /// A numeric table: a header of names and one `Vec<f64>` per column.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table {
@@ -22,7 +60,24 @@ impl Table {
     /// `-inf` are numbers too).
     pub fn read_csv(path: &Path) -> Result<Table> {
         let origin = path.display().to_string();
-        let mut rdr = csv::Reader::from_path(path).map_err(|e| Error::io(path, e))?;
+        let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        if let Ok(m) = file.metadata() {
+            if m.is_dir() {
+                return Err(Error::io(path, "is a directory, expected a CSV file"));
+            }
+            if m.is_file() && m.len() > MAX_CSV_BYTES {
+                return Err(Error::io(
+                    path,
+                    format!("larger than the {} MiB allowed", MAX_CSV_BYTES >> 20),
+                ));
+            }
+        }
+        // Whatever the file is (a device, a FIFO), at most MAX_CSV_BYTES are read.
+        let mut rdr = csv::Reader::from_reader(Capped {
+            inner: file,
+            left: MAX_CSV_BYTES,
+            line: 0,
+        });
         let names: Vec<String> = rdr
             .headers()
             .map_err(|e| Error::data(&origin, e))?

@@ -60,7 +60,8 @@ pub fn quantity(name: &str, n: f64, k: f64, q: f64) -> Option<f64> {
 /// Every derived column for one row (`coef` for `w_rel`), validated.
 pub fn row(n: f64, k: f64, q: f64, coef: f64) -> Result<[f64; 6]> {
     let (n, k, q) = (check_n(n)?, check_k(k)?, check_q(q)?);
-    let g = |s: &str| quantity(s, n, k, q).expect("known name");
+    // The names below are the known ones, so every quantity exists.
+    let g = |s: &str| quantity(s, n, k, q).unwrap_or(f64::NAN);
     Ok([
         g("a"),
         g("a2"),

@@ -83,6 +83,30 @@ impl Spec {
     }
 }
 
+/// Most points of one grid or random sample (10^7: about 2 GiB of rows and text).
+pub const MAX_POINTS: usize = 10_000_000;
+
+/// A typed error naming `name` unless `count` points fit under [`MAX_POINTS`].
+pub fn check_count(name: &str, count: u128) -> Result<()> {
+    if count == 0 || count > MAX_POINTS as u128 {
+        return Err(Error::param(
+            name,
+            count,
+            "1 ..= 10000000 points (a grid's size is the product of its n, k and Q lists)",
+        ));
+    }
+    Ok(())
+}
+
+impl Spec {
+    /// The number of points, checked against [`MAX_POINTS`] before any is made.
+    pub fn checked_size(&self) -> Result<usize> {
+        let size = self.n.len() as u128 * self.k.len() as u128 * self.q.len() as u128;
+        check_count("grid size", size)?;
+        Ok(size as usize)
+    }
+}
+
 /// One computed row.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Row {

@@ -2,7 +2,7 @@
 
 use crate::error::{Error, Result};
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// The folder a file at `path` goes in (`.` for a bare name).
 fn folder_of(path: &Path) -> &Path {
@@ -12,45 +12,184 @@ fn folder_of(path: &Path) -> &Path {
     }
 }
 
-/// Writes `bytes` to `path` atomically: an exclusively created temporary file with an
-/// unpredictable name beside it, flushed to disk, then renamed over the target, so a reader
-/// never sees a half-written file. The temporary is removed on every failure path.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    if path.is_dir() {
-        return Err(Error::io(path, "is a directory, expected a file path"));
+/// Temporary files being written, removed by [`remove_temporaries`] (the CLI calls it on
+/// SIGINT and SIGTERM, so an interrupted write leaves nothing behind).
+static LIVE: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+fn live() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    LIVE.lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// Removes every temporary file still being written (for a signal handler before exiting).
+pub fn remove_temporaries() {
+    for p in live().drain(..) {
+        let _ = std::fs::remove_file(p);
     }
-    if path.file_name().is_none() {
+}
+
+/// Where a write to `path` lands: `path` itself, or the file a symbolic link at `path` points
+/// to (followed through up to 40 links, relative links from their own folder).
+fn resolve_links(path: &Path) -> Result<PathBuf> {
+    let mut p = path.to_path_buf();
+    for _ in 0..40 {
+        match std::fs::symlink_metadata(&p) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let target = std::fs::read_link(&p).map_err(|e| Error::io(path, e))?;
+                p = if target.is_absolute() {
+                    target
+                } else {
+                    folder_of(&p).join(target)
+                };
+            }
+            _ => return Ok(p),
+        }
+    }
+    Err(Error::io(path, "too many levels of symbolic links"))
+}
+
+/// An exclusively created temporary file with an unpredictable name in `dir`, registered for
+/// removal on a signal; removed when dropped unless persisted.
+pub struct Temporary {
+    file: Option<tempfile::NamedTempFile>,
+}
+
+impl Temporary {
+    /// Creates one in `dir` with the file-name `suffix` (`.png` for a chart).
+    pub fn new_in(dir: &Path, suffix: &str) -> std::io::Result<Temporary> {
+        let file = tempfile::Builder::new()
+            .prefix(".normfit-")
+            .suffix(suffix)
+            .tempfile_in(dir)?;
+        live().push(file.path().to_path_buf());
+        Ok(Temporary { file: Some(file) })
+    }
+
+    /// Its path.
+    pub fn path(&self) -> &Path {
+        self.file.as_ref().map_or(Path::new(""), |f| f.path())
+    }
+
+    /// The open file.
+    pub fn as_file_mut(&mut self) -> Option<&mut std::fs::File> {
+        self.file.as_mut().map(|f| f.as_file_mut())
+    }
+
+    /// Flushes it to disk and renames it over `target`.
+    pub fn persist(mut self, target: &Path) -> std::io::Result<()> {
+        let Some(file) = self.file.take() else {
+            return Err(std::io::Error::other("already persisted"));
+        };
+        let tmp = file.path().to_path_buf();
+        let result = file
+            .as_file()
+            .sync_all()
+            .and_then(|()| file.persist(target).map(drop).map_err(|e| e.error));
+        live().retain(|p| p != &tmp);
+        result
+    }
+}
+
+impl Drop for Temporary {
+    fn drop(&mut self) {
+        if let Some(f) = self.file.take() {
+            live().retain(|p| p != f.path());
+        }
+    }
+}
+
+/// How an output path is written.
+enum Target {
+    /// A regular file (or none yet): atomically, by rename over it.
+    File(PathBuf),
+    /// A device, FIFO or socket: written through in place, as shell redirection would.
+    Through(PathBuf),
+}
+
+/// The one check of an output path: a folder is refused; a symbolic link is followed (its
+/// target is replaced, never the link itself); a device or FIFO is written through.
+fn target(path: &Path) -> Result<Target> {
+    if path.as_os_str().is_empty() || path.file_name().is_none() {
         return Err(Error::io(path, "has no file name"));
     }
+    let real = resolve_links(path)?;
+    match std::fs::metadata(&real) {
+        Ok(m) if m.is_dir() => Err(Error::io(path, "is a directory, expected a file path")),
+        Ok(m) if !m.is_file() => Ok(Target::Through(real)),
+        _ => {
+            if real.file_name().is_none() {
+                return Err(Error::io(path, "has no file name"));
+            }
+            Ok(Target::File(real))
+        }
+    }
+}
+
+/// Writes `bytes` to `path` atomically: an exclusively created temporary file with an
+/// unpredictable name beside the target, flushed to disk, then renamed over it, so a reader
+/// never sees a half-written file; the temporary is removed on every failure path. A symbolic
+/// link is followed and its target replaced; a device or FIFO is written through; a folder is
+/// refused. The one writer of every output file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let fail = |e: std::io::Error| Error::io(path, format!("cannot write: {e}"));
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".normfit-")
-        .suffix(".tmp")
-        .tempfile_in(folder_of(path))
-        .map_err(fail)?;
-    tmp.write_all(bytes).map_err(fail)?;
-    tmp.as_file().sync_all().map_err(fail)?;
-    tmp.persist(path).map_err(|e| fail(e.error))?;
-    Ok(())
+    match target(path)? {
+        Target::Through(dev) => {
+            let mut f = std::fs::OpenOptions::new()
+                .write(true)
+                .open(&dev)
+                .map_err(fail)?;
+            f.write_all(bytes).map_err(fail)
+        }
+        Target::File(real) => {
+            let mut tmp = Temporary::new_in(folder_of(&real), ".tmp").map_err(fail)?;
+            match tmp.as_file_mut() {
+                Some(f) => f.write_all(bytes).map_err(fail)?,
+                None => return Err(fail(std::io::Error::other("no temporary file"))),
+            }
+            tmp.persist(&real).map_err(fail)
+        }
+    }
+}
+
+/// Writes a file at `path` atomically through `draw`, which is given a temporary path in the
+/// target's folder to write (for libraries that write files by name, such as chart backends).
+pub fn write_atomic_with(
+    path: &Path,
+    suffix: &str,
+    draw: impl FnOnce(&Path) -> Result<()>,
+) -> Result<()> {
+    let fail = |e: std::io::Error| Error::io(path, format!("cannot write: {e}"));
+    let real = match target(path)? {
+        Target::File(real) => real,
+        Target::Through(_) => {
+            return Err(Error::io(path, "is a device or FIFO, expected a file path"));
+        }
+    };
+    let tmp = Temporary::new_in(folder_of(&real), suffix).map_err(fail)?;
+    draw(tmp.path())?;
+    tmp.persist(&real).map_err(fail)
 }
 
 /// Fails at once unless a file can be written at `path`: its folder exists and takes a new
 /// file (checked by creating and removing an exclusive temporary there), and `path` is not a
 /// folder. Commands call it before long work.
 pub fn check_writable(path: &Path) -> Result<()> {
-    if path.is_dir() {
-        return Err(Error::io(path, "is a directory, expected a file path"));
+    match target(path)? {
+        Target::Through(dev) => std::fs::OpenOptions::new()
+            .write(true)
+            .open(&dev)
+            .map(drop)
+            .map_err(|e| Error::io(path, format!("cannot write: {e}"))),
+        Target::File(real) => {
+            let dir = folder_of(&real);
+            if !dir.is_dir() {
+                return Err(Error::io(path, "cannot write: its folder does not exist"));
+            }
+            Temporary::new_in(dir, ".tmp")
+                .map(drop)
+                .map_err(|e| Error::io(path, format!("cannot write: {e}")))
+        }
     }
-    let dir = folder_of(path);
-    if !dir.is_dir() {
-        return Err(Error::io(path, "cannot write: its folder does not exist"));
-    }
-    tempfile::Builder::new()
-        .prefix(".normfit-")
-        .suffix(".tmp")
-        .tempfile_in(dir)
-        .map(drop)
-        .map_err(|e| Error::io(path, format!("cannot write: {e}")))
 }
 
 /// Reads a text file of at most `max_bytes` (a larger one, or one that is not UTF-8, is an
@@ -94,8 +233,11 @@ pub fn ensure_dir(dir: &Path) -> Result<()> {
 /// `text` for an error message: at most 40 characters (longer text is cut, with `...`), so a
 /// message stays one readable line whatever the input.
 pub fn short(text: &str) -> String {
-    let t: String = text.chars().take(40).collect();
-    let t = t.replace(['\n', '\r'], " ");
+    let t: String = text
+        .chars()
+        .take(40)
+        .map(|c| if c.is_control() { ' ' } else { c })
+        .collect();
     if text.chars().count() > 40 {
         format!("{t}...")
     } else {

@@ -53,6 +53,13 @@
 //! # Ok::<(), normfit::Error>(())
 //! ```
 
+// No panics on any input: unwrap, expect and panic are errors outside tests (test code may
+// assert freely).
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
+
 pub mod bench;
 pub mod codegen;
 pub mod dataset;

@@ -292,6 +292,16 @@ impl FitRecord {
         let columns = table.feature_names(sel);
         let features = params.feature_names.clone().unwrap_or(columns.clone());
         let best = reg.program()?;
+        if best.program.depth() > crate::gp::program::MAX_DEPTH {
+            return Err(Error::data(
+                "fit",
+                format!(
+                    "the fitted program is nested {} deep, beyond the {} a record holds (raise parsimony_coefficient)",
+                    best.program.depth(),
+                    crate::gp::program::MAX_DEPTH
+                ),
+            ));
+        }
         let (program, raw_fitness, oob_fitness) = match opts.pareto_max_length {
             Some(max_len) => {
                 let pick = reg
@@ -446,6 +456,20 @@ impl FitRecord {
                     &format!("field 'domain.{name}'"),
                     format!("[{}, {}]", fmt_f64(*lo), fmt_f64(*hi)),
                     "[lo, hi] with finite lo <= hi",
+                ));
+            }
+            // The material parameters' own ranges.
+            let allowed = match name.as_str() {
+                "n" => Some(("0 < lo <= hi (finite)", *lo > 0.0)),
+                "k" => Some(("0 < lo <= hi (finite)", *lo > 0.0)),
+                "Q" => Some(("0 < lo <= hi < 1", *lo > 0.0 && *hi < 1.0)),
+                _ => None,
+            };
+            if let Some((text, false)) = allowed {
+                return Err(Error::param(
+                    &format!("field 'domain.{name}'"),
+                    format!("[{}, {}]", fmt_f64(*lo), fmt_f64(*hi)),
+                    text,
                 ));
             }
         }

@@ -22,6 +22,13 @@ pub struct Args {
     with_gplearn: bool,
 }
 
+/// One line to stdout through the one writer (a closed pipe ends quietly).
+macro_rules! say {
+    ($($t:tt)*) => {
+        super::write_output(std::path::Path::new("-"), &(format!($($t)*) + "\n"))?
+    };
+}
+
 fn pool(threads: usize) -> Result<rayon::ThreadPool> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -84,6 +91,11 @@ fn gplearn_time(population: usize, generations: usize, csv: &str) -> Result<f64>
 }
 
 pub fn run(a: Args) -> Result<()> {
+    if let Some(path) = &a.json
+        && path.as_os_str() != "-"
+    {
+        normfit::io::check_writable(path)?;
+    }
     let mut report: serde_json::Map<String, Value> = serde_json::Map::new();
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     report.insert(
@@ -102,12 +114,15 @@ pub fn run(a: Args) -> Result<()> {
     };
     let min_secs = if a.quick { 0.4 } else { 1.5 };
     let threads: Vec<usize> = if cores >= 2 { vec![1, 2] } else { vec![1] };
-    println!(
+    say!(
         "Evaluation throughput: 1000 programs (gplearn's initial population, mean length {mean_len:.1})"
     );
-    println!(
+    say!(
         "{:>9} {:>8} {:>22} {:>10}",
-        "rows", "threads", "node-row evals / s", "speedup"
+        "rows",
+        "threads",
+        "node-row evals / s",
+        "speedup"
     );
     let mut evals = Vec::new();
     for &rows in &sizes {
@@ -118,7 +133,7 @@ pub fn run(a: Args) -> Result<()> {
             if t == 1 {
                 one = rate;
             }
-            println!("{rows:>9} {t:>8} {rate:>22.3e} {:>10.2}", rate / one);
+            say!("{rows:>9} {t:>8} {rate:>22.3e} {:>10.2}", rate / one);
             evals.push(
                 json!({"rows": rows, "threads": t, "node_row_evals_per_s": rate, "seconds": secs}),
             );
@@ -129,18 +144,21 @@ pub fn run(a: Args) -> Result<()> {
 
     // 2. Paper-settings fits.
     let generations = if a.quick { 100 } else { 1000 };
-    println!(
+    say!(
         "\nPaper-settings fits ({generations} generations{}, seed 0, all threads)",
         if a.quick { ", quick" } else { "" }
     );
-    println!(
+    say!(
         "{:>6} {:>11} {:>10} {:>14}",
-        "range", "population", "wall (s)", "generations/s"
+        "range",
+        "population",
+        "wall (s)",
+        "generations/s"
     );
     let mut fits = Vec::new();
     for (range, population) in [(Range::Low, 300), (Range::High, 400)] {
         let (wall, fitness) = paper_fit(range, population, generations)?;
-        println!(
+        say!(
             "{:>6} {population:>11} {wall:>10.3} {:>14.0}",
             range.name(),
             generations as f64 / wall
@@ -167,7 +185,7 @@ pub fn run(a: Args) -> Result<()> {
     let t0 = Instant::now();
     grid::compute(&real_k)?;
     let real_rate = real_k.len() as f64 / t0.elapsed().as_secs_f64();
-    println!(
+    say!(
         "\nIntegrals: the paper's grids (integer k, closed form) {grid_rate:.3e} / s; random real k (quadrature) {real_rate:.3e} / s"
     );
     report.insert(
@@ -190,7 +208,7 @@ pub fn run(a: Args) -> Result<()> {
         let t0 = Instant::now();
         reg.fit(Columns::new(&cols, y.len())?, &y, None)?;
         let rss = peak_rss_mib();
-        println!(
+        say!(
             "\nMemory: population 1000 x 1e5 rows, 3 generations in {:.2} s: peak resident {} MiB (the 3 x 1e5 input columns are 2.3 MiB)",
             t0.elapsed().as_secs_f64(),
             rss.map_or("?".into(), |m| format!("{m:.0}"))
@@ -204,7 +222,7 @@ pub fn run(a: Args) -> Result<()> {
     // 5. gplearn, scaled down and extrapolated.
     if a.with_gplearn {
         let g_gens = if a.quick { 5 } else { 30 };
-        println!(
+        say!(
             "\ngplearn 0.4.3 (n_jobs 1), {g_gens} generations, extrapolated linearly to {generations}: ESTIMATE"
         );
         for f in fits.iter_mut() {
@@ -213,7 +231,7 @@ pub fn run(a: Args) -> Result<()> {
             let secs = gplearn_time(population, g_gens, &format!("data/grid_{range}.csv"))?;
             let extrapolated = secs * generations as f64 / g_gens as f64;
             let ratio = extrapolated / f["wall_s"].as_f64().unwrap_or(f64::NAN);
-            println!(
+            say!(
                 "{range:>6}: gplearn {secs:.2} s for {g_gens} generations -> about {extrapolated:.0} s for {generations}; normfit is {ratio:.0}x faster"
             );
             f["gplearn"] = json!({"generations_run": g_gens, "seconds": secs, "extrapolated_s": extrapolated,
@@ -225,7 +243,7 @@ pub fn run(a: Args) -> Result<()> {
         let text = serde_json::to_string_pretty(&Value::Object(report))
             .map_err(|e| Error::data("bench", e))?
             + "\n";
-        normfit::io::write_atomic(path, text.as_bytes())?;
+        super::write_output(path, &text)?;
     }
     Ok(())
 }

@@ -5,8 +5,6 @@ use normfit::gp::Hooks;
 use normfit::record::{self, DomainSpec, RecordOptions};
 use normfit::{Error, Result};
 use std::path::PathBuf;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -19,7 +17,7 @@ pub struct Args {
     #[command(flatten)]
     gp: GpArgs,
     /// With --pareto (implied): the output's program is the front's best of at most this length.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true, value_parser = super::whole::<usize>("pareto_max_length"))]
     pareto_max_length: Option<usize>,
     /// The domain to record instead of the data's bounding box, e.g. 'n=1:1000,k=1:5,Q=0.1:0.9'
     /// (finite; each range must contain the data's; random samples never reach the ends
@@ -43,17 +41,9 @@ pub fn run(a: Args) -> Result<()> {
     }
     let src = a.data.load(None)?;
     record::check_request(&src, &params, &opts)?;
-    let stop = Arc::new(AtomicBool::new(false));
-    let flag = stop.clone();
-    // A second Ctrl-C exits at once.
-    let _ = ctrlc::set_handler(move || {
-        if flag.swap(true, Ordering::SeqCst) {
-            std::process::exit(130);
-        }
-        eprintln!("normfit: interrupted: stopping after this generation (Ctrl-C again to abort)");
-    });
+    // The first Ctrl-C (or SIGTERM) stops after the current generation; a second exits at once.
     let hooks = Hooks {
-        stop: Some(&stop),
+        stop: Some(super::graceful_stop()),
         on_generation: None,
     };
     let rec = record::fit(&src, params, &opts, hooks)?;

@@ -204,13 +204,13 @@ fn pair<T: std::str::FromStr>(text: &str) -> Option<(T, T)> {
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct GpArgs {
     /// Programs per generation.
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_hyphen_values = true, value_parser = super::whole::<usize>("population_size"))]
     pub population_size: Option<usize>,
     /// Generations to evolve.
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_hyphen_values = true, value_parser = super::whole::<usize>("generations"))]
     pub generations: Option<usize>,
     /// Contenders per tournament.
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_hyphen_values = true, value_parser = super::whole::<usize>("tournament_size"))]
     pub tournament_size: Option<usize>,
     /// Stop once the best raw fitness is this good.
     #[arg(long, allow_hyphen_values = true)]
@@ -256,13 +256,13 @@ pub struct GpArgs {
     pub feature_names: Option<Vec<String>>,
     /// Seed; the same seed gives the same program for any thread count (default: from the clock,
     /// recorded in the output).
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_hyphen_values = true, value_parser = super::whole::<u64>("random_state"))]
     pub random_state: Option<u64>,
     /// Threads (-1: every core; default: RAYON_NUM_THREADS, else every core).
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_hyphen_values = true, value_parser = n_jobs)]
     pub n_jobs: Option<i64>,
     /// 0: quiet; 1: gplearn's per-generation table on stderr.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true, value_parser = super::whole::<u32>("verbose"))]
     pub verbose: Option<u32>,
     /// Beyond gplearn: optimize constants (Levenberg-Marquardt) of offspring and of the front.
     #[arg(long)]
@@ -272,7 +272,7 @@ pub struct GpArgs {
     pub optimize_probability: Option<f64>,
     /// With --optimize-constants: Levenberg-Marquardt iterations per offspring (five times that
     /// for the front).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true, value_parser = super::whole::<usize>("optimize_iterations"))]
     pub optimize_iterations: Option<usize>,
     /// Beyond gplearn: keep the best program of every length and write the front (error against
     /// length) as `front` in the output.
@@ -342,6 +342,17 @@ impl GpArgs {
         p.validate()?;
         Ok(p)
     }
+}
+
+fn n_jobs(s: &str) -> std::result::Result<i64, String> {
+    s.trim().parse::<i64>().map_err(|_| {
+        Error::param(
+            "n_jobs",
+            normfit::io::short(s),
+            "-1 (every core) or a count 1 ..= 4096",
+        )
+        .to_string()
+    })
 }
 
 /// `fit`'s base parameters: gplearn's defaults, with the per-generation table on (the CLI's

@@ -29,10 +29,10 @@ pub struct Args {
     use_: Option<normfit::furnace::Use>,
     /// Instead of a grid: N random points (k in [1, 5], Q in [0.1, 0.9], n log-uniform in
     /// [k+1, 1000]); to stdout unless --out.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true, value_parser = super::whole::<usize>("random"))]
     random: Option<usize>,
     /// Seed of --random.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_hyphen_values = true, value_parser = super::whole::<u64>("seed"))]
     seed: u64,
     /// Output CSV file ('-' for stdout). Default: data/grid_<range>.csv (grid_<range>_blinn.csv
     /// with --use blinn-brdf); with custom lists and no
@@ -49,9 +49,7 @@ enum RangeArg {
 
 pub fn run(a: Args) -> normfit::Result<()> {
     if let Some(count) = a.random {
-        if count == 0 {
-            return Err(normfit::Error::param("random", 0, "a count >= 1"));
-        }
+        grid::check_count("random", count as u128)?;
         let pts = grid::random_points(count, a.seed);
         return write_points(&pts, &a, a.out.clone().unwrap_or_else(|| "-".into()));
     }
@@ -79,6 +77,7 @@ pub fn run(a: Args) -> normfit::Result<()> {
             k,
             q: list("Q", &a.q, &all_q)?,
         };
+        spec.checked_size()?;
         return write_points(
             &spec.points(),
             &a,
@@ -98,6 +97,7 @@ pub fn run(a: Args) -> normfit::Result<()> {
             k: k.clone(),
             q: list("Q", &a.q, r.q_values())?,
         };
+        spec.checked_size()?;
         let out = match &a.out {
             Some(p) => p.clone(),
             None => {

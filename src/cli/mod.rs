@@ -16,6 +16,7 @@ mod sweep;
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use normfit::Error;
 use std::ffi::OsString;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// normfit: energy-normalization coefficients of the angle-based lobe cos^k(a x), and a native
 /// gplearn-compatible symbolic regressor to fit closed formulas for them.
@@ -53,13 +54,41 @@ enum Command {
     Reproduce(reproduce::Args),
 }
 
-/// Runs the command line `args` and returns the process exit status.
 /// The command line's grammar, with the parameter defaults (from `Params`) in the help.
 fn command() -> clap::Command {
     Cli::command().mut_subcommand("fit", |c| gpargs::with_defaults(c, &gpargs::fit_base()))
 }
 
+/// Set by the first SIGINT/SIGTERM while a command that can stop gracefully (`fit`) runs.
+static STOP: AtomicBool = AtomicBool::new(false);
+/// Whether the running command stops gracefully on the first signal.
+static GRACEFUL: AtomicBool = AtomicBool::new(false);
+
+/// The stop flag a graceful command polls; calling this makes the first signal set it instead of
+/// exiting.
+pub(crate) fn graceful_stop() -> &'static AtomicBool {
+    GRACEFUL.store(true, Ordering::SeqCst);
+    &STOP
+}
+
+/// SIGINT and SIGTERM: a graceful command gets its stop flag set once; otherwise (or the second
+/// time) every temporary file being written is removed and the process exits with 130.
+fn install_signal_handler() {
+    let _ = ctrlc::set_handler(|| {
+        if GRACEFUL.load(Ordering::SeqCst) && !STOP.swap(true, Ordering::SeqCst) {
+            eprintln!(
+                "normfit: interrupted: stopping after this generation (Ctrl-C again to abort)"
+            );
+            return;
+        }
+        normfit::io::remove_temporaries();
+        std::process::exit(130);
+    });
+}
+
+/// Runs the command line `args` and returns the process exit status.
 pub fn run(args: impl IntoIterator<Item = OsString>) -> i32 {
+    install_signal_handler();
     let cli = match command()
         .try_get_matches_from(args)
         .and_then(|m| Cli::from_arg_matches(&m))
@@ -88,7 +117,13 @@ pub fn run(args: impl IntoIterator<Item = OsString>) -> i32 {
 
 /// Prints `e` as one line on stderr; returns exit status 2.
 fn fail(e: &Error) -> i32 {
-    eprintln!("normfit: error: {e}");
+    // One line whatever the input put into the message.
+    let text: String = e
+        .to_string()
+        .chars()
+        .map(|c| if c.is_control() { ' ' } else { c })
+        .collect();
+    eprintln!("normfit: error: {text}");
     2
 }
 
@@ -140,6 +175,28 @@ pub(crate) fn number(
             .to_string(),
             other => other.to_string(),
         })
+    }
+}
+
+/// A clap value parser for a whole number of type `T` named `name`: anything else (a negative
+/// number, `1e3`, `NaN`, text) is refused with the flag's name and what it takes.
+pub(crate) fn whole<T>(name: &'static str) -> impl Fn(&str) -> Result<T, String> + Clone
+where
+    T: std::str::FromStr + TryFrom<u64> + Send + Sync + Clone + 'static,
+{
+    move |s: &str| {
+        s.trim()
+            .parse::<u64>()
+            .ok()
+            .and_then(|v| T::try_from(v).ok())
+            .ok_or_else(|| {
+                Error::param(
+                    name,
+                    normfit::io::short(s),
+                    "a whole number >= 0 (digits only)",
+                )
+                .to_string()
+            })
     }
 }
 

@@ -15,13 +15,13 @@ pub struct Args {
     #[command(flatten)]
     data: DataArgs,
     /// Population sizes, comma-separated.
-    #[arg(long, value_delimiter = ',', required = true)]
+    #[arg(long, value_delimiter = ',', required = true, allow_hyphen_values = true, value_parser = super::whole::<usize>("population_size"))]
     population_size: Vec<usize>,
     /// Generation counts, comma-separated.
-    #[arg(long, value_delimiter = ',', required = true)]
+    #[arg(long, value_delimiter = ',', required = true, allow_hyphen_values = true, value_parser = super::whole::<usize>("generations"))]
     generations: Vec<usize>,
     /// Seeds per setting (random_state 0..N-1).
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = 3, allow_hyphen_values = true, value_parser = super::whole::<u64>("seeds"))]
     seeds: u64,
     /// Output directory: one fit JSON per run and sweep.csv.
     #[arg(long)]

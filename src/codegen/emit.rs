@@ -254,8 +254,9 @@ pub fn wrap(text: &str, width: usize) -> Vec<String> {
             line = piece.trim_start_matches(", ").to_string();
             if i > 0 {
                 // Keep the separator at the end of the previous line.
-                let last = lines.last_mut().expect("a line was pushed");
-                last.push(',');
+                if let Some(last) = lines.last_mut() {
+                    last.push(',');
+                }
             }
         } else {
             line += &piece;

@@ -40,9 +40,11 @@ impl FitInfo {
     /// A fit with its max energy error over the Table 2 cells of its Q range; a typed error if
     /// codegen cannot take its inputs.
     pub fn new(fit: Fit) -> Result<FitInfo> {
+        // Its name lands in identifiers and comments: only a plain file stem is taken.
+        fit_ident(&fit.name).map_err(|e| Error::data(fit.path.display(), e))?;
         input_map(&fit)?;
         let cells = tables::domain_cells(&fit)?;
-        let mut e = 0.0f64;
+        let mut e = if cells.is_empty() { f64::NAN } else { 0.0f64 };
         for c in &cells {
             e = e.max(c.max_energy_error(&fit.eval(&c.points())?));
         }
@@ -86,7 +88,11 @@ fn input_map(fit: &Fit) -> Result<Vec<usize>> {
 /// [`crate::derived`] computes them, with fixed parameters as literals; returns the text, the
 /// parameters it reads and its operation count.
 fn preamble(used: &BTreeSet<usize>, fixed: [Option<f64>; 3]) -> (String, BTreeSet<usize>, usize) {
-    let need = |v: &str| used.contains(&VARS.iter().position(|x| *x == v).expect("var"));
+    let need = |v: &str| {
+        VARS.iter()
+            .position(|x| *x == v)
+            .is_some_and(|i| used.contains(&i))
+    };
     let (s_, a2_, acos_) = (need("s"), need("a2"), need("acos_k"));
     let a_ = need("a") || a2_ || s_;
     let hk = a_ || acos_;
@@ -141,22 +147,43 @@ fn preamble(used: &BTreeSet<usize>, fixed: [Option<f64>; 3]) -> (String, BTreeSe
 
 /// A Rust identifier from a name: lowercase letters, digits and underscores, not starting with
 /// a digit.
+/// Rust's keywords (strict, reserved and 2024-edition), which no generated name may be.
+const KEYWORDS: [&str; 52] = [
+    "as", "break", "const", "continue", "crate", "else", "enum", "extern", "false", "fn", "for",
+    "if", "impl", "in", "let", "loop", "match", "mod", "move", "mut", "pub", "ref", "return",
+    "self", "static", "struct", "super", "trait", "true", "type", "unsafe", "use", "where",
+    "while", "async", "await", "dyn", "abstract", "become", "box", "do", "final", "macro",
+    "override", "priv", "typeof", "unsized", "virtual", "yield", "try", "gen", "union",
+];
+
+/// The lowercase Rust identifier of a name from input: it must be one already (ASCII letters,
+/// digits and `_`, not starting with a digit, not `_` alone, not a keyword), or a typed error
+/// names it. A name from input never becomes code any other way.
 fn ident(name: &str, what: &str) -> Result<String> {
-    let s: String = name
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() {
-                c.to_ascii_lowercase()
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    if s.is_empty() || s.starts_with(|c: char| c.is_ascii_digit()) {
+    let s = name.to_ascii_lowercase();
+    let word = !s.is_empty()
+        && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+        && !s.starts_with(|c: char| c.is_ascii_digit())
+        && s != "_";
+    if !word || KEYWORDS.contains(&s.as_str()) {
         return Err(Error::param(
             what,
-            name,
-            "a name that starts with a letter or '_'",
+            format!("'{}'", crate::io::short(&emit::doc_text(name))),
+            "a Rust identifier (ASCII letters, digits and '_', not starting with a digit) that is not a keyword",
+        ));
+    }
+    Ok(s)
+}
+
+/// A fit's function suffix: its file stem, which must be ASCII letters, digits and `_` (it
+/// follows `coef_`, so a leading digit or a keyword is fine).
+fn fit_ident(name: &str) -> Result<String> {
+    let s = name.to_ascii_lowercase();
+    if s.is_empty() || !s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+        return Err(Error::param(
+            "fit file name",
+            format!("'{}'", crate::io::short(&emit::doc_text(name))),
+            "a file stem of ASCII letters, digits and '_' (it names the function coef_<stem>)",
         ));
     }
     Ok(s)
@@ -202,19 +229,23 @@ fn fit_doc(info: &FitInfo, ops_before: usize, b: &Body, derived_ops: usize) -> S
     let _ = writeln!(
         d,
         "/// Source: `{}` (engine {}, random_state {}, population {}, {} generations).",
-        f.path.display(),
-        f.record.engine,
+        emit::doc_text(&f.path.display().to_string()),
+        emit::doc_text(&f.record.engine),
         f.record.random_state.map_or("?".into(), |s| s.to_string()),
         f.record.settings.population_size,
         f.record.settings.generations
     );
     let _ = writeln!(
         d,
-        "///\n/// * R^2 on its training data: {:.12}\n/// * Max energy error |coef * 2 pi * Int - 1| ({} normalization) over its domain's\n///   {}: {:.4}",
+        "///\n/// * R^2 on its training data: {:.12}\n/// * Max energy error |coef * 2 pi * Int - 1| ({} normalization) over its domain's\n///   {}: {}",
         f.record.r2,
         f.record.normalization.name(),
         info.cells_text,
-        info.max_energy_error
+        if info.max_energy_error.is_nan() {
+            "not defined (its domain holds no such point)".to_string()
+        } else {
+            format!("{:.4}", info.max_energy_error)
+        }
     );
     let _ = writeln!(d, "/// * Domain (training ranges): {}", f.domain_text());
     if derived_ops > 0 {
@@ -261,7 +292,6 @@ fn function(
     helpers: &mut BTreeSet<Helper>,
 ) -> Result<String> {
     let map = input_map(fit)?;
-    let all_fixed = inputs.iter().all(Option::is_some);
     let feature_inputs: Vec<Input> = map
         .iter()
         .zip(&fit.record.columns)
@@ -272,9 +302,9 @@ fn function(
                     None => Input::Param(v),
                 };
             }
-            if all_fixed {
-                let [n, k, q] = inputs.map(|x| x.expect("fixed"));
-                return Input::Fixed(crate::derived::quantity(f, n, k, q).expect("known derived"));
+            if let [Some(n), Some(k), Some(q)] = inputs {
+                // `input_map` accepted the name, so the quantity exists.
+                return Input::Fixed(crate::derived::quantity(f, n, k, q).unwrap_or(f64::NAN));
             }
             Input::Param(v)
         })
@@ -313,7 +343,7 @@ pub fn generate(fits: &[FitInfo], scene: Option<&Scene>, module: Option<&str>) -
             let mut seen = BTreeSet::new();
             for info in fits {
                 let f = &info.fit;
-                let name = format!("coef_{}", ident(&f.name, "fit file name")?);
+                let name = format!("coef_{}", fit_ident(&f.name)?);
                 if !seen.insert(name.clone()) {
                     return Err(Error::param(
                         "fits",
@@ -358,7 +388,7 @@ pub fn generate(fits: &[FitInfo], scene: Option<&Scene>, module: Option<&str>) -
     let body = items.join("\n");
     let sources: Vec<String> = fits
         .iter()
-        .map(|f| format!("`{}`", f.fit.path.display()))
+        .map(|f| format!("`{}`", emit::doc_text(&f.fit.path.display().to_string())))
         .collect();
     let mut out = format!("{HEADER}// Fits: {}.\n", sources.join(", "));
     match module {
@@ -393,7 +423,7 @@ fn dispatcher(fits: &[FitInfo]) -> String {
         let _ = writeln!(
             s,
             "/// * `coef_{}`: {}",
-            ident(&info.fit.name, "fit").unwrap_or_default(),
+            fit_ident(&info.fit.name).unwrap_or_default(),
             info.fit.domain_text()
         );
     }
@@ -413,10 +443,7 @@ fn dispatcher(fits: &[FitInfo]) -> String {
                 })
             })
             .collect();
-        let call = format!(
-            "coef_{}(n, k, q)",
-            ident(&f.name, "fit").unwrap_or_default()
-        );
+        let call = format!("coef_{}(n, k, q)", fit_ident(&f.name).unwrap_or_default());
         if cond.is_empty() {
             let _ = writeln!(s, "    return Some({call});");
             continue;

@@ -97,9 +97,15 @@ pub struct Scene {
 impl Scene {
     /// Reads and validates a scene file; errors name the file, the material and the field.
     pub fn load(path: &Path) -> Result<Scene> {
-        let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        let v: Value = serde_json::from_str(&text)
+        let text = crate::io::read_text(path, crate::record::MAX_RECORD_BYTES)?;
+        Scene::parse(&text, &path.display().to_string())
+    }
+
+    /// A scene from the text of a scene file (`origin` names it in messages).
+    pub fn parse(text: &str, origin: &str) -> Result<Scene> {
+        let origin = origin.to_string();
+        let text = text.trim_start_matches('\u{feff}');
+        let v: Value = serde_json::from_str(text)
             .map_err(|e| Error::data(&origin, format!("not valid JSON: {e}")))?;
         let obj = v.as_object().ok_or_else(|| {
             Error::data(
@@ -189,8 +195,12 @@ fn material(v: &Value, origin: &str, list: &str, ranges: bool) -> Result<Materia
             ));
         }
     };
-    let ident = super::ident(&name, "material name")
-        .map_err(|e| Error::data(origin, format!("material '{name}': {e}")))?;
+    let ident = super::ident(&name, "material name").map_err(|e| {
+        Error::data(
+            origin,
+            format!("material '{}': {e}", crate::io::short(&name)),
+        )
+    })?;
     let param = |key: &str, lo_ok: &dyn Fn(f64) -> bool, allowed: &str| -> Result<Param> {
         let bad = |what: String| Error::data(origin, format!("material '{name}': {key} {what}"));
         let x = v.get(key).ok_or_else(|| bad("is missing".into()))?;

@@ -62,8 +62,11 @@ pub fn fmt_g(v: f64) -> String {
         return "0".into();
     }
     let s = format!("{v:.5e}");
-    let (mant, e) = s.split_once('e').expect("exponent form");
-    let e: i32 = e.parse().expect("exponent");
+    // `{:e}` always has the form MANTISSAeEXP.
+    let Some((mant, e)) = s.split_once('e') else {
+        return s;
+    };
+    let e: i32 = e.parse().unwrap_or(0);
     if (-4..6).contains(&e) {
         let decimals = (5 - e).max(0) as usize;
         let f = format!("{v:.decimals$}");

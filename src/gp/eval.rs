@@ -140,6 +140,10 @@ impl Evaluator {
         b
     }
 
+    // A `Program` is valid by construction (`Program::new` checks every arity, and the
+    // operators only splice whole subtrees), so the operand stack never runs short: a failed
+    // `expect` here is a bug in normfit, never a consequence of input.
+    #[allow(clippy::expect_used)]
     fn eval_block(
         &mut self,
         nodes: &[Node],

@@ -81,9 +81,8 @@ pub fn point_mutation(
     for &i in &picked {
         nodes[i] = match nodes[i] {
             Node::Func(f) => Node::Func(
-                prims
-                    .random_function_of_arity(f.arity(), rng)
-                    .expect("the function came from the set"),
+                // The function came from the set, so one of its arity exists.
+                prims.random_function_of_arity(f.arity(), rng).unwrap_or(f),
             ),
             _ => prims.random_terminal(rng),
         };

@@ -172,34 +172,57 @@ fn check_prob(name: &str, p: f64) -> Result<()> {
     if (0.0..=1.0).contains(&p) {
         Ok(())
     } else {
-        Err(Error::param(name, p, "0 <= p <= 1"))
+        Err(Error::param(name, crate::io::fmt_f64(p), "0 <= p <= 1"))
     }
+}
+
+/// Most programs per generation (a documented cap: 10^7).
+pub const MAX_POPULATION: usize = 10_000_000;
+/// Most generations (10^7).
+pub const MAX_GENERATIONS: usize = 10_000_000;
+/// Most memory a run's populations may be estimated to need (8 GiB), less where the machine
+/// has less available.
+pub const MAX_POPULATION_BYTES: u64 = 8 << 30;
+
+/// Bytes of one program node.
+const NODE_BYTES: u64 = std::mem::size_of::<super::program::Node>() as u64;
+
+/// The memory available to this process: `MemAvailable` of `/proc/meminfo` where there is one.
+fn available_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib.saturating_mul(1024))
 }
 
 impl Params {
     /// Checks every parameter, as gplearn's `fit` does (its `ValueError`s are typed errors here).
     pub fn validate(&self) -> Result<()> {
-        if self.population_size < 1 {
+        if !(1..=MAX_POPULATION).contains(&self.population_size) {
             return Err(Error::param(
                 "population_size",
                 self.population_size,
-                ">= 1",
+                "1 ..= 10000000",
             ));
         }
-        if self.generations < 1 {
-            return Err(Error::param("generations", self.generations, ">= 1"));
+        if !(1..=MAX_GENERATIONS).contains(&self.generations) {
+            return Err(Error::param(
+                "generations",
+                self.generations,
+                "1 ..= 10000000",
+            ));
         }
-        if self.tournament_size < 1 {
+        if !(1..=MAX_POPULATION).contains(&self.tournament_size) {
             return Err(Error::param(
                 "tournament_size",
                 self.tournament_size,
-                ">= 1",
+                "1 ..= 10000000",
             ));
         }
         if !self.stopping_criteria.is_finite() {
             return Err(Error::param(
                 "stopping_criteria",
-                self.stopping_criteria,
+                crate::io::fmt_f64(self.stopping_criteria),
                 "a finite number",
             ));
         }
@@ -208,7 +231,7 @@ impl Params {
         {
             return Err(Error::param(
                 "const_range",
-                format!("({lo}, {hi})"),
+                format!("({}, {})", crate::io::fmt_f64(lo), crate::io::fmt_f64(hi)),
                 "two finite numbers lo <= hi, or none",
             ));
         }
@@ -247,14 +270,14 @@ impl Params {
         if total > 1.0 {
             return Err(Error::param(
                 "p_crossover + p_subtree_mutation + p_hoist_mutation + p_point_mutation",
-                total,
+                crate::io::fmt_f64(total),
                 "a total of 1.0 or less",
             ));
         }
         if !(self.max_samples > 0.0 && self.max_samples <= 1.0) {
             return Err(Error::param(
                 "max_samples",
-                self.max_samples,
+                crate::io::fmt_f64(self.max_samples),
                 "0 < max_samples <= 1",
             ));
         }
@@ -263,7 +286,7 @@ impl Params {
         {
             return Err(Error::param(
                 "parsimony_coefficient",
-                c,
+                crate::io::fmt_f64(c),
                 "a finite number or auto",
             ));
         }
@@ -278,11 +301,68 @@ impl Params {
             }
         }
         if let Some(n) = self.n_jobs
-            && (n == 0 || n < -1)
+            && n != -1
+            && !(1..=4096).contains(&n)
         {
-            return Err(Error::param("n_jobs", n, "-1 (every core) or a count >= 1"));
+            return Err(Error::param(
+                "n_jobs",
+                n,
+                "-1 (every core) or a count 1 ..= 4096",
+            ));
         }
-        Ok(())
+        self.check_memory()
+    }
+
+    /// The estimated memory of a generation's programs: two populations (parents and children)
+    /// of programs as large as the initial depth allows (a full tree of the widest function).
+    pub fn population_bytes(&self) -> u64 {
+        let arity = self
+            .function_set
+            .iter()
+            .map(|f| f.arity())
+            .max()
+            .unwrap_or(1) as u32;
+        let depth = self.init_depth.1 as u32;
+        let nodes: u64 = if arity >= 2 {
+            1u64.checked_shl(depth + 1).map_or(u64::MAX, |v| v - 1)
+        } else {
+            depth as u64 + 1
+        };
+        nodes
+            .saturating_mul(NODE_BYTES)
+            .saturating_mul(self.population_size as u64)
+            .saturating_mul(2)
+    }
+
+    /// Refuses a request whose populations cannot fit ([`MAX_POPULATION_BYTES`], or the
+    /// machine's available memory), naming the parameter that makes them so large.
+    fn check_memory(&self) -> Result<()> {
+        let limit =
+            available_memory().map_or(MAX_POPULATION_BYTES, |a| a.min(MAX_POPULATION_BYTES));
+        let need = self.population_bytes();
+        if need <= limit {
+            return Ok(());
+        }
+        let gib = |b: u64| format!("{:.1} GiB", b as f64 / (1u64 << 30) as f64);
+        let (name, value) = if self.init_depth.1 > 16 {
+            (
+                "init_depth",
+                format!("({}, {})", self.init_depth.0, self.init_depth.1),
+            )
+        } else {
+            ("population_size", self.population_size.to_string())
+        };
+        Err(Error::param(
+            name,
+            value,
+            &format!(
+                "a population that fits in memory: {} programs of up to 2^{} nodes need about {} (limit {})",
+                self.population_size,
+                self.init_depth.1 + 1,
+                gib(need),
+                gib(limit)
+            ),
+        ))
     }
 
     /// Cumulative method probabilities: crossover, subtree, hoist, point (gplearn's

@@ -85,6 +85,9 @@ impl Program {
     }
 
     /// The end (exclusive) of the subtree that starts at `start`.
+    // Valid by construction (see `Program::new`): every subtree is complete, so this cannot
+    // fail on any input.
+    #[allow(clippy::expect_used)]
     pub fn subtree_end(&self, start: usize) -> usize {
         subtree_end(&self.nodes, start).expect("a valid program has complete subtrees")
     }
@@ -195,9 +198,11 @@ impl Program {
         let mut expect_arg = true;
         let bytes = text.as_bytes();
         let mut i = 0;
+        // The grammar is ASCII: only ASCII bytes delimit, so every slice below starts and ends on
+        // a char boundary whatever the text holds.
         while i < bytes.len() {
             let c = bytes[i] as char;
-            if c.is_whitespace() {
+            if bytes[i].is_ascii_whitespace() {
                 i += 1;
                 continue;
             }
@@ -226,6 +231,11 @@ impl Program {
             if !expect_arg {
                 return Err(err(format!("expected ',' or ')' at byte {i}")));
             }
+            if c == '(' {
+                return Err(err(format!(
+                    "unexpected '(' at byte {i} (a function name goes before it)"
+                )));
+            }
             let start = i;
             if c.is_ascii_alphabetic() || c == '_' {
                 while i < bytes.len() && (bytes[i].is_ascii_alphanumeric() || bytes[i] == b'_') {
@@ -233,32 +243,48 @@ impl Program {
                 }
                 let word = &text[start..i];
                 let mut j = i;
-                while j < bytes.len() && (bytes[j] as char).is_whitespace() {
+                while j < bytes.len() && bytes[j].is_ascii_whitespace() {
                     j += 1;
                 }
                 if j < bytes.len() && bytes[j] == b'(' {
                     let f = Function::from_name(word)
                         .map_err(|_| err(format!("unknown function '{word}'")))?;
+                    if open.len() >= MAX_DEPTH {
+                        return Err(err(format!(
+                            "nested deeper than {MAX_DEPTH} functions (the limit for program text)"
+                        )));
+                    }
                     nodes.push(Node::Func(f));
                     open.push(f.arity());
                     i = j + 1;
                     expect_arg = true;
                     continue;
                 }
-                let feature = resolve_feature(word, names)
-                    .ok_or_else(|| err(format!("unknown feature '{word}'")))?;
+                let feature = resolve_feature(word, names).ok_or_else(|| {
+                    if word.parse::<f64>().is_ok() {
+                        err(format!("'{word}' is not a finite constant"))
+                    } else {
+                        err(format!("unknown feature '{word}'"))
+                    }
+                })?;
                 nodes.push(Node::Feature(feature));
             } else {
-                while i < bytes.len() && !matches!(bytes[i], b',' | b')' | b'(') {
-                    if (bytes[i] as char).is_whitespace() {
-                        break;
-                    }
+                while i < bytes.len()
+                    && !matches!(bytes[i], b',' | b')' | b'(')
+                    && !bytes[i].is_ascii_whitespace()
+                {
                     i += 1;
                 }
                 let word = &text[start..i];
                 let v: f64 = word
                     .parse()
-                    .map_err(|_| err(format!("'{word}' is not a number")))?;
+                    .map_err(|_| err(format!("'{}' is not a number", crate::io::short(word))))?;
+                if !v.is_finite() {
+                    return Err(err(format!(
+                        "'{}' is not a finite constant",
+                        crate::io::short(word)
+                    )));
+                }
                 nodes.push(Node::Const(v));
             }
             expect_arg = false;
@@ -286,6 +312,11 @@ impl std::fmt::Display for Program {
     }
 }
 
+/// The deepest program text accepted (functions nested in one another): every tree walk over a
+/// parsed program (printing, simplifying, code generation, derivatives) stays well inside the
+/// stack at this depth. Evolved programs are never near it.
+pub const MAX_DEPTH: usize = 1000;
+
 /// What a feature name may be (for messages).
 pub const NAME_RULE: &str = "a word of ASCII letters, digits and '_' that does not start with a digit and is not a function name";
 
@@ -299,6 +330,7 @@ pub fn name_problem(name: &str) -> Option<&'static str> {
         Some(c) if !(c.is_ascii_alphabetic() || c == '_') => Some("not a word"),
         _ if !chars.all(|c| c.is_ascii_alphanumeric() || c == '_') => Some("not a word"),
         _ if Function::from_name(name).is_ok() => Some("a function name"),
+        _ if name.parse::<f64>().is_ok() => Some("a number's name"),
         _ => None,
     }
 }

@@ -8,6 +8,15 @@ use crate::error::Result;
 use crate::io::{csv_text, fmt_f64, write_atomic};
 use std::path::Path;
 
+/// A number, or an empty field where there is no value (NaN).
+fn num(v: f64) -> String {
+    if v.is_nan() {
+        String::new()
+    } else {
+        fmt_f64(v)
+    }
+}
+
 fn opt(v: Option<f64>) -> String {
     v.map(fmt_f64).unwrap_or_default()
 }
@@ -32,7 +41,7 @@ pub fn write_all(r: &Report, out: &Path) -> Result<()> {
                 fmt_f64(x.residuals.rmse),
                 fmt_f64(x.residuals.max_abs),
                 fmt_f64(x.residuals.max_rel),
-                fmt_f64(x.max_energy_error),
+                num(x.max_energy_error),
                 f.program.len().to_string(),
                 f.program.depth().to_string(),
                 f.record.log.len().to_string(),
@@ -91,7 +100,7 @@ pub fn write_all(r: &Report, out: &Path) -> Result<()> {
                     fmt_f64(t.elapsed_s),
                     fmt_f64(t.best_fitness),
                     fmt_f64(t.r2),
-                    fmt_f64(t.max_energy_error),
+                    num(t.max_energy_error),
                 ]
             })
             .collect();

@@ -155,6 +155,24 @@ fn furnace(md: &mut String, r: &Report) {
     let _ = writeln!(md);
 }
 
+/// `v` to 3 significant digits, or `-` where there is no value (NaN).
+fn sci(v: f64) -> String {
+    if v.is_nan() {
+        "-".into()
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+/// `v` to 4 decimals, or `-` where there is no value (NaN).
+fn fixed4(v: f64) -> String {
+    if v.is_nan() {
+        "-".into()
+    } else {
+        format!("{v:.4}")
+    }
+}
+
 fn opt4(v: Option<f64>) -> String {
     v.map_or("-".into(), |v| format!("{v:.4}"))
 }
@@ -170,7 +188,7 @@ fn summary(md: &mut String, r: &Report) {
         let res = &x.residuals;
         let _ = writeln!(
             md,
-            "| `{}` | {:.6} | {} | {:.4} | {:.4} | {:.4} | {:.3e} | {:.3e} | {} | {} | {} | {:.2} s |",
+            "| `{}` | {:.6} | {} | {:.4} | {:.4} | {:.4} | {:.3e} | {} | {} | {} | {} | {:.2} s |",
             f.name,
             res.r2,
             paper_r2(f.range("Q")).map_or("-".into(), |v| format!("{v}")),
@@ -178,7 +196,7 @@ fn summary(md: &mut String, r: &Report) {
             res.rmse,
             res.max_abs,
             res.max_rel,
-            x.max_energy_error,
+            sci(x.max_energy_error),
             f.program.len(),
             f.program.depth(),
             f.record.log.len(),
@@ -247,11 +265,17 @@ fn table2(md: &mut String, s: &FitReport) {
     if papers && worst_pf.is_finite() {
         let _ = writeln!(
             md,
-            "\nMaximum: paper's formula {worst_pf:.4}, `{}` {:.4}.\n",
-            f.name, s.max_energy_error
+            "\nMaximum: paper's formula {worst_pf:.4}, `{}` {}.\n",
+            f.name,
+            fixed4(s.max_energy_error)
         );
     } else {
-        let _ = writeln!(md, "\nMaximum: `{}` {:.4}.\n", f.name, s.max_energy_error);
+        let _ = writeln!(
+            md,
+            "\nMaximum: `{}` {}.\n",
+            f.name,
+            fixed4(s.max_energy_error)
+        );
     }
 }
 

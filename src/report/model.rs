@@ -195,6 +195,9 @@ pub struct Report {
 
 /// Max energy error of `program` (over `fit`'s features) on `cells`.
 fn energy_error(fit: &Fit, program: &Program, cells: &[Cell]) -> Result<f64> {
+    if cells.is_empty() {
+        return Ok(f64::NAN);
+    }
     let mut worst = 0.0f64;
     for c in cells {
         worst = worst.max(c.max_energy_error(&fit.eval_points(program, &c.points())?));
@@ -603,7 +606,13 @@ pub fn build(fits: Vec<Fit>, opts: &Options, progress: &dyn Fn(&str)) -> Result<
         reports.push(FitReport {
             cells_text: tables::cells_text(&cells),
             residuals: tables::residuals(&y, &pred),
-            max_energy_error: table2.iter().map(|r| r.fit).fold(0.0, f64::max),
+            // NaN (shown as "-") when the domain holds no Table 2 cell: never a 0 that reads as
+            // a perfect fit.
+            max_energy_error: if table2.is_empty() {
+                f64::NAN
+            } else {
+                table2.iter().map(|r| r.fit).fold(0.0, f64::max)
+            },
             table2,
             edges: tables::edges(fit)?,
             residual_panels: residual_panels(fit)?,

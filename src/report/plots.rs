@@ -59,21 +59,6 @@ fn err(path: &Path, e: impl std::fmt::Display) -> Error {
     Error::io(path, format!("cannot draw: {e}"))
 }
 
-fn tmp_path(path: &Path) -> std::path::PathBuf {
-    let name = path
-        .file_name()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp.{}.png", std::process::id()))
-}
-
-fn finish(tmp: &Path, path: &Path) -> Result<()> {
-    std::fs::rename(tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(tmp);
-        Error::io(path, format!("cannot write: {e}"))
-    })
-}
-
 fn transform(v: f64, log: bool) -> Option<f64> {
     if log {
         (v > 0.0 && v.is_finite()).then(|| v.log10())
@@ -153,17 +138,16 @@ pub fn draw_panels(
     size: (u32, u32),
 ) -> Result<()> {
     register_font();
-    let tmp = tmp_path(path);
-    {
-        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+    // Drawn into an exclusive temporary file beside the target, then renamed over it.
+    crate::io::write_atomic_with(path, ".png", |tmp| {
+        let root = BitMapBackend::new(tmp, size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(path, e))?;
         let areas = root.split_evenly(grid);
         for (panel, area) in panels.iter().zip(areas.iter()) {
             draw_panel(panel, area).map_err(|e| err(path, e))?;
         }
-        root.present().map_err(|e| err(path, e))?;
-    }
-    finish(&tmp, path)
+        root.present().map_err(|e| err(path, e))
+    })
 }
 
 fn draw_panel<DB: DrawingBackend>(
@@ -246,9 +230,8 @@ pub fn heat_map(
     scale_desc: &str,
 ) -> Result<()> {
     register_font();
-    let tmp = tmp_path(path);
-    {
-        let root = BitMapBackend::new(&tmp, (1040, 120 + 70 * rows.len().max(2) as u32))
+    crate::io::write_atomic_with(path, ".png", |tmp| {
+        let root = BitMapBackend::new(tmp, (1040, 120 + 70 * rows.len().max(2) as u32))
             .into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(path, e))?;
         let (main, bar) = root.split_horizontally(880);
@@ -339,9 +322,8 @@ pub fn heat_map(
                 )
             }))
             .map_err(|e| err(path, e))?;
-        root.present().map_err(|e| err(path, e))?;
-    }
-    finish(&tmp, path)
+        root.present().map_err(|e| err(path, e))
+    })
 }
 
 fn label_at(v: f64, labels: &[String]) -> String {
