@@ -73,3 +73,44 @@ pub fn eval_throughput(progs: &[Program], cols: &[Vec<f64>], min_secs: f64) -> (
         }
     }
 }
+
+/// A constant optimizer's signature.
+type Optimizer = fn(&Program, Columns<'_>, &[f64], Option<&[f64]>, usize) -> Program;
+
+/// The constant optimizer's speed: calls of `optimize` (10 Levenberg-Marquardt iterations at
+/// most) per second and Jacobian-row evaluations per second, on a 30-node program with 10
+/// constants over 256 rows, for the reverse-mode tape and for the forward-mode reference.
+/// Returns `[(name, calls/s, node-row derivative evaluations/s)]`.
+pub fn lm_speed(min_secs: f64) -> Vec<(&'static str, f64, f64)> {
+    let text = "add(mul(0.5, X0), add(div(1.2, add(X1, 0.3)), sub(mul(X2, 0.7), add(mul(0.2, \
+                mul(X0, X1)), div(sub(X2, 0.9), add(1.1, add(mul(0.4, X0), mul(0.8, X2))))))))";
+    let Ok(program) = Program::parse(text, None) else {
+        return Vec::new();
+    };
+    let cols = columns(256);
+    let Ok(x) = Columns::new(&cols, 256) else {
+        return Vec::new();
+    };
+    let y: Vec<f64> = (0..256)
+        .map(|i| (cols[0][i] * 1.3).sin() + cols[1][i] / (1.0 + cols[2][i]))
+        .collect();
+    let runs: [(&'static str, Optimizer); 2] = [
+        ("reverse-mode tape", crate::gp::optimize::optimize),
+        (
+            "forward-mode reference (before)",
+            crate::gp::optimize::optimize_forward,
+        ),
+    ];
+    runs.iter()
+        .map(|&(name, f)| {
+            let t0 = Instant::now();
+            let mut calls = 0usize;
+            while t0.elapsed().as_secs_f64() < min_secs {
+                std::hint::black_box(f(&program, x, &y, None, 10));
+                calls += 1;
+            }
+            let rate = calls as f64 / t0.elapsed().as_secs_f64();
+            (name, rate, rate * (program.len() * 256 * 10) as f64)
+        })
+        .collect()
+}

@@ -95,6 +95,10 @@ pub struct FitRecord {
     pub raw_fitness: f64,
     /// The sample-weight column, if any.
     pub sample_weight: Option<String>,
+    /// Why the run stopped: `generations` (all done), `stopping_criteria`, `max_time` or
+    /// `interrupted`.
+    #[serde(default)]
+    pub stopped_by: crate::gp::regressor::StopReason,
     /// The run's parameters.
     pub settings: Params,
     /// The target column.
@@ -313,7 +317,7 @@ impl FitRecord {
                     })?;
                 (pick.program.clone(), pick.raw_fitness, None)
             }
-            None => (best.program.clone(), best.raw_fitness, best.oob_fitness),
+            None => (best.scaled_program(), best.raw_fitness, best.oob_fitness),
         };
         let slices = table.feature_slices(sel);
         let x = Columns::from_slices(&slices, table.n_rows())?;
@@ -366,6 +370,7 @@ impl FitRecord {
             random_state: reg.seed(),
             raw_fitness,
             sample_weight: sel.weight.map(|j| table.names[j].clone()),
+            stopped_by: reg.stopped_by(),
             settings: params.clone(),
             target: table.names[target].clone(),
             threads: reg.threads(),

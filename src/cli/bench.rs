@@ -168,6 +168,19 @@ pub fn run(a: Args) -> Result<()> {
         eprintln!("normfit bench: fitted the {} range", range.name());
     }
 
+    // 2b. The constant optimizer (beyond gplearn).
+    say!(
+        "\nConstant optimizer: a 30-node program with 10 constants, 256 rows, <= 10 Levenberg-Marquardt iterations per call"
+    );
+    let mut lm = Vec::new();
+    for (name, calls, evals) in bench::lm_speed(min_secs) {
+        say!("{name:>34}: {calls:>10.0} calls/s ({evals:.3e} node-row-iterations/s)");
+        lm.push(
+            json!({"optimizer": name, "calls_per_s": calls, "node_row_iterations_per_s": evals}),
+        );
+    }
+    report.insert("constant_optimizer".into(), json!(lm));
+
     // 3. Integrals.
     let pts: Vec<(f64, f64, f64)> = Spec::paper(Range::Low)
         .points()

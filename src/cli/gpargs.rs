@@ -278,12 +278,49 @@ pub struct GpArgs {
     /// length) as `front` in the output.
     #[arg(long)]
     pub pareto: bool,
+    /// Beyond gplearn: score each program as alpha + beta f, alpha and beta by least squares in
+    /// closed form; the output's program carries them.
+    #[arg(long)]
+    pub linear_scaling: bool,
+    /// Beyond gplearn: an offspring longer than this is replaced by its parent.
+    #[arg(long, allow_hyphen_values = true, value_parser = super::whole::<usize>("max_length"))]
+    pub max_length: Option<usize>,
+    /// Beyond gplearn: stop after the generation during which this many seconds have passed
+    /// (the result then depends on the machine's speed; the record says `stopped_by`).
+    #[arg(long, allow_hyphen_values = true, value_parser = super::number(positive_seconds))]
+    pub max_time: Option<f64>,
+    /// Everything beyond gplearn switched on with settings chosen for error against run time
+    /// (`accurate`); explicit flags still override.
+    #[arg(long, value_enum)]
+    pub preset: Option<Preset>,
+}
+
+/// `--preset`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Preset {
+    /// Linear scaling, constant optimization, a length limit (see `normfit::gp::params::accurate`).
+    Accurate,
+}
+
+fn positive_seconds(v: f64) -> Result<f64> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(Error::param(
+            "max_time",
+            normfit::io::fmt_f64(v),
+            "a finite number of seconds > 0",
+        ))
+    }
 }
 
 impl GpArgs {
     /// `base` with every given flag applied, validated.
     pub fn apply(&self, base: Params) -> Result<Params> {
-        let mut p = base;
+        let mut p = match self.preset {
+            Some(Preset::Accurate) => normfit::gp::params::accurate(base),
+            None => base,
+        };
         macro_rules! set {
             ($($field:ident),*) => {$(
                 if let Some(v) = self.$field.clone() {
@@ -323,7 +360,8 @@ impl GpArgs {
         if self.n_jobs.is_some() {
             p.n_jobs = self.n_jobs;
         }
-        if self.optimize_constants {
+        // On with the flag, or already on from the preset (whose settings the flags then adjust).
+        if self.optimize_constants || p.optimize_constants.is_some() {
             let d = p.optimize_constants.unwrap_or_default();
             p.optimize_constants = Some(ConstOpt {
                 probability: self.optimize_probability.unwrap_or(d.probability),
@@ -338,6 +376,15 @@ impl GpArgs {
         }
         if self.pareto {
             p.pareto = true;
+        }
+        if self.linear_scaling {
+            p.linear_scaling = true;
+        }
+        if self.max_length.is_some() {
+            p.max_length = self.max_length;
+        }
+        if self.max_time.is_some() {
+            p.max_time = self.max_time;
         }
         p.validate()?;
         Ok(p)

@@ -55,6 +55,7 @@ impl ParetoArchive {
         problem: &Problem<'_>,
         metric: Metric,
         optimize_constants: Option<ConstOpt>,
+        linear_scaling: bool,
     ) -> Vec<FrontEntry> {
         let (x, y, w) = (problem.x(), problem.y(), problem.w());
         let mut scratch = Scratch::default();
@@ -67,7 +68,18 @@ impl ParetoArchive {
                     Some(o) => optimize(&ind.program, x, y, w, 5 * o.iterations),
                     None => ind.program.clone(),
                 };
-                let pred = eval.eval(&program, x);
+                let mut pred = eval.eval(&program, x);
+                // With linear scaling, rescaled on all rows and the scaling kept as nodes.
+                let program = match linear_scaling
+                    .then(|| super::scaling::fit(&pred, y, w))
+                    .flatten()
+                {
+                    Some(s) => {
+                        super::scaling::apply(&mut pred, s);
+                        super::scaling::wrap(&program, s)
+                    }
+                    None => program,
+                };
                 FrontEntry {
                     raw_fitness: metric.raw(y, &pred, w, &mut scratch),
                     r2: fitness::r2_score(y, &pred, None),

@@ -23,6 +23,7 @@ pub mod problem;
 pub mod program;
 pub mod random;
 pub mod regressor;
+pub mod scaling;
 pub mod selection;
 pub mod variation;
 

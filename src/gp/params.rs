@@ -80,6 +80,14 @@ pub struct Params {
     /// Beyond gplearn (off by default): keep the best program of every length seen and return
     /// the non-dominated front of error against length.
     pub pareto: bool,
+    /// Beyond gplearn (off by default): score every program as `alpha + beta f` with the
+    /// closed-form least-squares `alpha`, `beta` ([`super::scaling`]); the result carries them.
+    pub linear_scaling: bool,
+    /// Beyond gplearn (none by default): an offspring longer than this is replaced by its parent.
+    pub max_length: Option<usize>,
+    /// Beyond gplearn (none by default): stop after the generation during which this many
+    /// seconds have passed (the result then depends on the machine's speed).
+    pub max_time: Option<f64>,
 }
 
 impl Default for Params {
@@ -108,6 +116,9 @@ impl Default for Params {
             random_state: None,
             optimize_constants: None,
             pareto: false,
+            linear_scaling: false,
+            max_length: None,
+            max_time: None,
         }
     }
 }
@@ -173,6 +184,25 @@ fn check_prob(name: &str, p: f64) -> Result<()> {
         Ok(())
     } else {
         Err(Error::param(name, crate::io::fmt_f64(p), "0 <= p <= 1"))
+    }
+}
+
+/// `fit --preset accurate`: `base` with everything beyond gplearn switched on, with the settings
+/// chosen for error against run time on the full-domain task (the note of issue 14 has the
+/// evidence): linear scaling, constant optimization of a quarter of the offspring with 5
+/// Levenberg-Marquardt iterations, programs of at most 40 nodes, the mean squared error, a small
+/// parsimony coefficient.
+pub fn accurate(base: Params) -> Params {
+    Params {
+        linear_scaling: true,
+        optimize_constants: Some(ConstOpt {
+            probability: 0.25,
+            iterations: 5,
+        }),
+        max_length: Some(40),
+        metric: Metric::Mse,
+        parsimony_coefficient: Parsimony::Fixed(1e-9),
+        ..base
     }
 }
 
@@ -308,6 +338,20 @@ impl Params {
                 "n_jobs",
                 n,
                 "-1 (every core) or a count 1 ..= 4096",
+            ));
+        }
+        if let Some(m) = self.max_length
+            && m < 1
+        {
+            return Err(Error::param("max_length", m, ">= 1"));
+        }
+        if let Some(t) = self.max_time
+            && !(t.is_finite() && t > 0.0)
+        {
+            return Err(Error::param(
+                "max_time",
+                crate::io::fmt_f64(t),
+                "a finite number of seconds > 0",
             ));
         }
         self.check_memory()

@@ -43,6 +43,33 @@ pub struct Individual {
     pub oob_fitness: Option<f64>,
     /// Penalized fitness, used by tournaments.
     pub fitness: f64,
+    /// With linear scaling: the `(alpha, beta)` it was scored with.
+    pub scale: Option<(f64, f64)>,
+}
+
+impl Individual {
+    /// The program as it predicts: with linear scaling, `add(alpha, mul(beta, program))`.
+    pub fn scaled_program(&self) -> Program {
+        match self.scale {
+            Some(s) => super::scaling::wrap(&self.program, s),
+            None => self.program.clone(),
+        }
+    }
+}
+
+/// Why a fit stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// It ran every generation asked for.
+    #[default]
+    Generations,
+    /// The best raw fitness reached `stopping_criteria`.
+    StoppingCriteria,
+    /// `max_time` ran out.
+    MaxTime,
+    /// The stop flag was set (Ctrl-C).
+    Interrupted,
 }
 
 /// One generation's record, as gplearn's `run_details_`; in a fit record's `log` (non-finite
@@ -103,6 +130,7 @@ struct State {
     best: usize,
     elapsed: f64,
     stopped_early: bool,
+    stopped_by: StopReason,
     threads: usize,
     /// The Pareto archive (with `pareto`).
     archive: Option<ParetoArchive>,
@@ -209,6 +237,7 @@ impl SymbolicRegressor {
                 best: 0,
                 elapsed: 0.0,
                 stopped_early: false,
+                stopped_by: StopReason::Generations,
                 threads: 1,
                 archive: p.pareto.then(ParetoArchive::new),
                 front: Vec::new(),
@@ -221,6 +250,7 @@ impl SymbolicRegressor {
             const_range: p.const_range,
         };
         let variation = GplearnVariation::new(&p, &prims);
+        let scaler = p.linear_scaling.then_some(LinearScaling);
         let steps = offspring_steps(&p);
         let n = x.n_rows();
         let n_in = (p.max_samples * n as f64) as usize;
@@ -255,9 +285,18 @@ impl SymbolicRegressor {
                         raw_fitness: parent.raw_fitness,
                         oob_fitness: None,
                         fitness: 0.0,
+                        scale: parent.scale,
                     },
-                    _ => score(w, &program, metric, x, y, sample_weight, n_in, &mut rng)
-                        .into_individual(program),
+                    _ => score(
+                        w,
+                        &program,
+                        metric,
+                        (x, y, sample_weight),
+                        n_in,
+                        scaler,
+                        &mut rng,
+                    )
+                    .into_individual(program),
                 }
             };
             let mut pop: Vec<Individual> = (0..p.population_size)
@@ -296,10 +335,12 @@ impl SymbolicRegressor {
                 } else {
                     np_sum(&finite) / finite.len() as f64
                 },
-                best_length: pop[best].program.len(),
+                best_length: pop[best].scaled_program().len(),
                 best_fitness: pop[best].raw_fitness,
                 best_oob_fitness: pop[best].oob_fitness,
-                best_program: pop[best].program.to_gplearn(p.feature_names.as_deref()),
+                best_program: pop[best]
+                    .scaled_program()
+                    .to_gplearn(p.feature_names.as_deref()),
                 parsimony_coefficient: c,
                 generation_time,
                 elapsed_s: elapsed0 + start.elapsed().as_secs_f64(),
@@ -329,13 +370,23 @@ impl SymbolicRegressor {
             };
             if reached {
                 state.stopped_early = true;
+                state.stopped_by = StopReason::StoppingCriteria;
             }
             if hooks.stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
+                state.stopped_by = StopReason::Interrupted;
+                break;
+            }
+            if p.max_time
+                .is_some_and(|t| elapsed0 + start.elapsed().as_secs_f64() >= t)
+                && generation < p.generations
+                && !state.stopped_early
+            {
+                state.stopped_by = StopReason::MaxTime;
                 break;
             }
         }
         if let Some(archive) = &state.archive {
-            state.front = archive.front(problem, metric, p.optimize_constants);
+            state.front = archive.front(problem, metric, p.optimize_constants, p.linear_scaling);
         }
         state.elapsed = elapsed0 + start.elapsed().as_secs_f64();
         self.state = Some(state);
@@ -379,6 +430,13 @@ impl SymbolicRegressor {
         self.state.as_ref().map_or(0.0, |s| s.elapsed)
     }
 
+    /// Why the last fit stopped.
+    pub fn stopped_by(&self) -> StopReason {
+        self.state
+            .as_ref()
+            .map_or_else(StopReason::default, |s| s.stopped_by)
+    }
+
     /// Threads used by the last fit.
     pub fn threads(&self) -> usize {
         self.state.as_ref().map_or(0, |s| s.threads)
@@ -386,9 +444,9 @@ impl SymbolicRegressor {
 
     /// Predictions of the final program.
     pub fn predict(&self, x: Columns<'_>) -> Result<Vec<f64>> {
-        let prog = &self.program()?.program;
-        check_features(prog, x.n_cols())?;
-        Ok(Evaluator::new().eval(prog, x))
+        let prog = self.program()?.scaled_program();
+        check_features(&prog, x.n_cols())?;
+        Ok(Evaluator::new().eval(&prog, x))
     }
 
     /// R^2 of the final program on `(x, y)` (scikit-learn's `score`).
@@ -411,6 +469,7 @@ pub fn check_features(program: &Program, n_features: usize) -> Result<()> {
 struct Scored {
     raw: f64,
     oob: Option<f64>,
+    scale: Option<(f64, f64)>,
 }
 
 impl Scored {
@@ -420,29 +479,46 @@ impl Scored {
             raw_fitness: self.raw,
             oob_fitness: self.oob,
             fitness: 0.0,
+            scale: self.scale,
         }
+    }
+}
+
+/// The linear-scaling step of scoring (beyond gplearn): present only when asked for.
+#[derive(Debug, Clone, Copy)]
+struct LinearScaling;
+
+impl LinearScaling {
+    /// Scales `pred` in place by the least-squares `(alpha, beta)` on the weights `w`.
+    fn apply(self, pred: &mut [f64], y: &[f64], w: Option<&[f64]>) -> Option<(f64, f64)> {
+        let s = super::scaling::fit(pred, y, w)?;
+        super::scaling::apply(pred, s);
+        Some(s)
     }
 }
 
 /// Raw (and out-of-bag) fitness of one program. With `n_in < n`, the out-of-bag rows are a
 /// uniform random subset of `n - n_in` rows (gplearn's `sample_without_replacement`), given
 /// weight 0 in the in-bag fitness and the only weight in the out-of-bag one.
-#[allow(clippy::too_many_arguments)]
 fn score(
     w: &mut Worker,
     program: &Program,
     metric: Metric,
-    x: Columns<'_>,
-    y: &[f64],
-    sample_weight: Option<&[f64]>,
+    (x, y, sample_weight): (Columns<'_>, &[f64], Option<&[f64]>),
     n_in: usize,
+    scaler: Option<LinearScaling>,
     rng: &mut Rng,
 ) -> Scored {
     let n = x.n_rows();
     w.eval.eval_into(program, x, &mut w.pred);
     if n_in == n {
+        let scale = scaler.and_then(|s| s.apply(&mut w.pred, y, sample_weight));
         let raw = metric.raw(y, &w.pred, sample_weight, &mut w.scratch);
-        return Scored { raw, oob: None };
+        return Scored {
+            raw,
+            oob: None,
+            scale,
+        };
     }
     let base = |i: usize| sample_weight.map_or(1.0, |s| s[i]);
     w.w_in.clear();
@@ -453,11 +529,14 @@ fn score(
         w.w_oob[i] = w.w_in[i];
         w.w_in[i] = 0.0;
     }
+    // Scaled on the in-bag rows only; the out-of-bag rows see the same alpha, beta.
+    let scale = scaler.and_then(|s| s.apply(&mut w.pred, y, Some(&w.w_in)));
     let raw = metric.raw(y, &w.pred, Some(&w.w_in), &mut w.scratch);
     let oob = metric.raw(y, &w.pred, Some(&w.w_oob), &mut w.scratch);
     Scored {
         raw,
         oob: Some(oob),
+        scale,
     }
 }
 

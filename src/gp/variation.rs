@@ -40,13 +40,29 @@ impl<'p> GplearnVariation<'p> {
     }
 
     /// One child of `parents` (whose penalized fitness is `pen`); `Some(parent)` when the child
-    /// is that parent unchanged (reproduction, or a point mutation that drew no node).
+    /// is that parent unchanged (reproduction, or a point mutation that drew no node). Under
+    /// `max_length`, an offspring longer than that is replaced by its parent (after every draw,
+    /// so the random streams are the same with and without the limit).
     pub fn breed<'a>(
         &self,
         parents: &'a [Individual],
         pen: &[f64],
         rng: &mut Rng,
     ) -> (Program, Option<&'a Individual>) {
+        let (child, reuse, parent) = self.breed_raw(parents, pen, rng);
+        match self.params.max_length {
+            Some(m) if child.len() > m => (parent.program.clone(), Some(parent)),
+            _ => (child, reuse),
+        }
+    }
+
+    /// gplearn's variation: the child, whether it is the parent unchanged, and the parent.
+    fn breed_raw<'a>(
+        &self,
+        parents: &'a [Individual],
+        pen: &[f64],
+        rng: &mut Rng,
+    ) -> (Program, Option<&'a Individual>, &'a Individual) {
         let p = self.params;
         let probs = self.probs;
         let gib = p.metric.greater_is_better();
@@ -54,7 +70,11 @@ impl<'p> GplearnVariation<'p> {
         let parent = &parents[tournament(pen, p.tournament_size, gib, rng)];
         if method < probs[0] {
             let donor = &parents[tournament(pen, p.tournament_size, gib, rng)];
-            (crossover(&parent.program, &donor.program, rng), None)
+            (
+                crossover(&parent.program, &donor.program, rng),
+                None,
+                parent,
+            )
         } else if method < probs[1] {
             let child = subtree_mutation(
                 &parent.program,
@@ -63,15 +83,15 @@ impl<'p> GplearnVariation<'p> {
                 p.init_method,
                 rng,
             );
-            (child, None)
+            (child, None, parent)
         } else if method < probs[2] {
-            (hoist_mutation(&parent.program, rng), None)
+            (hoist_mutation(&parent.program, rng), None, parent)
         } else if method < probs[3] {
             let (child, changed) =
                 point_mutation(&parent.program, self.prims, p.p_point_replace, rng);
-            (child, (!changed).then_some(parent))
+            (child, (!changed).then_some(parent), parent)
         } else {
-            (parent.program.clone(), Some(parent))
+            (parent.program.clone(), Some(parent), parent)
         }
     }
 }
