@@ -17,7 +17,12 @@ Engines:
                     otherwise: local search of constants, NSGA2-free single objective)
 
 Writes fits/compare_engines.json and fits/compare_engines.md; `normfit report` draws the chart.
-Usage: python3 scripts/compare_engines.py [--seeds 3] [--budgets 300x20,1000x40]
+  normfit-ls        normfit with --linear-scaling (parsimony 1e-9)
+  normfit-accurate  normfit --preset accurate
+  pyoperon-lm5      pyoperon with 5 Levenberg-Marquardt iterations per individual
+
+Usage: python3 scripts/compare_engines.py [--seeds 3] [--budgets 300x20,1000x40] [--engines LIST]
+  [--out-dir DIR]
 Needs scripts/requirements-compare.txt (gplearn, pyoperon).
 """
 import argparse
@@ -58,21 +63,27 @@ def scores(t_pred, coef, a2):
     return float(r2), float(np.max(np.abs(pred / coef - 1)))
 
 
-def run_normfit(binary, train_csv, val_csv, pop, gens, seed, lm, tmp):
-    out = os.path.join(tmp, f"nf_{lm}_{pop}_{gens}_{seed}.json")
+# normfit's configurations: the flags beyond the common ones.
+NORMFIT = {
+    "normfit-gplearn": ["--parsimony-coefficient", repr(PARSIMONY)],
+    "normfit-lm-front": ["--optimize-constants", "--parsimony-coefficient", "1e-8",
+                         "--pareto-max-length", "35"],
+    "normfit-ls": ["--linear-scaling", "--parsimony-coefficient", "1e-9"],
+    "normfit-accurate": ["--preset", "accurate"],
+}
+
+
+def run_normfit(binary, train_csv, val_csv, pop, gens, seed, engine, tmp):
+    out = os.path.join(tmp, f"nf_{engine}_{pop}_{gens}_{seed}.json")
     args = [binary, "fit", "--data", train_csv, "--features", "k,a2,s", "--target", "t",
             "--metric", "mse", "--population-size", str(pop), "--generations", str(gens),
             "--random-state", str(seed), "--verbose", "0", "--n-jobs", "1", "--out", out]
-    if lm:
-        args += ["--optimize-constants", "--parsimony-coefficient", "1e-8", "--pareto-max-length", "35"]
-    else:
-        args += ["--parsimony-coefficient", repr(PARSIMONY)]
+    args += NORMFIT[engine]
     t0 = time.perf_counter()
     subprocess.run(args, check=True, capture_output=True)
     wall = time.perf_counter() - t0
     d = json.load(open(out))
-    r = subprocess.run([binary, "eval-program", "--program", d["program"], "--data", val_csv,
-                        "--features", "k,a2,s", "--target", "t"], check=True,
+    r = subprocess.run([binary, "eval-program", "--fit", out, "--data", val_csv], check=True,
                        capture_output=True, text=True)
     return wall, np.array([float(v) for v in r.stdout.split()]), d["program"], d["length"]
 
@@ -82,8 +93,12 @@ def main():
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--budgets", default="300x20,1000x40")
     ap.add_argument("--out-dir", default=os.path.join(ROOT, "fits"))
+    ap.add_argument("--engines", default="normfit-gplearn,normfit-lm-front,gplearn,pyoperon",
+                    help="comma-separated: " + ", ".join(list(NORMFIT) + ["gplearn", "pyoperon",
+                                                                       "pyoperon-lm5"]))
     args = ap.parse_args()
     budgets = [tuple(int(v) for v in b.split("x")) for b in args.budgets.split(",")]
+    engines = [e.strip() for e in args.engines.split(",") if e.strip()]
     subprocess.check_call(["cargo", "build", "--release", "--quiet"], cwd=ROOT)
     binary = os.path.join(ROOT, "target", "release", "normfit")
     Xtr, ttr, _, _ = read(os.path.join(ROOT, "data", "train_full.csv"))
@@ -95,10 +110,10 @@ def main():
         write_task(val_csv, Xva, tva)
         for pop, gens in budgets:
             for seed in range(args.seeds):
-                for engine in ("normfit-gplearn", "normfit-lm-front", "gplearn", "pyoperon"):
-                    if engine.startswith("normfit"):
+                for engine in engines:
+                    if engine in NORMFIT:
                         wall, tp, prog, length = run_normfit(binary, train_csv, val_csv, pop, gens,
-                                                             seed, engine.endswith("front"), tmp)
+                                                             seed, engine, tmp)
                     elif engine == "gplearn":
                         from gplearn.genetic import SymbolicRegressor
                         est = SymbolicRegressor(population_size=pop, generations=gens, metric="mse",
@@ -111,9 +126,12 @@ def main():
                         prog, length = str(est._program), int(est._program.length_)
                     else:
                         from pyoperon.sklearn import SymbolicRegressor
+                        # pyoperon's default: linear scaling, no local search; pyoperon-lm5: 5
+                        # Levenberg-Marquardt iterations per individual.
+                        extra = {"optimizer_iterations": 5} if engine == "pyoperon-lm5" else {}
                         est = SymbolicRegressor(allowed_symbols="add,sub,mul,div,constant,variable",
                                                 population_size=pop, generations=gens,
-                                                random_state=seed, n_threads=1)
+                                                random_state=seed, n_threads=1, **extra)
                         t0 = time.perf_counter()
                         est.fit(Xtr, ttr)
                         wall = time.perf_counter() - t0
@@ -133,7 +151,7 @@ def main():
              "| engine | budget | wall time (s) | validation R^2 | validation max energy error | best max energy error | length |",
              "|---|---|---|---|---|---|---|"]
     for pop, gens in budgets:
-        for engine in ("normfit-gplearn", "normfit-lm-front", "gplearn", "pyoperon"):
+        for engine in engines:
             rs = [r for r in runs if r["engine"] == engine and r["population_size"] == pop
                   and r["generations"] == gens]
             med = lambda k: float(np.median([r[k] for r in rs]))

@@ -228,9 +228,9 @@ pub fn optimize_forward(
     }
     let mut theta: Vec<f64> = consts
         .iter()
-        .map(|&i| match nodes[i] {
-            Node::Const(c) => c,
-            _ => unreachable!(),
+        .filter_map(|&i| match nodes[i] {
+            Node::Const(c) => Some(c),
+            _ => None,
         })
         .collect();
     let mut current = program.clone();
