@@ -74,9 +74,6 @@ pub fn eval_throughput(progs: &[Program], cols: &[Vec<f64>], min_secs: f64) -> (
     }
 }
 
-/// A constant optimizer's signature.
-type Optimizer = fn(&Program, Columns<'_>, &[f64], Option<&[f64]>, usize) -> Program;
-
 /// The constant optimizer's speed: calls of `optimize` (10 Levenberg-Marquardt iterations at
 /// most) per second and Jacobian-row evaluations per second, on a 30-node program with 10
 /// constants over 256 rows, for the reverse-mode tape and for the forward-mode reference.
@@ -94,7 +91,7 @@ pub fn lm_speed(min_secs: f64) -> Vec<(&'static str, f64, f64)> {
     let y: Vec<f64> = (0..256)
         .map(|i| (cols[0][i] * 1.3).sin() + cols[1][i] / (1.0 + cols[2][i]))
         .collect();
-    let runs: [(&'static str, Optimizer); 2] = [
+    let runs: [(&'static str, crate::gp::optimize::Optimizer); 2] = [
         ("reverse-mode tape", crate::gp::optimize::optimize),
         (
             "forward-mode reference (before)",

@@ -82,53 +82,7 @@ fn jet(nodes: &[Node], i: usize, x: Columns<'_>, slots: &[usize], p: usize) -> (
                 let u = a.val[r];
                 let v = b.as_ref().map_or(0.0, |b| b.val[r]);
                 val[r] = f.apply(u, v);
-                let (ga, gb) = match f {
-                    Function::Add => (1.0, 1.0),
-                    Function::Sub => (1.0, -1.0),
-                    Function::Mul => (v, u),
-                    Function::Div => {
-                        if v.abs() > PROTECT {
-                            (1.0 / v, -u / (v * v))
-                        } else {
-                            (0.0, 0.0)
-                        }
-                    }
-                    Function::Sqrt => {
-                        let s = u.abs().sqrt();
-                        (if s > 0.0 { u.signum() * 0.5 / s } else { 0.0 }, 0.0)
-                    }
-                    Function::Log => (if u.abs() > PROTECT { 1.0 / u } else { 0.0 }, 0.0),
-                    Function::Abs => (u.signum(), 0.0),
-                    Function::Neg => (-1.0, 0.0),
-                    Function::Inv => (
-                        if u.abs() > PROTECT {
-                            -1.0 / (u * u)
-                        } else {
-                            0.0
-                        },
-                        0.0,
-                    ),
-                    Function::Max => {
-                        if u >= v {
-                            (1.0, 0.0)
-                        } else {
-                            (0.0, 1.0)
-                        }
-                    }
-                    Function::Min => {
-                        if u <= v {
-                            (1.0, 0.0)
-                        } else {
-                            (0.0, 1.0)
-                        }
-                    }
-                    Function::Sin => (u.cos(), 0.0),
-                    Function::Cos => (-u.sin(), 0.0),
-                    Function::Tan => {
-                        let c = u.cos();
-                        (1.0 / (c * c), 0.0)
-                    }
-                };
+                let (ga, gb) = partials(f, u, v);
                 da[r] = ga;
                 db[r] = gb;
             }
@@ -191,6 +145,32 @@ fn with_constants(program: &Program, consts: &[usize], values: &[f64]) -> Progra
     Program::from_valid(nodes)
 }
 
+/// A constant optimizer: program, features, target, weights, iterations.
+pub type Optimizer = fn(&Program, Columns<'_>, &[f64], Option<&[f64]>, usize) -> Program;
+
+/// Runs `opt` on [`MAX_ROWS`] evenly spaced rows of `x` (Operon likewise optimizes on a batch).
+fn on_batch(
+    program: &Program,
+    x: Columns<'_>,
+    y: &[f64],
+    w: Option<&[f64]>,
+    iterations: usize,
+    opt: Optimizer,
+) -> Program {
+    let rows = x.n_rows();
+    let pick: Vec<usize> = (0..MAX_ROWS).map(|i| i * rows / MAX_ROWS).collect();
+    let cols: Vec<Vec<f64>> = (0..x.n_cols())
+        .map(|j| pick.iter().map(|&r| x.col(j)[r]).collect())
+        .collect();
+    let ys: Vec<f64> = pick.iter().map(|&r| y[r]).collect();
+    let ws: Option<Vec<f64>> = w.map(|w| pick.iter().map(|&r| w[r]).collect());
+    // Every column was just sampled to MAX_ROWS values, so this cannot fail.
+    match Columns::new(&cols, MAX_ROWS) {
+        Ok(sub) => opt(program, sub, &ys, ws.as_deref(), iterations),
+        Err(_) => program.clone(),
+    }
+}
+
 /// Today's (before issue 14) optimizer, kept as the reference for `normfit bench`: forward-mode
 /// derivatives with a fresh `Vec` per node per constant. Same steps as [`optimize`].
 pub fn optimize_forward(
@@ -201,18 +181,7 @@ pub fn optimize_forward(
     iterations: usize,
 ) -> Program {
     if x.n_rows() > MAX_ROWS {
-        let rows = x.n_rows();
-        let pick: Vec<usize> = (0..MAX_ROWS).map(|i| i * rows / MAX_ROWS).collect();
-        let cols: Vec<Vec<f64>> = (0..x.n_cols())
-            .map(|j| pick.iter().map(|&r| x.col(j)[r]).collect())
-            .collect();
-        let ys: Vec<f64> = pick.iter().map(|&r| y[r]).collect();
-        let ws: Option<Vec<f64>> = w.map(|w| pick.iter().map(|&r| w[r]).collect());
-        // Every column was just sampled to MAX_ROWS values, so this cannot fail.
-        return match Columns::new(&cols, MAX_ROWS) {
-            Ok(sub) => optimize_forward(program, sub, &ys, ws.as_deref(), iterations),
-            Err(_) => program.clone(),
-        };
+        return on_batch(program, x, y, w, iterations, optimize_forward);
     }
     let nodes = program.nodes();
     let consts: Vec<usize> = (0..nodes.len())
@@ -532,17 +501,7 @@ pub fn optimize(
     iterations: usize,
 ) -> Program {
     if x.n_rows() > MAX_ROWS {
-        let rows = x.n_rows();
-        let pick: Vec<usize> = (0..MAX_ROWS).map(|i| i * rows / MAX_ROWS).collect();
-        let cols: Vec<Vec<f64>> = (0..x.n_cols())
-            .map(|j| pick.iter().map(|&r| x.col(j)[r]).collect())
-            .collect();
-        let ys: Vec<f64> = pick.iter().map(|&r| y[r]).collect();
-        let ws: Option<Vec<f64>> = w.map(|w| pick.iter().map(|&r| w[r]).collect());
-        return match Columns::new(&cols, MAX_ROWS) {
-            Ok(sub) => optimize(program, sub, &ys, ws.as_deref(), iterations),
-            Err(_) => program.clone(),
-        };
+        return on_batch(program, x, y, w, iterations, optimize);
     }
     let nodes = program.nodes();
     let theta0: Vec<f64> = nodes
