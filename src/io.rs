@@ -4,6 +4,20 @@ use crate::error::{Error, Result};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+/// Writes `text` to stderr, ignoring failure: progress and diagnostics must never turn a closed
+/// or full stderr into a panic (`eprint!` would).
+pub fn stderr_text(text: &str) {
+    let _ = std::io::stderr().lock().write_all(text.as_bytes());
+}
+
+/// `eprintln!` that cannot panic ([`stderr_text`]).
+#[macro_export]
+macro_rules! say_err {
+    ($($t:tt)*) => {
+        $crate::io::stderr_text(&(format!($($t)*) + "\n"))
+    };
+}
+
 /// The folder a file at `path` goes in (`.` for a bare name).
 fn folder_of(path: &Path) -> &Path {
     match path.parent() {
@@ -57,10 +71,15 @@ pub struct Temporary {
 impl Temporary {
     /// Creates one in `dir` with the file-name `suffix` (`.png` for a chart).
     pub fn new_in(dir: &Path, suffix: &str) -> std::io::Result<Temporary> {
-        let file = tempfile::Builder::new()
-            .prefix(".normfit-")
-            .suffix(suffix)
-            .tempfile_in(dir)?;
+        let mut builder = tempfile::Builder::new();
+        builder.prefix(".normfit-").suffix(suffix);
+        // An output file gets the usual mode, 0666 less the umask (tempfile's default is 0600).
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            builder.permissions(std::fs::Permissions::from_mode(0o666));
+        }
+        let file = builder.tempfile_in(dir)?;
         live().push(file.path().to_path_buf());
         Ok(Temporary { file: Some(file) })
     }
@@ -142,6 +161,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         }
         Target::File(real) => {
             let mut tmp = Temporary::new_in(folder_of(&real), ".tmp").map_err(fail)?;
+            // A replaced file keeps its permissions.
+            if let Ok(m) = std::fs::metadata(&real) {
+                let _ = std::fs::set_permissions(tmp.path(), m.permissions());
+            }
             match tmp.as_file_mut() {
                 Some(f) => f.write_all(bytes).map_err(fail)?,
                 None => return Err(fail(std::io::Error::other("no temporary file"))),
@@ -166,6 +189,9 @@ pub fn write_atomic_with(
         }
     };
     let tmp = Temporary::new_in(folder_of(&real), suffix).map_err(fail)?;
+    if let Ok(m) = std::fs::metadata(&real) {
+        let _ = std::fs::set_permissions(tmp.path(), m.permissions());
+    }
     draw(tmp.path())?;
     tmp.persist(&real).map_err(fail)
 }

@@ -104,6 +104,7 @@ fn class2_stdout_failures_exit_2_and_a_closed_pipe_ends_quietly() {
         .unwrap();
     drop(child.stdout.take());
     let mut err = String::new();
+    // (A closed stderr is no reason to panic either.)
     child
         .stderr
         .take()
@@ -113,6 +114,32 @@ fn class2_stdout_failures_exit_2_and_a_closed_pipe_ends_quietly() {
     let status = child.wait().unwrap();
     assert!(status.success(), "{status:?} {err}");
     assert!(!err.contains("panicked"), "{err}");
+    let dir = temp_dir("hostile-2");
+    let out = dir.join("f.json");
+    let st = Command::new(env!("CARGO_BIN_EXE_normfit"))
+        .args([
+            "fit",
+            "--data",
+            "data/grid_low.csv",
+            "--population-size",
+            "30",
+            "--generations",
+            "2",
+            "--random-state",
+            "0",
+            "--out",
+            s(&out),
+        ])
+        .current_dir(root())
+        .stderr(
+            std::fs::OpenOptions::new()
+                .write(true)
+                .open("/dev/full")
+                .unwrap(),
+        )
+        .status()
+        .unwrap();
+    assert!(st.success() && out.exists(), "{st:?}");
 }
 
 #[test]
@@ -329,6 +356,26 @@ fn class6_temporaries_are_exclusive_and_never_left_behind() {
         .filter(|n| n.starts_with(".normfit-"))
         .collect();
     assert!(left.is_empty(), "{left:?}");
+    // Outputs get the mode a plain `File::create` gives (0666 less the umask), and a replaced
+    // file keeps its own.
+    use std::os::unix::fs::PermissionsExt;
+    let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+    let reference = dir.join("reference");
+    std::fs::File::create(&reference).unwrap();
+    let fresh = dir.join("fresh.csv");
+    assert!(
+        normfit(&["grid", "--range", "low", "--out", s(&fresh)])
+            .status
+            .success()
+    );
+    assert_eq!(mode(&fresh), mode(&reference));
+    std::fs::set_permissions(&fresh, std::fs::Permissions::from_mode(0o640)).unwrap();
+    assert!(
+        normfit(&["grid", "--range", "low", "--out", s(&fresh)])
+            .status
+            .success()
+    );
+    assert_eq!(mode(&fresh), 0o640);
     // SIGTERM in the middle of a long run: exit 130, no temporary left behind.
     let rep = dir.join("rep");
     let mut child = Command::new(env!("CARGO_BIN_EXE_normfit"))

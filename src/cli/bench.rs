@@ -137,7 +137,7 @@ pub fn run(a: Args) -> Result<()> {
             evals.push(
                 json!({"rows": rows, "threads": t, "node_row_evals_per_s": rate, "seconds": secs}),
             );
-            eprintln!("normfit bench: evaluated {rows} rows with {t} threads");
+            normfit::say_err!("normfit bench: evaluated {rows} rows with {t} threads");
         }
     }
     report.insert("eval".into(), json!(evals));
@@ -165,7 +165,7 @@ pub fn run(a: Args) -> Result<()> {
         );
         fits.push(json!({"range": range.name(), "population_size": population, "generations": generations,
                          "wall_s": wall, "generations_per_s": generations as f64 / wall, "raw_fitness": fitness}));
-        eprintln!("normfit bench: fitted the {} range", range.name());
+        normfit::say_err!("normfit bench: fitted the {} range", range.name());
     }
 
     // 2b. The constant optimizer (beyond gplearn).

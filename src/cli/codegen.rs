@@ -57,7 +57,7 @@ pub fn run(a: Args) -> Result<()> {
     let src = codegen::generate(&fits, scene.as_ref(), a.module.as_deref())?;
     super::write_output(&a.out, &src)?;
     if a.out.as_os_str() != "-" {
-        eprintln!("normfit codegen: wrote {}", a.out.display());
+        normfit::say_err!("normfit codegen: wrote {}", a.out.display());
     }
     Ok(())
 }

@@ -60,7 +60,7 @@ pub fn run(a: Args) -> Result<()> {
     } else {
         rec.save(&a.out)?;
     }
-    eprintln!(
+    normfit::say_err!(
         "normfit: {} -> {out_name} (raw fitness {}, R^2 {}, {:.2} s)",
         rec.program,
         normfit::io::fmt_f64(rec.raw_fitness),

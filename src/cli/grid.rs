@@ -122,7 +122,7 @@ fn write_points(points: &[(f64, f64, f64)], a: &Args, out: PathBuf) -> normfit::
     let rows = grid::compute_for(points, norm)?;
     super::write_output(&out, &grid::to_csv_with(&rows, a.detail, a.derived)?)?;
     if out.as_os_str() != "-" {
-        eprintln!("normfit: wrote {} rows to {}", rows.len(), out.display());
+        normfit::say_err!("normfit: wrote {} rows to {}", rows.len(), out.display());
     }
     Ok(())
 }

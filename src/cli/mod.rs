@@ -76,7 +76,7 @@ pub(crate) fn graceful_stop() -> &'static AtomicBool {
 fn install_signal_handler() {
     let _ = ctrlc::set_handler(|| {
         if GRACEFUL.load(Ordering::SeqCst) && !STOP.swap(true, Ordering::SeqCst) {
-            eprintln!(
+            normfit::say_err!(
                 "normfit: interrupted: stopping after this generation (Ctrl-C again to abort)"
             );
             return;
@@ -123,7 +123,7 @@ fn fail(e: &Error) -> i32 {
         .chars()
         .map(|c| if c.is_control() { ' ' } else { c })
         .collect();
-    eprintln!("normfit: error: {text}");
+    normfit::say_err!("normfit: error: {text}");
     2
 }
 
@@ -137,7 +137,7 @@ fn clap_error(e: clap::Error) -> i32 {
         }
         // A bare `normfit` (or a subcommand group without one) is a usage error.
         ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
-            eprintln!("normfit: error: a command is required (normfit --help lists them)");
+            normfit::say_err!("normfit: error: a command is required (normfit --help lists them)");
             2
         }
         _ => {
@@ -149,7 +149,7 @@ fn clap_error(e: clap::Error) -> i32 {
                 .filter(|l| !l.is_empty())
                 .collect();
             let line = line.join(" ");
-            eprintln!(
+            normfit::say_err!(
                 "normfit: error: {}",
                 line.strip_prefix("error: ").unwrap_or(&line)
             );

@@ -51,9 +51,9 @@ pub fn run(a: Args) -> Result<()> {
         quick: false,
     };
     report::write_report(&a.fits, &a.out, &opts, &|s| {
-        eprintln!("normfit report: {s}")
+        normfit::say_err!("normfit report: {s}")
     })?;
-    eprintln!(
+    normfit::say_err!(
         "normfit report: wrote {}",
         a.out.join("report.md").display()
     );

@@ -48,7 +48,7 @@ pub fn run(a: Args) -> Result<()> {
         let path = data_dir.join(format!("grid_{}.csv", range.name()));
         let rows = grid::compute(&Spec::paper(range).points())?;
         normfit::io::write_atomic(&path, grid::to_csv(&rows, false)?.as_bytes())?;
-        eprintln!(
+        normfit::say_err!(
             "normfit reproduce: wrote {} ({} rows)",
             path.display(),
             rows.len()
@@ -68,7 +68,7 @@ pub fn run(a: Args) -> Result<()> {
                     ..Params::default()
                 };
                 let rec = record::fit(&src, params, &RecordOptions::default(), Hooks::default())?;
-                eprintln!(
+                normfit::say_err!(
                     "normfit reproduce: {} range, population {population}, {generations} generations, seed {s}: R^2 {:.6} ({:.2} s)",
                     range.name(),
                     rec.r2,
@@ -103,7 +103,7 @@ pub fn run(a: Args) -> Result<()> {
             &a.out.join(format!("seeds_{}.csv", range.name())),
             csv.as_bytes(),
         )?;
-        eprintln!(
+        normfit::say_err!(
             "normfit reproduce: {} <- seed {} (best R^2 {} of {seeds} seeds)",
             out.display(),
             best.random_state.map_or("?".into(), |s| s.to_string()),
@@ -124,7 +124,7 @@ pub fn run(a: Args) -> Result<()> {
         report_fits.push(best.clone());
     }
     report::write_report(&report_fits, &a.out, &opts, &|s| {
-        eprintln!("normfit reproduce: report: {s}")
+        normfit::say_err!("normfit reproduce: report: {s}")
     })?;
     let rs = a.out.join("normalization.rs");
     let fits = normfit::codegen::load_fits(&fit_paths)?;
@@ -132,7 +132,7 @@ pub fn run(a: Args) -> Result<()> {
         &rs,
         normfit::codegen::generate(&fits, None, None)?.as_bytes(),
     )?;
-    eprintln!("normfit reproduce: wrote {}", rs.display());
+    normfit::say_err!("normfit reproduce: wrote {}", rs.display());
     if best.exists() {
         let rs = a.out.join("best_full.rs");
         let fits = normfit::codegen::load_fits(std::slice::from_ref(&best))?;
@@ -140,9 +140,9 @@ pub fn run(a: Args) -> Result<()> {
             &rs,
             normfit::codegen::generate(&fits, None, None)?.as_bytes(),
         )?;
-        eprintln!("normfit reproduce: wrote {}", rs.display());
+        normfit::say_err!("normfit reproduce: wrote {}", rs.display());
     }
-    eprintln!(
+    normfit::say_err!(
         "normfit reproduce: done in {:.1} s: {}",
         t0.elapsed().as_secs_f64(),
         a.out.join("report.md").display()

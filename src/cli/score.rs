@@ -119,7 +119,7 @@ pub fn run(a: Args) -> Result<()> {
     };
     super::write_output(std::path::Path::new("-"), &out)?;
     if !a.json {
-        eprintln!(
+        normfit::say_err!(
             "normfit: {} programs x {n} rows in {secs:.3} s: {:.3e} node-row evaluations/s",
             programs.len(),
             node_rows / secs.max(1e-12)

@@ -59,7 +59,7 @@ pub fn run(a: Args) -> Result<()> {
                 )?;
                 let name = format!("sweep_p{p}_g{g}_s{s}.json");
                 rec.save(&a.out.join(&name))?;
-                eprintln!(
+                normfit::say_err!(
                     "normfit sweep: [{}/{total}] population {p}, {g} generations, seed {s}: R^2 {}, {:.2} s",
                     rows.len() + 1,
                     fmt_f64(rec.r2),

@@ -256,7 +256,7 @@ impl SymbolicRegressor {
         let n_in = (p.max_samples * n as f64) as usize;
         let metric = p.metric;
         if p.verbose > 0 && state.next_gen == 0 {
-            eprint!("{}", console::verbose_header());
+            crate::io::stderr_text(&console::verbose_header());
         }
         let elapsed0 = state.elapsed;
         let mut generation = state.next_gen;
@@ -346,10 +346,11 @@ impl SymbolicRegressor {
                 elapsed_s: elapsed0 + start.elapsed().as_secs_f64(),
             };
             if p.verbose > 0 {
-                eprint!(
-                    "{}",
-                    console::verbose_line(&log, p.generations, p.max_samples < 1.0)
-                );
+                crate::io::stderr_text(&console::verbose_line(
+                    &log,
+                    p.generations,
+                    p.max_samples < 1.0,
+                ));
             }
             if let Some(cb) = hooks.on_generation {
                 cb(&log);
