@@ -298,7 +298,8 @@ pub struct GpArgs {
 /// `--preset`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Preset {
-    /// Linear scaling, constant optimization, a length limit (see `normfit::gp::params::accurate`).
+    /// Linear scaling, constant optimization of every offspring, a length limit (see
+    /// `normfit::gp::params::accurate`).
     Accurate,
 }
 

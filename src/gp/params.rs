@@ -189,17 +189,17 @@ fn check_prob(name: &str, p: f64) -> Result<()> {
 
 /// `fit --preset accurate`: `base` with everything beyond gplearn switched on, with the settings
 /// chosen for error against run time on the full-domain task (the note of issue 14 has the
-/// evidence): linear scaling, constant optimization of a quarter of the offspring with 5
-/// Levenberg-Marquardt iterations, programs of at most 40 nodes, the mean squared error, a small
+/// evidence): linear scaling, constant optimization of every offspring with 3
+/// Levenberg-Marquardt iterations, programs of at most 60 nodes, the mean squared error, a small
 /// parsimony coefficient.
 pub fn accurate(base: Params) -> Params {
     Params {
         linear_scaling: true,
         optimize_constants: Some(ConstOpt {
-            probability: 0.25,
-            iterations: 5,
+            probability: 1.0,
+            iterations: 3,
         }),
-        max_length: Some(40),
+        max_length: Some(60),
         metric: Metric::Mse,
         parsimony_coefficient: Parsimony::Fixed(1e-9),
         ..base
