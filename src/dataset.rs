@@ -31,9 +31,11 @@ impl<R: std::io::Read> std::io::Read for Capped<R> {
         let want = buf.len().min(self.left.min(usize::MAX as u64) as usize);
         let got = self.inner.read(&mut buf[..want])?;
         self.left -= got as u64;
-        for &b in &buf[..got] {
-            self.line = if b == b'\n' { 0 } else { self.line + 1 };
-        }
+        // Bytes since the last newline (a line wholly inside one read is shorter than a buffer).
+        self.line = match buf[..got].iter().rposition(|&b| b == b'\n') {
+            Some(i) => (got - i - 1) as u64,
+            None => self.line + got as u64,
+        };
         if self.line > MAX_LINE_BYTES {
             return Err(std::io::Error::other(format!(
                 "a line longer than the {} MiB allowed",

@@ -201,11 +201,9 @@ pub fn write_atomic_with(
 /// folder. Commands call it before long work.
 pub fn check_writable(path: &Path) -> Result<()> {
     match target(path)? {
-        Target::Through(dev) => std::fs::OpenOptions::new()
-            .write(true)
-            .open(&dev)
-            .map(drop)
-            .map_err(|e| Error::io(path, format!("cannot write: {e}"))),
+        // Not opened: opening a FIFO blocks until a reader comes, and closing it would hand that
+        // reader an early end of file. Its write reports any failure.
+        Target::Through(_) => Ok(()),
         Target::File(real) => {
             let dir = folder_of(&real);
             if !dir.is_dir() {
@@ -289,6 +287,17 @@ pub fn nullable_f64<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Resu
     Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
+/// A JSON value that is a number or a string (for fields that take either, such as
+/// `parsimony_coefficient` or a non-finite number written as text).
+#[derive(serde::Deserialize)]
+#[serde(untagged)]
+pub enum NumberOrText {
+    /// A number.
+    Num(f64),
+    /// A string.
+    Text(String),
+}
+
 /// serde for an `f64` that may not be finite: a JSON number, or the strings `"NaN"`, `"inf"`,
 /// `"-inf"` (what Python's `float()` reads).
 pub mod finite_or_text {
@@ -305,15 +314,10 @@ pub mod finite_or_text {
 
     /// Reads a number or `"NaN"`, `"inf"`, `"-inf"`.
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-        #[derive(Deserialize)]
-        #[serde(untagged)]
-        enum Raw {
-            Num(f64),
-            Text(String),
-        }
-        match Raw::deserialize(d)? {
-            Raw::Num(v) => Ok(v),
-            Raw::Text(t) => match t.as_str() {
+        use super::NumberOrText;
+        match NumberOrText::deserialize(d)? {
+            NumberOrText::Num(v) => Ok(v),
+            NumberOrText::Text(t) => match t.as_str() {
                 "NaN" | "nan" => Ok(f64::NAN),
                 "inf" => Ok(f64::INFINITY),
                 "-inf" => Ok(f64::NEG_INFINITY),

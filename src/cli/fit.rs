@@ -40,7 +40,6 @@ pub fn run(a: Args) -> Result<()> {
         normfit::io::check_writable(&a.out)?;
     }
     let src = a.data.load(None)?;
-    record::check_request(&src, &params, &opts)?;
     // The first Ctrl-C (or SIGTERM) stops after the current generation; a second exits at once.
     let hooks = Hooks {
         stop: Some(super::graceful_stop()),

@@ -489,6 +489,17 @@ thread_local! {
     static TAPE: std::cell::RefCell<Tape> = std::cell::RefCell::new(Tape::default());
 }
 
+/// The constants of `nodes`, in prefix order.
+fn constants(nodes: &[Node]) -> Vec<f64> {
+    nodes
+        .iter()
+        .filter_map(|n| match n {
+            Node::Const(c) => Some(*c),
+            _ => None,
+        })
+        .collect()
+}
+
 /// The program with its constants optimized by at most `iterations` Levenberg-Marquardt steps
 /// (the input itself if it has no constants, too many, or no step improves the fit). The
 /// Jacobian comes from reverse-mode differentiation of the prefix program over a tape of
@@ -503,14 +514,7 @@ pub fn optimize(
     if x.n_rows() > MAX_ROWS {
         return on_batch(program, x, y, w, iterations, optimize);
     }
-    let nodes = program.nodes();
-    let theta0: Vec<f64> = nodes
-        .iter()
-        .filter_map(|n| match n {
-            Node::Const(c) => Some(*c),
-            _ => None,
-        })
-        .collect();
+    let theta0 = constants(program.nodes());
     let p = theta0.len();
     if p == 0 || p > MAX_CONSTANTS || iterations == 0 {
         return program.clone();
@@ -617,13 +621,7 @@ fn levenberg_marquardt(
 /// `jac[constant][row]`, by the reverse-mode tape (for tests and benchmarks).
 pub fn jacobian(program: &Program, x: Columns<'_>) -> Vec<Vec<f64>> {
     let nodes = program.nodes();
-    let theta: Vec<f64> = nodes
-        .iter()
-        .filter_map(|n| match n {
-            Node::Const(c) => Some(*c),
-            _ => None,
-        })
-        .collect();
+    let theta = constants(nodes);
     let rows = x.n_rows();
     let mut t = Tape::default();
     t.load(nodes, theta.len(), rows);

@@ -163,16 +163,11 @@ impl Serialize for Parsimony {
 
 impl<'de> Deserialize<'de> for Parsimony {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
-        #[derive(Deserialize)]
-        #[serde(untagged)]
-        enum Raw {
-            Num(f64),
-            Text(String),
-        }
-        match Raw::deserialize(d)? {
-            Raw::Num(c) => Ok(Parsimony::Fixed(c)),
-            Raw::Text(t) if t == "auto" => Ok(Parsimony::Auto),
-            Raw::Text(t) => Err(serde::de::Error::custom(format!(
+        use crate::io::NumberOrText;
+        match NumberOrText::deserialize(d)? {
+            NumberOrText::Num(c) => Ok(Parsimony::Fixed(c)),
+            NumberOrText::Text(t) if t == "auto" => Ok(Parsimony::Auto),
+            NumberOrText::Text(t) => Err(serde::de::Error::custom(format!(
                 "parsimony_coefficient '{t}': expected a number or \"auto\""
             ))),
         }
