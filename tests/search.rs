@@ -1,5 +1,5 @@
 //! The search beyond gplearn (issue 14): linear scaling, the length limit, the time budget and
-//! the `accurate` preset, each opt-in; the same seed gives the same result for any thread count.
+//! the `fast` and `accurate` presets, each opt-in; the same seed gives the same result for any thread count.
 
 mod common;
 use common::*;
@@ -46,6 +46,7 @@ fn the_beyond_gplearn_steps_are_deterministic_for_any_thread_count() {
     let dir = temp_dir("search-threads");
     for extra in [
         vec!["--linear-scaling"],
+        vec!["--preset", "fast"],
         vec!["--preset", "accurate"],
         vec!["--preset", "accurate", "--pareto", "--max-length", "25"],
     ] {
@@ -170,4 +171,36 @@ fn max_length_bounds_every_offspring() {
         s(&dir.join("x.json")),
     ]);
     assert_usage_error(&o, "max_time");
+}
+
+#[test]
+fn a_preset_sets_its_fields_and_explicit_flags_override_it() {
+    let dir = temp_dir("search-preset");
+    let fast = fit(&dir.join("f.json"), "1", &["--preset", "fast"]);
+    let p = &fast.settings;
+    assert!(p.linear_scaling && p.optimize_constants.is_none());
+    assert_eq!(p.max_length, Some(40));
+    assert_eq!(p.metric, normfit::gp::fitness::Metric::Mse);
+    let acc = fit(
+        &dir.join("a.json"),
+        "1",
+        &[
+            "--preset",
+            "accurate",
+            "--max-length",
+            "30",
+            "--metric",
+            "rmse",
+        ],
+    );
+    let p = &acc.settings;
+    assert!(p.linear_scaling);
+    assert_eq!(p.optimize_constants.map(|c| c.iterations), Some(3));
+    assert_eq!(p.max_length, Some(30));
+    assert_eq!(p.metric, normfit::gp::fitness::Metric::Rmse);
+    // The limit holds for every bred program; linear scaling's add(alpha, mul(beta, f)) adds
+    // 4 nodes outside it, and generation 0 is gplearn's initialization.
+    assert!(acc.log[1..].iter().all(|l| l.best_length <= 30 + 4));
+    let o = normfit(&["fit", "--data", "data/grid_low.csv", "--preset", "quick"]);
+    assert_usage_error(&o, "preset");
 }

@@ -282,15 +282,16 @@ pub struct GpArgs {
     /// closed form; the output's program carries them.
     #[arg(long)]
     pub linear_scaling: bool,
-    /// Beyond gplearn: an offspring longer than this is replaced by its parent.
+    /// Beyond gplearn: an offspring longer than this is replaced by its parent (the initial
+    /// population is gplearn's; linear scaling's 4 nodes are outside the limit).
     #[arg(long, allow_hyphen_values = true, value_parser = super::whole::<usize>("max_length"))]
     pub max_length: Option<usize>,
     /// Beyond gplearn: stop after the generation during which this many seconds have passed
     /// (the result then depends on the machine's speed; the record says `stopped_by`).
     #[arg(long, allow_hyphen_values = true, value_parser = super::number(positive_seconds))]
     pub max_time: Option<f64>,
-    /// Everything beyond gplearn switched on with settings chosen for error against run time
-    /// (`accurate`); explicit flags still override.
+    /// Steps beyond gplearn switched on with settings chosen for error against run time
+    /// (`fast`: cheap steps only; `accurate`: everything); explicit flags still override.
     #[arg(long, value_enum)]
     pub preset: Option<Preset>,
 }
@@ -298,6 +299,9 @@ pub struct GpArgs {
 /// `--preset`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Preset {
+    /// Linear scaling and a length limit, no constant optimization (see
+    /// `normfit::gp::params::fast`).
+    Fast,
     /// Linear scaling, constant optimization of every offspring, a length limit (see
     /// `normfit::gp::params::accurate`).
     Accurate,
@@ -320,6 +324,7 @@ impl GpArgs {
     pub fn apply(&self, base: Params) -> Result<Params> {
         let mut p = match self.preset {
             Some(Preset::Accurate) => normfit::gp::params::accurate(base),
+            Some(Preset::Fast) => normfit::gp::params::fast(base),
             None => base,
         };
         macro_rules! set {

@@ -83,7 +83,8 @@ pub struct Params {
     /// Beyond gplearn (off by default): score every program as `alpha + beta f` with the
     /// closed-form least-squares `alpha`, `beta` ([`super::scaling`]); the result carries them.
     pub linear_scaling: bool,
-    /// Beyond gplearn (none by default): an offspring longer than this is replaced by its parent.
+    /// Beyond gplearn (none by default): an offspring longer than this is replaced by its parent
+    /// (the initial population is gplearn's; linear scaling's 4 nodes are outside the limit).
     pub max_length: Option<usize>,
     /// Beyond gplearn (none by default): stop after the generation during which this many
     /// seconds have passed (the result then depends on the machine's speed).
@@ -195,6 +196,19 @@ pub fn accurate(base: Params) -> Params {
             iterations: 3,
         }),
         max_length: Some(60),
+        metric: Metric::Mse,
+        parsimony_coefficient: Parsimony::Fixed(1e-9),
+        ..base
+    }
+}
+
+/// `fit --preset fast`: `base` with the steps beyond gplearn that cost almost nothing per program
+/// (the note of issue 14 has the evidence): linear scaling, programs of at most 40 nodes, the
+/// mean squared error, a small parsimony coefficient; no constant optimization.
+pub fn fast(base: Params) -> Params {
+    Params {
+        linear_scaling: true,
+        max_length: Some(40),
         metric: Metric::Mse,
         parsimony_coefficient: Parsimony::Fixed(1e-9),
         ..base

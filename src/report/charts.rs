@@ -163,23 +163,34 @@ pub fn draw_all(r: &Report, out: &Path) -> Result<()> {
         (1600, 650),
     )?;
     if let Some(e) = &r.engines {
+        // One curve per engine and thread count, through its budgets' medians by wall time.
         let mut series: Vec<Series> = Vec::new();
         for g in &e.groups {
-            match series.iter_mut().find(|s| s.label == g.engine) {
-                Some(s) => s.points.extend(g.points.iter().copied()),
+            let label = format!(
+                "{}, {} thread{}",
+                g.engine,
+                g.threads,
+                if g.threads == 1 { "" } else { "s" }
+            );
+            let point = (g.wall_s, g.val_err);
+            match series.iter_mut().find(|s| s.label == label) {
+                Some(s) => s.points.push(point),
                 None => series.push(Series {
-                    label: g.engine.clone(),
-                    points: g.points.clone(),
-                    mark: Mark::Points,
+                    label,
+                    points: vec![point],
+                    mark: Mark::LinePoints,
                 }),
             }
+        }
+        for s in &mut series {
+            s.points.sort_by(|a, b| a.0.total_cmp(&b.0));
         }
         draw_panels(
             &out.join("engines_error_vs_time.png"),
             &[Panel {
-                title: "Validation max energy error against run time, by engine".into(),
-                x_desc: "wall time of the run (s, one thread)".into(),
-                y_desc: "max |coef_fit / coef - 1| on 10^4 unseen points".into(),
+                title: "Validation max energy error against run time, by engine (medians)".into(),
+                x_desc: "median wall time of the fit (s)".into(),
+                y_desc: "median max |coef_fit / coef - 1| on 10^4 unseen points".into(),
                 log_x: true,
                 log_y: true,
                 series,

@@ -107,14 +107,14 @@ pub fn render(r: &Report, charts: bool) -> String {
     if let Some(e) = &r.engines {
         let _ = writeln!(
             md,
-            "## Engines on the full domain (`{}`)\n\n{}. Validation: 10^4 unseen random points; medians over seeds.\n\n| engine | budget | runs | wall time (s) | validation R^2 | validation max energy error | best of the runs |\n|---|---|---|---|---|---|---|",
+            "## Engines on the full domain (`{}`)\n\n{}. Validation: 10^4 unseen random points; medians over seeds.\n\n| engine | threads | budget | runs | wall time (s) | validation R^2 | validation max energy error | best of the runs |\n|---|---|---|---|---|---|---|---|",
             e.path, e.task
         );
         for g in &e.groups {
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | {:.3} | {:.6} | {:.3e} | {:.3e} |",
-                g.engine, g.budget, g.runs, g.wall_s, g.val_r2, g.val_err, g.best_err
+                "| {} | {} | {} | {} | {:.3} | {:.6} | {:.3e} | {:.3e} |",
+                g.engine, g.threads, g.budget, g.runs, g.wall_s, g.val_r2, g.val_err, g.best_err
             );
         }
         let _ = writeln!(md);

@@ -130,7 +130,9 @@ pub struct RunPoint {
 pub struct EngineGroup {
     /// Engine.
     pub engine: String,
-    /// `population x generations`.
+    /// Threads of each run.
+    pub threads: u64,
+    /// `population x generations`, or `population, --max-time T`.
     pub budget: String,
     /// Runs.
     pub runs: usize,
@@ -502,12 +504,28 @@ fn engines(path: &Path) -> Result<Option<Engines>> {
     let v: serde_json::Value = serde_json::from_str(&text)
         .map_err(|e| Error::data(path.display(), format!("not valid JSON: {e}")))?;
     let runs = v["runs"].as_array().cloned().unwrap_or_default();
-    let budget = |r: &serde_json::Value| format!("{} x {}", r["population_size"], r["generations"]);
-    let mut keys: Vec<(String, String)> = Vec::new();
+    // A run's group: engine, threads (1 in files from before the sweep) and budget.
+    let threads = |r: &serde_json::Value| r["threads"].as_u64().unwrap_or(1);
+    let budget = |r: &serde_json::Value| match r["max_time"].as_f64() {
+        Some(t) => format!(
+            "{}, --max-time {}",
+            r["population_size"],
+            crate::io::fmt_f64(t)
+        ),
+        None => format!("{} x {}", r["population_size"], r["generations"]),
+    };
+    let key = |r: &serde_json::Value| {
+        (
+            r["engine"].as_str().unwrap_or("?").to_string(),
+            threads(r),
+            budget(r),
+        )
+    };
+    let mut keys: Vec<(String, u64, String)> = Vec::new();
     for r in &runs {
-        let key = (r["engine"].as_str().unwrap_or("?").to_string(), budget(r));
-        if !keys.contains(&key) {
-            keys.push(key);
+        let k = key(r);
+        if !keys.contains(&k) {
+            keys.push(k);
         }
     }
     let median = |mut xs: Vec<f64>| -> f64 {
@@ -520,13 +538,11 @@ fn engines(path: &Path) -> Result<Option<Engines>> {
     };
     let groups = keys
         .into_iter()
-        .map(|(engine, b)| {
-            let rs: Vec<&serde_json::Value> = runs
-                .iter()
-                .filter(|r| r["engine"].as_str() == Some(engine.as_str()) && budget(r) == b)
-                .collect();
-            let get = |k: &str| -> Vec<f64> { rs.iter().filter_map(|r| r[k].as_f64()).collect() };
+        .map(|k| {
+            let rs: Vec<&serde_json::Value> = runs.iter().filter(|r| key(r) == k).collect();
+            let get = |f: &str| -> Vec<f64> { rs.iter().filter_map(|r| r[f].as_f64()).collect() };
             let errs = get("val_max_energy_error");
+            let (engine, threads, budget) = k;
             EngineGroup {
                 runs: rs.len(),
                 wall_s: median(get("wall_s")),
@@ -540,7 +556,8 @@ fn engines(path: &Path) -> Result<Option<Engines>> {
                     })
                     .collect(),
                 engine,
-                budget: b,
+                threads,
+                budget,
             }
         })
         .collect();

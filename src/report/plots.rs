@@ -25,6 +25,8 @@ pub enum Mark {
     Line,
     /// Filled circles.
     Points,
+    /// A polyline with a filled circle at each point.
+    LinePoints,
 }
 
 /// One labelled series.
@@ -189,6 +191,9 @@ fn draw_panel<DB: DrawingBackend>(
         let style = ShapeStyle::from(color).stroke_width(2);
         let anno = match s.mark {
             Mark::Line => chart.draw_series(LineSeries::new(pts, style))?,
+            Mark::LinePoints => {
+                chart.draw_series(LineSeries::new(pts, style.filled()).point_size(4))?
+            }
             Mark::Points => chart.draw_series(
                 pts.into_iter()
                     .map(move |xy| Circle::new(xy, 5, color.filled())),
