@@ -65,6 +65,7 @@ pub mod codegen;
 pub mod dataset;
 pub mod derived;
 pub mod error;
+pub mod formula;
 pub mod furnace;
 pub mod gp;
 pub mod grid;
@@ -75,6 +76,7 @@ pub mod paper;
 pub mod quadrature;
 pub mod record;
 pub mod report;
+pub mod simplify;
 
 pub use error::{Error, Result};
 

@@ -580,6 +580,9 @@ fn material_quantity(name: &str, n: f64, k: f64, q: f64) -> Option<f64> {
     }
 }
 
+/// Material points `(n, k, Q)`.
+pub type Points = Vec<(f64, f64, f64)>;
+
 /// A loaded fit: its record, its parsed program, and where it came from.
 #[derive(Debug, Clone)]
 pub struct Fit {
@@ -726,11 +729,10 @@ impl Fit {
         parts.join(", ")
     }
 
-    /// Evaluates `program` (over this fit's features) at material points `(n, k, Q)`: each
-    /// feature's column is `n`, `k`, `Q` or a derived quantity of them.
-    pub fn eval_points(&self, program: &Program, points: &[(f64, f64, f64)]) -> Result<Vec<f64>> {
-        let cols: Vec<Vec<f64>> = self
-            .record
+    /// The feature columns at material points `(n, k, Q)`: each feature's column is `n`, `k`,
+    /// `Q` or a derived quantity of them.
+    pub fn feature_columns(&self, points: &[(f64, f64, f64)]) -> Result<Vec<Vec<f64>>> {
+        self.record
             .columns
             .iter()
             .map(|c| {
@@ -748,8 +750,62 @@ impl Fit {
                     .map(|&(n, k, q)| material_quantity(c, n, k, q).unwrap_or(f64::NAN))
                     .collect())
             })
-            .collect::<Result<_>>()?;
+            .collect()
+    }
+
+    /// Evaluates `program` (over this fit's features) at material points `(n, k, Q)`.
+    pub fn eval_points(&self, program: &Program, points: &[(f64, f64, f64)]) -> Result<Vec<f64>> {
+        let cols = self.feature_columns(points)?;
         Ok(Evaluator::new().eval(program, Columns::new(&cols, points.len())?))
+    }
+
+    /// The training data's points `(n, k, Q)` and target (a typed error names the fit, its
+    /// `data` field and the data file's problem).
+    pub fn training_data(&self) -> Result<(Points, Vec<f64>)> {
+        let table = crate::dataset::Table::read_csv(self.data_path()).map_err(|e| {
+            Error::data(
+                self.path.display(),
+                format!("its data (field 'data'; --data overrides): {e}"),
+            )
+        })?;
+        let col = |name: &str| table.index(name).map(|j| table.columns[j].clone());
+        let (n, k, q, y) = (col("n")?, col("k")?, col("Q")?, col(&self.record.target)?);
+        let pts = (0..table.n_rows()).map(|i| (n[i], k[i], q[i])).collect();
+        Ok((pts, y))
+    }
+
+    /// `count` random points of the domain, reproducibly from `seed`: `k` and `Q` uniform in
+    /// their ranges, `n` log-uniform in its range at that `k` (from `k + 1` where the fit needs
+    /// it); the paper's ranges where none is recorded.
+    pub fn random_points(&self, count: usize, seed: u64) -> Vec<(f64, f64, f64)> {
+        use rand::{Rng as _, SeedableRng as _};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let (klo, khi) = self.range("k").unwrap_or((1.0, 5.0));
+        let (qlo, qhi) = self.range("Q").unwrap_or((0.1, 0.9));
+        let mut out = Vec::with_capacity(count);
+        let mut tries = 0usize;
+        while out.len() < count && tries < count.saturating_mul(100) {
+            tries += 1;
+            let u = |rng: &mut rand_chacha::ChaCha8Rng, lo: f64, hi: f64| {
+                if hi > lo {
+                    rng.random_range(lo..=hi)
+                } else {
+                    lo
+                }
+            };
+            let k = u(&mut rng, klo, khi);
+            let q = u(&mut rng, qlo, qhi);
+            let Some((nlo, nhi)) = self.n_span(k) else {
+                continue;
+            };
+            let n = if nlo > 0.0 && nhi > nlo {
+                u(&mut rng, nlo.ln(), nhi.ln()).exp().clamp(nlo, nhi)
+            } else {
+                u(&mut rng, nlo, nhi)
+            };
+            out.push((n, k, q));
+        }
+        out
     }
 
     /// The fit's own program at the points.

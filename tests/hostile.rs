@@ -153,6 +153,7 @@ fn class3_deep_programs_get_one_bound_everywhere() {
         vec!["report", "--fits", s(&f), "--out", s(&dir)],
         vec!["codegen", "--fits", s(&f), "--out", s(&dir.join("x.rs"))],
         vec!["score", "--fit", s(&f)],
+        vec!["formula", "--fit", s(&f)],
     ] {
         assert_usage_error(&normfit(&args), "nested deeper than 1000");
     }
@@ -173,6 +174,37 @@ fn class3_deep_programs_get_one_bound_everywhere() {
     });
     let o = normfit(&["codegen", "--fits", s(&f), "--out", s(&dir.join("ok.rs"))]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // The simplifier and the shader emitter at the bound: 999 nested divisions whose
+    // denominators reach 0 in the domain (each stays protected; the proofs share one budget).
+    let divs = "div(".repeat(999) + "n" + &", sub(k, 2.0))".repeat(999);
+    record_with(&dir, "divs.json", |v| {
+        v["program"] = serde_json::json!(divs);
+        v["log"] = serde_json::json!([]);
+    });
+    for fit in ["ok.json", "divs.json"] {
+        let o = normfit(&[
+            "formula",
+            "--fit",
+            s(&dir.join(fit)),
+            "--allow-diff",
+            "--json",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert!(v["ops"].as_u64().unwrap() <= v["ops_program"].as_u64().unwrap());
+    }
+    for (fit, lang) in [("ok.json", "wgsl"), ("divs.json", "glsl")] {
+        let o = normfit(&[
+            "codegen",
+            "--fits",
+            s(&dir.join(fit)),
+            "--lang",
+            lang,
+            "--out",
+            s(&dir.join("ok.txt")),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
 }
 
 #[test]

@@ -1,7 +1,8 @@
-//! `normfit codegen --fits FILE.json [FILE.json ...] [--scene SCENE.json] [--module NAME] --out FILE.rs`
+//! `normfit codegen --fits FILE.json [FILE.json ...] [--scene SCENE.json] [--lang rust|wgsl|glsl]
+//! [--simplify] [--module NAME] --out FILE`
 
 use normfit::Result;
-use normfit::codegen::{self, FixedValue, Scene};
+use normfit::codegen::{self, FixedValue, Lang, Scene, Target};
 use std::path::PathBuf;
 
 const SCENE_HELP: &str = "Scene file (--scene): a JSON object with 'materials' (fixed materials: a constant each) \
@@ -10,7 +11,7 @@ and/or 'textured' (a specialized function each), each a list of materials:
   {\"materials\": [{\"name\": \"brushed_steel\", \"n\": 120, \"k\": 3, \"Q\": 0.6}],
    \"textured\": [{\"name\": \"car_paint\", \"n\": [20, 400], \"k\": 2, \"Q\": [0.5, 0.7], \"use\": \"microfacet\"}]}
 
-Fields of a material: name (a Rust identifier, not a keyword; the constant is <NAME>_COEF, the function \
+Fields of a material: name (a Rust identifier, not a keyword; for GLSL without '__'; the constant is <NAME>_COEF, the function \
 coef_<name>), n (> 0), k (> 0), Q (0 < Q < 1): each a number, or [lo, hi] under 'textured'; use (optional): \
 phong (default), microfacet or blinn-brdf, the coefficient the material needs. Any other field is an error.
 
@@ -27,16 +28,30 @@ pub struct Args {
     /// A scene: emit only what its materials need.
     #[arg(long)]
     scene: Option<PathBuf>,
-    /// Wrap the output in `pub mod NAME`.
+    /// Wrap the output in `pub mod NAME` (Rust only).
     #[arg(long)]
     module: Option<String>,
-    /// Output Rust file ('-' for stdout).
+    /// Output language: rust (f64, bit-for-bit the engine's), wgsl or glsl (f32; each function
+    /// states its measured error). [default: rust]
+    #[arg(long, value_enum)]
+    lang: Option<LangArg>,
+    /// Emit the simplified formula (`normfit formula`) instead of the bit-exact program.
+    #[arg(long)]
+    simplify: bool,
+    /// Output file ('-' for stdout).
     #[arg(long)]
     out: PathBuf,
     /// What fixed materials' constants hold: fit (the serving fit's value, as textured
     /// materials compute it) or exact (the exact coefficient). [default: fit]
     #[arg(long, value_enum)]
     fixed: Option<Fixed>,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum LangArg {
+    Rust,
+    Wgsl,
+    Glsl,
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -54,7 +69,15 @@ pub fn run(a: Args) -> Result<()> {
         };
     }
     let fits = codegen::load_fits(&a.fits)?;
-    let src = codegen::generate(&fits, scene.as_ref(), a.module.as_deref())?;
+    let target = Target {
+        lang: match a.lang {
+            Some(LangArg::Wgsl) => Lang::Wgsl,
+            Some(LangArg::Glsl) => Lang::Glsl,
+            Some(LangArg::Rust) | None => Lang::Rust,
+        },
+        simplify: a.simplify,
+    };
+    let src = codegen::generate_for(&fits, scene.as_ref(), a.module.as_deref(), target)?;
     super::write_output(&a.out, &src)?;
     if a.out.as_os_str() != "-" {
         normfit::say_err!("normfit codegen: wrote {}", a.out.display());

@@ -5,6 +5,7 @@ mod codegen;
 mod coef;
 mod evalprog;
 mod fit;
+mod formula;
 mod furnace;
 mod gpargs;
 mod grid;
@@ -48,8 +49,10 @@ enum Command {
     Sweep(sweep::Args),
     /// Speed figures: evaluation throughput, fit speed, integrals; against gplearn.
     Bench(bench::Args),
-    /// Rust source of normalization functions from fits, for a scene only what it needs.
+    /// Normalization functions from fits (Rust, WGSL or GLSL), for a scene only what it needs.
     Codegen(codegen::Args),
+    /// A fit's program simplified into a short formula (infix or LaTeX), checked against it.
+    Formula(formula::Args),
     /// The main job: grids, the paper's two fits, the report and the generated Rust.
     Reproduce(reproduce::Args),
 }
@@ -107,6 +110,7 @@ pub fn run(args: impl IntoIterator<Item = OsString>) -> i32 {
         Command::Sweep(a) => sweep::run(a),
         Command::Reproduce(a) => reproduce::run(a),
         Command::Codegen(a) => codegen::run(a),
+        Command::Formula(a) => formula::run(a),
         Command::Bench(a) => bench::run(a),
     };
     match result {

@@ -23,6 +23,9 @@ pub enum Expr {
     Const(f64),
     /// A function of earlier nodes (the second id is unused for unary functions).
     Op(Function, Id, Id),
+    /// Plain division `a / b`, from a simplified formula (whose denominator the simplifier
+    /// proved farther than 0.001 from zero on the domain).
+    Quot(Id, Id),
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -30,6 +33,7 @@ enum Key {
     Var(usize),
     Const(u64),
     Op(Function, Id, Id),
+    Quot(Id, Id),
 }
 
 /// The DAG with its root.
@@ -55,6 +59,7 @@ impl Dag {
             Expr::Var(i) => Key::Var(i),
             Expr::Const(c) => Key::Const(c.to_bits()),
             Expr::Op(f, a, b) => Key::Op(f, a, if f.arity() == 1 { 0 } else { b }),
+            Expr::Quot(a, b) => Key::Quot(a, b),
         };
         if let Some(&id) = self.index.get(&key) {
             return id;
@@ -123,6 +128,59 @@ impl Dag {
         (dag, root)
     }
 
+    /// The DAG of a simplified formula (over the same features as the program) with its
+    /// features mapped to `inputs`; its operations go through the same folding and sharing.
+    pub fn from_formula(formula: &crate::simplify::Expr, inputs: &[Input]) -> (Dag, Id) {
+        let mut dag = Dag::default();
+        let root = dag.formula(formula, inputs);
+        (dag, root)
+    }
+
+    fn formula(&mut self, e: &crate::simplify::Expr, inputs: &[Input]) -> Id {
+        use crate::simplify::Expr as S;
+        match e {
+            S::Const(c) => self.intern(Expr::Const(*c)),
+            S::Var(j) => {
+                let e = match inputs.get(*j) {
+                    Some(Input::Param(p)) => Expr::Var(*p),
+                    Some(Input::Fixed(v)) => Expr::Const(*v),
+                    None => Expr::Const(f64::NAN),
+                };
+                self.intern(e)
+            }
+            S::Add(a, b) | S::Sub(a, b) | S::Mul(a, b) => {
+                let f = match e {
+                    S::Add(..) => Function::Add,
+                    S::Sub(..) => Function::Sub,
+                    _ => Function::Mul,
+                };
+                let (a, b) = (self.formula(a, inputs), self.formula(b, inputs));
+                self.op(f, a, b)
+            }
+            S::Div(a, b) => {
+                let (a, b) = (self.formula(a, inputs), self.formula(b, inputs));
+                match (self.constant(a), self.constant(b)) {
+                    (Some(x), Some(y)) => self.intern(Expr::Const(x / y)),
+                    _ => self.intern(Expr::Quot(a, b)),
+                }
+            }
+            S::Pow(a, k) => {
+                let x = self.formula(a, inputs);
+                (1..*k).fold(x, |acc, _| self.op(Function::Mul, acc, x))
+            }
+            S::Neg(a) => {
+                let x = self.formula(a, inputs);
+                self.op(Function::Neg, x, x)
+            }
+            S::Func(f, args) => {
+                let ids: Vec<Id> = args.iter().map(|a| self.formula(a, inputs)).collect();
+                let a = ids.first().copied().unwrap_or(0);
+                let b = ids.get(1).copied().unwrap_or(a);
+                self.op(*f, a, b)
+            }
+        }
+    }
+
     fn subtree(&mut self, nodes: &[Node], i: usize, inputs: &[Input]) -> (Id, usize) {
         match nodes[i] {
             Node::Feature(j) => {
@@ -159,12 +217,20 @@ impl Dag {
                 continue;
             }
             seen[id] = true;
-            if let Expr::Op(f, a, b) = self.nodes[id] {
-                stack.push((id, true));
-                if f.arity() == 2 {
-                    stack.push((b, false));
+            match self.nodes[id] {
+                Expr::Op(f, a, b) => {
+                    stack.push((id, true));
+                    if f.arity() == 2 {
+                        stack.push((b, false));
+                    }
+                    stack.push((a, false));
                 }
-                stack.push((a, false));
+                Expr::Quot(a, b) => {
+                    stack.push((id, true));
+                    stack.push((b, false));
+                    stack.push((a, false));
+                }
+                Expr::Var(_) | Expr::Const(_) => {}
             }
         }
         order
@@ -178,6 +244,7 @@ impl Dag {
                 Expr::Var(p) => params[p],
                 Expr::Const(c) => c,
                 Expr::Op(f, a, b) => f.apply(vals[a], vals[b]),
+                Expr::Quot(a, b) => vals[a] / vals[b],
             };
         }
         vals[root]

@@ -148,11 +148,25 @@ pub fn body(dag: &Dag, root: Id, params: &[&str]) -> Body {
                 format!("({})", literal(c))
             }
             Expr::Const(c) => literal(c),
-            Expr::Op(..) => names[id].clone(),
+            Expr::Op(..) | Expr::Quot(..) => names[id].clone(),
         }
     };
     let mut text = String::new();
     for (i, &id) in order.iter().enumerate() {
+        if let Expr::Quot(a, b) = dag.nodes[id] {
+            let expr = format!(
+                "{} / {}",
+                operand(a, &names, &mut used_params),
+                operand(b, &names, &mut used_params)
+            );
+            if i + 1 == order.len() {
+                text += &format!("    {expr}\n");
+            } else {
+                names[id] = format!("t{i}");
+                text += &format!("    let t{i} = {expr};\n");
+            }
+            continue;
+        }
         let Expr::Op(f, a, b) = dag.nodes[id] else {
             unreachable!("schedule holds operations only")
         };
@@ -225,7 +239,7 @@ pub fn body(dag: &Dag, root: Id, params: &[&str]) -> Body {
                 params[p].to_string()
             }
             Expr::Const(c) => literal(c),
-            Expr::Op(..) => unreachable!("an operation would be scheduled"),
+            Expr::Op(..) | Expr::Quot(..) => unreachable!("an operation would be scheduled"),
         };
         text += &format!("    {s}\n");
     }

@@ -13,14 +13,16 @@
 pub mod dag;
 pub mod emit;
 pub mod scene;
+pub mod shader;
 
 use crate::error::{Error, Result};
 use crate::integral::Normalization;
 use crate::record::Fit;
 use crate::report::tables;
 use dag::{Dag, Input};
-use emit::{Body, Helper, body, wrap};
+use emit::{Helper, body, wrap};
 pub use scene::{FixedValue, Material, Param, Scene};
+pub use shader::Lang;
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -84,19 +86,51 @@ fn input_map(fit: &Fit) -> Result<Vec<usize>> {
         .collect()
 }
 
+/// Which derived quantities a function computes, given those its formula reads (indices into
+/// [`VARS`]): each with what it is computed from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Needs {
+    /// `lnq = ln Q`.
+    pub lnq: bool,
+    /// The half-angle of `k`.
+    pub hk: bool,
+    /// `a` (and the half-angle of `n`).
+    pub a: bool,
+    /// `a2 = a * a`.
+    pub a2: bool,
+    /// `s = 1 / a2`.
+    pub s: bool,
+    /// `acos_k = 2 hk`.
+    pub acos_k: bool,
+}
+
+impl Needs {
+    /// What computing the derived variables `used` takes.
+    pub fn of(used: &BTreeSet<usize>) -> Needs {
+        let need = |v: &str| {
+            VARS.iter()
+                .position(|x| *x == v)
+                .is_some_and(|i| used.contains(&i))
+        };
+        let (s, a2, acos_k) = (need("s"), need("a2") || need("s"), need("acos_k"));
+        let a = need("a") || a2;
+        let hk = a || acos_k;
+        Needs {
+            lnq: hk || need("lnq"),
+            hk,
+            a,
+            a2,
+            s,
+            acos_k,
+        }
+    }
+}
+
 /// The statements computing the derived variables `used` (indices into [`VARS`]), exactly as
 /// [`crate::derived`] computes them, with fixed parameters as literals; returns the text, the
 /// parameters it reads and its operation count.
 fn preamble(used: &BTreeSet<usize>, fixed: [Option<f64>; 3]) -> (String, BTreeSet<usize>, usize) {
-    let need = |v: &str| {
-        VARS.iter()
-            .position(|x| *x == v)
-            .is_some_and(|i| used.contains(&i))
-    };
-    let (s_, a2_, acos_) = (need("s"), need("a2"), need("acos_k"));
-    let a_ = need("a") || a2_ || s_;
-    let hk = a_ || acos_;
-    let lnq = hk || need("lnq");
+    let need = Needs::of(used);
     let mut reads = BTreeSet::new();
     let mut arg = |i: usize| match fixed[i] {
         Some(v) => emit::literal(v),
@@ -106,7 +140,7 @@ fn preamble(used: &BTreeSet<usize>, fixed: [Option<f64>; 3]) -> (String, BTreeSe
         }
     };
     let (mut text, mut ops) = (String::new(), 0);
-    if lnq {
+    if need.lnq {
         let q = arg(2);
         text += &if fixed[2].is_some() {
             format!("    let lnq = f64::ln({q});\n")
@@ -115,14 +149,14 @@ fn preamble(used: &BTreeSet<usize>, fixed: [Option<f64>; 3]) -> (String, BTreeSe
         };
         ops += 1;
     }
-    if hk {
+    if need.hk {
         text += &format!(
             "    let hk = ((lnq / {}).exp_m1() * -0.5).sqrt().asin();\n",
             arg(1)
         );
         ops += 5;
     }
-    if a_ {
+    if need.a {
         text += &format!(
             "    let hn = ((lnq / {}).exp_m1() * -0.5).sqrt().asin();\n",
             arg(0)
@@ -130,15 +164,15 @@ fn preamble(used: &BTreeSet<usize>, fixed: [Option<f64>; 3]) -> (String, BTreeSe
         text += "    let a = hk / hn;\n";
         ops += 6;
     }
-    if a2_ || s_ {
+    if need.a2 {
         text += "    let a2 = a * a;\n";
         ops += 1;
     }
-    if s_ {
+    if need.s {
         text += "    let s = 1.0 / a2;\n";
         ops += 1;
     }
-    if acos_ {
+    if need.acos_k {
         text += "    let acos_k = 2.0 * hk;\n";
         ops += 1;
     }
@@ -223,8 +257,46 @@ pub fn uses_doc(norm: Normalization) -> &'static str {
     }
 }
 
-fn fit_doc(info: &FitInfo, ops_before: usize, b: &Body, derived_ops: usize) -> String {
+/// What a function's comment says of its arithmetic.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Exactness {
+    /// Bit-for-bit the engine's (Rust, the program's DAG).
+    Exact,
+    /// The simplified formula: within `max_rel_diff` of the engine's program on `points` points.
+    Simplified {
+        /// Largest relative difference.
+        max_rel_diff: f64,
+        /// Points compared.
+        points: usize,
+    },
+    /// Shader f32 arithmetic: within `max_rel_err` of the engine's f64 program on `points`
+    /// random points of `over`.
+    F32 {
+        /// Largest relative difference.
+        max_rel_err: f64,
+        /// Points compared.
+        points: usize,
+        /// Where (the fit's domain, or a material's ranges).
+        over: String,
+        /// Whether the formula was simplified first.
+        simplified: bool,
+    },
+}
+
+/// The operation counts and arithmetic a function's comment states.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figures {
+    /// Operations emitted for the formula.
+    pub ops: usize,
+    /// Operations for the derived inputs.
+    pub derived_ops: usize,
+    /// Its arithmetic.
+    pub exactness: Exactness,
+}
+
+fn fit_doc(info: &FitInfo, ops_before: usize, fig: &Figures) -> String {
     let f = &info.fit;
+    let derived_ops = fig.derived_ops;
     let mut d = String::new();
     let _ = writeln!(
         d,
@@ -248,20 +320,55 @@ fn fit_doc(info: &FitInfo, ops_before: usize, b: &Body, derived_ops: usize) -> S
         }
     );
     let _ = writeln!(d, "/// * Domain (training ranges): {}", f.domain_text());
-    if derived_ops > 0 {
-        let _ = writeln!(
-            d,
-            "/// * Operations: {ops_before} in the program + {derived_ops} for its derived inputs = {}; {} + {derived_ops} = {}\n///   after simplification (constant folding, exact identities, shared subexpressions); the\n///   result is bit-for-bit the engine's.",
-            ops_before + derived_ops,
-            b.ops,
-            b.ops + derived_ops
-        );
-    } else {
-        let _ = writeln!(
-            d,
-            "/// * Operations: {ops_before} in the program, {} after simplification (constant folding,\n///   exact identities, shared subexpressions); the result is bit-for-bit the engine's.",
-            b.ops
-        );
+    match &fig.exactness {
+        Exactness::Exact if derived_ops > 0 => {
+            let _ = writeln!(
+                d,
+                "/// * Operations: {ops_before} in the program + {derived_ops} for its derived inputs = {}; {} + {derived_ops} = {}\n///   after simplification (constant folding, exact identities, shared subexpressions); the\n///   result is bit-for-bit the engine's.",
+                ops_before + derived_ops,
+                fig.ops,
+                fig.ops + derived_ops
+            );
+        }
+        Exactness::Exact => {
+            let _ = writeln!(
+                d,
+                "/// * Operations: {ops_before} in the program, {} after simplification (constant folding,\n///   exact identities, shared subexpressions); the result is bit-for-bit the engine's.",
+                fig.ops
+            );
+        }
+        Exactness::Simplified {
+            max_rel_diff,
+            points,
+        } => {
+            let _ = writeln!(
+                d,
+                "/// * Operations: {ops_before} in the program, {} in its simplified formula (`normfit formula`:\n///   like terms collected, proven divisions plain){}; within {max_rel_diff:.1e} (relative) of the\n///   engine's program on {points} points of its domain (its training rows and random points).",
+                fig.ops,
+                if derived_ops > 0 {
+                    format!(", + {derived_ops} for its derived inputs")
+                } else {
+                    String::new()
+                }
+            );
+        }
+        Exactness::F32 {
+            max_rel_err,
+            points,
+            over,
+            simplified,
+        } => {
+            let _ = writeln!(
+                d,
+                "/// * Operations: {ops_before} in the program, {} here{} (derived inputs included).\n/// * f32: largest relative difference from the engine's f64 program {max_rel_err:.1e} over {points}\n///   random points of {over}\n///   (IEEE f32 arithmetic, measured in Rust; a GPU's log, exp, sqrt and asin may add a few ulps).",
+                fig.ops + derived_ops,
+                if *simplified {
+                    ", simplified as by `normfit formula`"
+                } else {
+                    ""
+                },
+            );
+        }
     }
     let _ = writeln!(
         d,
@@ -276,20 +383,33 @@ fn fit_doc(info: &FitInfo, ops_before: usize, b: &Body, derived_ops: usize) -> S
 }
 
 fn function_ops(fit: &Fit) -> usize {
-    fit.program
-        .nodes()
-        .iter()
-        .filter(|n| matches!(n, crate::gp::Node::Func(_)))
-        .count()
+    crate::simplify::program_ops(&fit.program)
 }
 
-/// One function from a fit, with parameters n, k, q where `inputs` leaves them free.
+/// What to generate: the language, and whether from the simplified formula.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Target {
+    /// The language.
+    pub lang: Lang,
+    /// Emit the simplified formula (`normfit formula`) instead of the bit-exact program.
+    pub simplify: bool,
+}
+
+/// Random points a shader function's f32 error is measured on.
+const F32_POINTS: usize = 10_000;
+
+/// One function from a fit, with parameters n, k, q where `inputs` leaves them free; `over`
+/// says where its f32 error is measured (`None`: the fit's domain).
+#[allow(clippy::too_many_arguments)]
 fn function(
+    target: Target,
     name: &str,
-    doc: &dyn Fn(&Body, usize) -> String,
+    doc: &dyn Fn(&Figures) -> String,
     fit: &Fit,
     inputs: [Option<f64>; 3],
+    over: Option<(&Material, String)>,
     helpers: &mut BTreeSet<Helper>,
+    shader_helpers: &mut BTreeSet<shader::Helper>,
 ) -> Result<String> {
     let map = input_map(fit)?;
     let feature_inputs: Vec<Input> = map
@@ -309,7 +429,57 @@ fn function(
             Input::Param(v)
         })
         .collect();
-    let (dag, root) = Dag::build(&fit.program, &feature_inputs);
+    let (dag, root, simplified) = if target.simplify {
+        let formula = crate::formula::formula(fit)?;
+        formula.check(fit)?;
+        let (dag, root) = Dag::from_formula(&formula.expr, &feature_inputs);
+        (dag, root, Some(formula))
+    } else {
+        let (dag, root) = Dag::build(&fit.program, &feature_inputs);
+        (dag, root, None)
+    };
+    if target.lang != Lang::Rust {
+        let low = shader::lower(&dag, root, inputs);
+        shader::check_literals(&low)?;
+        let (pts, where_) = match &over {
+            Some((m, text)) => (scene::random_points(m, F32_POINTS, 15), text.clone()),
+            None => (
+                fit.random_points(F32_POINTS, 15),
+                format!("its domain ({})", fit.domain_text()),
+            ),
+        };
+        let want = fit.eval(&pts)?;
+        let mut worst = 0.0f64;
+        for (&(n, k, q), w) in pts.iter().zip(&want) {
+            let got = low.eval_f32([n, k, q]);
+            let e = ((got - w) / w).abs();
+            worst = if e.is_nan() && w.is_finite() {
+                f64::INFINITY
+            } else if e.is_nan() {
+                worst
+            } else {
+                worst.max(e)
+            };
+        }
+        shader_helpers.extend(low.helpers());
+        let fig = Figures {
+            ops: low.ops(),
+            derived_ops: 0,
+            exactness: Exactness::F32 {
+                max_rel_err: worst,
+                points: pts.len(),
+                over: where_,
+                simplified: simplified.is_some(),
+            },
+        };
+        return Ok(shader::function(
+            target.lang,
+            name,
+            &doc(&fig),
+            &low,
+            inputs,
+        ));
+    }
     let b = body(&dag, root, &VARS);
     helpers.extend(b.helpers.iter().copied());
     let derived: BTreeSet<usize> = b.used_params.iter().copied().filter(|&v| v >= 3).collect();
@@ -325,25 +495,70 @@ fn function(
     if b.self_subtraction {
         allow.push("clippy::eq_op");
     }
+    let fig = Figures {
+        ops: b.ops,
+        derived_ops,
+        exactness: match simplified {
+            None => Exactness::Exact,
+            Some(f) => Exactness::Simplified {
+                max_rel_diff: f.max_rel_diff,
+                points: f.points,
+            },
+        },
+    };
     Ok(format!(
         "{}#[allow({})]\npub fn {name}({}) -> f64 {{\n{pre}{}}}\n",
-        doc(&b, derived_ops),
+        doc(&fig),
         allow.join(", "),
         params.join(", "),
         b.text
     ))
 }
 
-/// Generates the source for `fits` (and `scene`), optionally wrapped in `pub mod module`.
+/// Generates the Rust source for `fits` (and `scene`), optionally wrapped in `pub mod module`,
+/// bit-for-bit the engine's arithmetic.
 pub fn generate(fits: &[FitInfo], scene: Option<&Scene>, module: Option<&str>) -> Result<String> {
+    generate_for(fits, scene, module, Target::default())
+}
+
+/// A name the target language can take: GLSL reserves every identifier holding `__`.
+fn check_name(target: Target, name: &str, what: &str) -> Result<()> {
+    if target.lang == Lang::Glsl && name.contains("__") {
+        return Err(Error::param(
+            what,
+            format!("'{}'", crate::io::short(name)),
+            "a name without '__' (GLSL reserves identifiers that hold it)",
+        ));
+    }
+    Ok(())
+}
+
+/// Generates the source for `fits` (and `scene`) in `target`'s language: Rust (optionally in
+/// `pub mod module`), WGSL or GLSL (no module, no dispatcher: one function per fit, each
+/// stating its domain).
+pub fn generate_for(
+    fits: &[FitInfo],
+    scene: Option<&Scene>,
+    module: Option<&str>,
+    target: Target,
+) -> Result<String> {
+    if target.lang != Lang::Rust && module.is_some() {
+        return Err(Error::param(
+            "module",
+            module.unwrap_or_default(),
+            "only with --lang rust (WGSL and GLSL have no modules)",
+        ));
+    }
     let mut items: Vec<String> = Vec::new();
     let mut helpers = BTreeSet::new();
+    let mut shader_helpers = BTreeSet::new();
     match scene {
         None => {
             let mut seen = BTreeSet::new();
             for info in fits {
                 let f = &info.fit;
                 let name = format!("coef_{}", fit_ident(&f.name)?);
+                check_name(target, &name, "fit file name")?;
                 if !seen.insert(name.clone()) {
                     return Err(Error::param(
                         "fits",
@@ -352,45 +567,97 @@ pub fn generate(fits: &[FitInfo], scene: Option<&Scene>, module: Option<&str>) -
                     ));
                 }
                 let before = function_ops(f);
-                let doc = |b: &Body, d: usize| {
+                let doc = |fig: &Figures| {
                     format!(
                         "/// Energy-normalization coefficient `coef(n, k, Q)`: the fit `{}`.\n///\n{}",
                         f.name,
-                        fit_doc(info, before, b, d)
+                        fit_doc(info, before, fig)
                     )
                 };
-                items.push(function(&name, &doc, f, [None; 3], &mut helpers)?);
+                items.push(function(
+                    target,
+                    &name,
+                    &doc,
+                    f,
+                    [None; 3],
+                    None,
+                    &mut helpers,
+                    &mut shader_helpers,
+                )?);
             }
-            items.push(dispatcher(fits));
-            helpers.insert(Helper::Within);
+            if target.lang == Lang::Rust {
+                items.push(dispatcher(fits));
+                helpers.insert(Helper::Within);
+            }
         }
         Some(scene) => {
             for m in &scene.materials {
                 let choice = scene::choose(m, fits)?;
-                items.push(scene::constant(m, &choice, scene.fixed)?);
+                if target.lang == Lang::Rust {
+                    items.push(scene::constant(m, &choice, scene.fixed)?);
+                } else {
+                    let c = scene::fixed_constant(m, &choice, scene.fixed)?;
+                    check_name(target, &c.name, "scene material name")?;
+                    let v32 = f64::from(c.value as f32);
+                    items.push(format!(
+                        "{}/// f32: {} (relative rounding {:.1e}).\n{}",
+                        c.doc,
+                        crate::io::fmt_f64(v32),
+                        ((v32 - c.value) / c.value).abs(),
+                        shader::constant(target.lang, &c.name, c.value)?
+                    ));
+                }
             }
             for m in &scene.textured {
                 let choice = scene::choose(m, fits)?;
                 let info = choice.info;
                 let fixed = [m.n.fixed(), m.k.fixed(), m.q.fixed()];
                 let name = format!("coef_{}", m.ident);
+                check_name(target, &name, "scene material name")?;
                 let before = function_ops(&info.fit);
-                let doc = |b: &Body, d: usize| {
-                    scene::textured_doc(m, &choice, &fit_doc(info, before, b, d))
-                };
-                items.push(function(&name, &doc, &info.fit, fixed, &mut helpers)?);
+                let doc =
+                    |fig: &Figures| scene::textured_doc(m, &choice, &fit_doc(info, before, fig));
+                let over = format!(
+                    "its ranges (n = {}, k = {}, Q = {})",
+                    m.n.text(),
+                    m.k.text(),
+                    m.q.text()
+                );
+                items.push(function(
+                    target,
+                    &name,
+                    &doc,
+                    &info.fit,
+                    fixed,
+                    Some((m, over)),
+                    &mut helpers,
+                    &mut shader_helpers,
+                )?);
             }
         }
     }
-    for h in helpers {
-        items.push(h.source().to_string());
+    if target.lang == Lang::Rust {
+        for h in helpers {
+            items.push(h.source().to_string());
+        }
+    } else {
+        // GLSL calls only what is declared above: the helpers go first.
+        let helpers: Vec<String> = shader_helpers
+            .into_iter()
+            .map(|h| shader::helper(target.lang, h))
+            .collect();
+        items.splice(0..0, helpers);
     }
     let body = items.join("\n");
     let sources: Vec<String> = fits
         .iter()
         .map(|f| format!("`{}`", emit::doc_text(&f.fit.path.display().to_string())))
         .collect();
-    let mut out = format!("{HEADER}// Fits: {}.\n", sources.join(", "));
+    let header = match target.lang {
+        Lang::Rust => HEADER.to_string(),
+        lang => shader_header(lang),
+    };
+    let mut out = format!("{header}// Fits: {}.\n", sources.join(", "));
     match module {
         None => {
             out.push('\n');
@@ -412,7 +679,38 @@ pub fn generate(fits: &[FitInfo], scene: Option<&Scene>, module: Option<&str>) -
             out += "}\n";
         }
     }
+    if target.lang == Lang::Glsl {
+        // A comment line ending in a backslash would continue onto the next line in GLSL.
+        out = out
+            .lines()
+            .map(|l| {
+                if l.ends_with('\\') {
+                    format!("{l} ")
+                } else {
+                    l.to_string()
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+            + "\n";
+    }
     Ok(out)
+}
+
+fn shader_header(lang: Lang) -> String {
+    format!(
+        "// Energy-normalization coefficients coef(n, k, Q) of the angle-based specular lobe
+// F(x) = cos^k(a x) (Zavalniuk, Romanyuk, Prozor, Snigur, 2023), fitted by normfit.
+// Generated by `normfit codegen --lang {}`; do not edit. f32 arithmetic; each function
+// states its measured error against the engine's f64 program.{}
+",
+        lang.name(),
+        if lang == Lang::Glsl {
+            "\n// A function library: no #version, no main; include it in a shader."
+        } else {
+            ""
+        }
+    )
 }
 
 fn dispatcher(fits: &[FitInfo]) -> String {

@@ -48,7 +48,8 @@ impl Param {
         }
     }
 
-    fn text(self) -> String {
+    /// The value or `[lo, hi]`, as the scene wrote it.
+    pub fn text(self) -> String {
         match self {
             Param::Fixed(v) => fmt_f64(v),
             Param::Range(lo, hi) => format!("[{}, {}]", fmt_f64(lo), fmt_f64(hi)),
@@ -441,10 +442,21 @@ impl Material {
     }
 }
 
-/// `pub const <NAME>_COEF: f64` for a fixed material: the fit's value or (with
+/// A fixed material's constant: its doc comment, name and value.
+#[derive(Debug, Clone)]
+pub struct FixedConst {
+    /// Doc-comment lines.
+    pub doc: String,
+    /// `<NAME>_COEF`.
+    pub name: String,
+    /// The value it holds.
+    pub value: f64,
+}
+
+/// The constant `<NAME>_COEF` of a fixed material: the fit's value or (with
 /// [`FixedValue::Exact`]) the exact coefficient; its comment shows both, their relative error,
 /// and which fit serves the material and why.
-pub fn constant(m: &Material, choice: &Choice<'_>, fixed: FixedValue) -> Result<String> {
+pub fn fixed_constant(m: &Material, choice: &Choice<'_>, fixed: FixedValue) -> Result<FixedConst> {
     let (Some(n), Some(k), Some(q)) = (m.n.fixed(), m.k.fixed(), m.q.fixed()) else {
         return Err(Error::data(
             "scene",
@@ -458,9 +470,9 @@ pub fn constant(m: &Material, choice: &Choice<'_>, fixed: FixedValue) -> Result<
         FixedValue::Fit => (fit_value, "the fit's value"),
         FixedValue::Exact => (exact, "the exact coefficient"),
     };
-    let mut s = String::new();
+    let mut doc = String::new();
     let _ = writeln!(
-        s,
+        doc,
         "/// `{}`: n = {}, k = {}, Q = {} ({} use); holds {holds}.\n/// Fit `{}`: {}; exact: {}; relative error of the fit {:.2e}.\n/// Served by `{}`: {}.",
         super::emit::doc_text(&m.name),
         fmt_f64(n),
@@ -474,13 +486,40 @@ pub fn constant(m: &Material, choice: &Choice<'_>, fixed: FixedValue) -> Result<
         info.fit.name,
         choice.why
     );
-    let _ = writeln!(
-        s,
-        "pub const {}_COEF: f64 = {};",
-        m.ident.to_ascii_uppercase(),
-        super::emit::literal(value)
-    );
-    Ok(s)
+    Ok(FixedConst {
+        doc,
+        name: format!("{}_COEF", m.ident.to_ascii_uppercase()),
+        value,
+    })
+}
+
+/// `pub const <NAME>_COEF: f64` for a fixed material, with its comment.
+pub fn constant(m: &Material, choice: &Choice<'_>, fixed: FixedValue) -> Result<String> {
+    let c = fixed_constant(m, choice, fixed)?;
+    Ok(format!(
+        "{}pub const {}: f64 = {};\n",
+        c.doc,
+        c.name,
+        super::emit::literal(c.value)
+    ))
+}
+
+/// Up to `count` random points of the material: each range sampled uniformly (`n`
+/// log-uniformly), fixed values as they are; reproducible from `seed`.
+pub fn random_points(m: &Material, count: usize, seed: u64) -> Vec<(f64, f64, f64)> {
+    use rand::{Rng as _, SeedableRng as _};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut draw = |p: Param, log: bool| match p {
+        Param::Fixed(v) => v,
+        Param::Range(lo, hi) if hi > lo && log && lo > 0.0 => {
+            rng.random_range(lo.ln()..=hi.ln()).exp().clamp(lo, hi)
+        }
+        Param::Range(lo, hi) if hi > lo => rng.random_range(lo..=hi),
+        Param::Range(lo, _) => lo,
+    };
+    (0..count)
+        .map(|_| (draw(m.n, true), draw(m.k, false), draw(m.q, false)))
+        .collect()
 }
 
 /// The doc comment of a textured material's function.

@@ -218,6 +218,22 @@ fn summary(md: &mut String, r: &Report) {
             x.residuals.r2,
             f.program.to_infix(Some(f.features()))
         );
+        let fm = &x.formula;
+        let _ = writeln!(
+            md,
+            "Simplified (`normfit formula`): {} operations against the program's {}; largest relative difference from the program {:.1e} over {} points (its training rows and 10^4 random points of its domain){}:\n\n```text\ncoef = {}\n```\n\n$$\\mathrm{{coef}} = {}$$\n",
+            fm.ops,
+            fm.ops_program,
+            fm.max_rel_diff,
+            fm.points,
+            if fm.legend.is_empty() {
+                String::new()
+            } else {
+                format!("; where {}", fm.legend.join("; "))
+            },
+            fm.infix,
+            fm.latex
+        );
     }
 }
 

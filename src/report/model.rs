@@ -3,7 +3,6 @@
 //! `plots` feature, [`super::charts`]) only lay it out.
 
 use super::tables::{self, Cell, Edge, Residuals, StabilityRow, Table1Row, Table2Row};
-use crate::dataset::Table;
 use crate::error::{Error, Result};
 use crate::gp::Program;
 use crate::record::Fit;
@@ -42,8 +41,7 @@ impl Default for Options {
     }
 }
 
-/// Points `(n, k, Q)`.
-pub type Points = Vec<(f64, f64, f64)>;
+pub use crate::record::Points;
 
 /// A labelled curve `(x, y)`.
 #[derive(Debug, Clone, PartialEq)]
@@ -110,6 +108,8 @@ pub struct FitReport {
     pub heat_map: HeatMap,
     /// Error against run time, one row per generation.
     pub timeline: Vec<TimelineRow>,
+    /// Its program simplified (`normfit formula`) and checked against it.
+    pub formula: crate::formula::Formula,
 }
 
 /// A run's final error against its wall time (the across-fits chart).
@@ -205,21 +205,6 @@ fn energy_error(fit: &Fit, program: &Program, cells: &[Cell]) -> Result<f64> {
         worst = worst.max(c.max_energy_error(&fit.eval_points(program, &c.points())?));
     }
     Ok(worst)
-}
-
-/// A fit's training data: its points `(n, k, Q)` and the target.
-fn training_data(fit: &Fit) -> Result<(Points, Vec<f64>)> {
-    let path = fit.data_path();
-    let table = Table::read_csv(path).map_err(|e| {
-        Error::data(
-            fit.path.display(),
-            format!("its data (field 'data'; --data overrides): {e}"),
-        )
-    })?;
-    let col = |name: &str| table.index(name).map(|j| table.columns[j].clone());
-    let (n, k, q, y) = (col("n")?, col("k")?, col("Q")?, col(&fit.record.target)?);
-    let pts = (0..table.n_rows()).map(|i| (n[i], k[i], q[i])).collect();
-    Ok((pts, y))
 }
 
 /// Sample exponents in `[lo, hi]`: the integers up to 10 there, then log-spaced.
@@ -616,7 +601,7 @@ pub fn build(fits: Vec<Fit>, opts: &Options, progress: &dyn Fn(&str)) -> Result<
             "{}: residuals, Table 2, edges, error against time",
             fit.name
         ));
-        let (pts, y) = training_data(fit)?;
+        let (pts, y) = fit.training_data()?;
         let pred = fit.eval(&pts)?;
         let cells = tables::domain_cells(fit)?;
         let table2 = tables::table2(fit, &cells)?;
@@ -635,6 +620,7 @@ pub fn build(fits: Vec<Fit>, opts: &Options, progress: &dyn Fn(&str)) -> Result<
             residual_panels: residual_panels(fit)?,
             heat_map: heat_map(fit, &pts, &y, &pred),
             timeline: timeline(fit, &pts, &y, &cells)?,
+            formula: crate::formula::formula(fit)?,
             fit: fit.clone(),
         });
     }

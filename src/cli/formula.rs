@@ -1,0 +1,64 @@
+//! `normfit formula --fit FILE [--format infix|latex] [--json] [--allow-diff]`
+
+use normfit::Result;
+use normfit::formula;
+use normfit::record::Fit;
+use std::path::PathBuf;
+
+const AFTER: &str = "Output: the formula on the first line (in the feature names; ^ for integer powers), a line \
+per protected function it keeps (where the domain lets a denominator reach |x| <= 0.001), then its operations \
+against the program's and the largest relative difference from the program over the training rows and 10^4 \
+random points of the fit's domain. --json: {\"infix\", \"latex\", \"ops\", \"ops_program\", \"max_rel_diff\", \
+\"points\", \"legend\"}. A difference above 1e-9 is an error unless --allow-diff is given.";
+
+#[derive(Debug, clap::Args)]
+#[command(after_help = AFTER)]
+pub struct Args {
+    /// The fit file.
+    #[arg(long)]
+    fit: PathBuf,
+    /// How the first line writes the formula. [default: infix]
+    #[arg(long, value_enum)]
+    format: Option<Format>,
+    /// Print the JSON object instead.
+    #[arg(long)]
+    json: bool,
+    /// Print the formula even where it differs from the program by more than 1e-9 (relative).
+    #[arg(long)]
+    allow_diff: bool,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum Format {
+    Infix,
+    Latex,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let fit = Fit::load(&a.fit)?;
+    let f = formula::formula(&fit)?;
+    if !a.allow_diff {
+        f.check(&fit)?;
+    }
+    let out = if a.json {
+        let mut s = serde_json::to_string_pretty(&f)
+            .map_err(|e| normfit::Error::data("formula", e.to_string()))?;
+        s.push('\n');
+        s
+    } else {
+        let mut s = match a.format {
+            Some(Format::Latex) => f.latex.clone(),
+            Some(Format::Infix) | None => f.infix.clone(),
+        };
+        s.push('\n');
+        for l in &f.legend {
+            s += &format!("where {l}\n");
+        }
+        s += &format!(
+            "ops: {} (program: {}); max relative difference from the program: {:.3e} over {} points\n",
+            f.ops, f.ops_program, f.max_rel_diff, f.points
+        );
+        s
+    };
+    super::write_output(std::path::Path::new("-"), &out)
+}

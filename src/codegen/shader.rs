@@ -1,0 +1,697 @@
+//! WGSL and GLSL from the same DAGs the Rust emitter writes, for the renderers that evaluate the
+//! normalization per pixel (textured materials).
+//!
+//! Shaders compute in f32. The operations are lowered once into [`Lowered`] statements, which
+//! are both rendered (WGSL: `fn ... -> f32` and `let`; GLSL: a function library with no
+//! `#version` and no `main`, meant to be included) and evaluated here in f32 ([`Lowered::eval`])
+//! so that each function's comment states its measured f32 error against the engine's f64
+//! program. The derived quantities follow [`crate::derived`], with one change: shading
+//! languages have no `expm1`, so `normfit_expm1` computes `exp(x) - 1` without the cancellation
+//! near 0 (its degree-11 Taylor polynomial for `|x| < 0.5`, truncation below 1.1e-12). Protected
+//! operations are the helpers `normfit_pdiv`, `normfit_plog`, `normfit_pinv`, each emitted only
+//! where used; `max` and `min` are the languages' own, whose NaN behaviour the languages leave
+//! open (numpy's propagates NaN).
+
+use super::dag::{Dag, Expr as D, Id};
+use crate::error::{Error, Result};
+use crate::gp::Function;
+use std::collections::BTreeSet;
+
+/// A target language.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Lang {
+    /// Rust, f64, bit-for-bit the engine's arithmetic (without `--simplify`).
+    #[default]
+    Rust,
+    /// WGSL (wgpu, Bevy), f32.
+    Wgsl,
+    /// GLSL, f32: a function library to include.
+    Glsl,
+}
+
+impl Lang {
+    /// Its command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Lang::Rust => "rust",
+            Lang::Wgsl => "wgsl",
+            Lang::Glsl => "glsl",
+        }
+    }
+}
+
+/// An operation of the lowered code.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Op {
+    /// `a + b`.
+    Add,
+    /// `a - b`.
+    Sub,
+    /// `a * b`.
+    Mul,
+    /// Plain `a / b`.
+    Quot,
+    /// `-a`.
+    Neg,
+    /// `|a|`.
+    Abs,
+    /// `sqrt(|a|)` (gplearn's protected square root).
+    SqrtAbs,
+    /// `sqrt(a)`.
+    Sqrt,
+    /// `ln a`.
+    Ln,
+    /// `asin a`.
+    Asin,
+    /// `sin a`.
+    Sin,
+    /// `cos a`.
+    Cos,
+    /// `tan a`.
+    Tan,
+    /// The language's `max`.
+    Max,
+    /// The language's `min`.
+    Min,
+    /// Helper: protected division.
+    PDiv,
+    /// Helper: protected logarithm.
+    PLog,
+    /// Helper: protected inverse.
+    PInv,
+    /// Helper: `exp(a) - 1` without cancellation.
+    Expm1,
+}
+
+/// The helpers a shader module may need.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Helper {
+    /// `normfit_pdiv`.
+    PDiv,
+    /// `normfit_plog`.
+    PLog,
+    /// `normfit_pinv`.
+    PInv,
+    /// `normfit_expm1`.
+    Expm1,
+}
+
+impl Op {
+    fn helper(self) -> Option<Helper> {
+        match self {
+            Op::PDiv => Some(Helper::PDiv),
+            Op::PLog => Some(Helper::PLog),
+            Op::PInv => Some(Helper::PInv),
+            Op::Expm1 => Some(Helper::Expm1),
+            _ => None,
+        }
+    }
+}
+
+/// A value: a named slot (parameter, derived quantity, temporary), a literal, an operation.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Sx {
+    /// Slot `i` (see [`slot_name`]).
+    Slot(usize),
+    /// A literal.
+    Lit(f64),
+    /// An operation of values.
+    Op(Op, Vec<Sx>),
+}
+
+/// Slots 0..8 are [`super::VARS`] (n, k, q, a, a2, s, lnq, acos_k), 8 and 9 the half-angles
+/// `hk`, `hn`, then the temporaries `t0`, `t1`, ...
+const HK: usize = 8;
+const HN: usize = 9;
+const TEMPS: usize = 10;
+
+/// The name of slot `i`.
+pub fn slot_name(i: usize) -> String {
+    match i {
+        HK => "hk".into(),
+        HN => "hn".into(),
+        i if i < HK => super::VARS[i].into(),
+        i => format!("t{}", i - TEMPS),
+    }
+}
+
+/// A function body lowered for f32: statements, each defining a slot, and the returned value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Lowered {
+    /// `(slot, value)` in order.
+    pub stmts: Vec<(usize, Sx)>,
+    /// The returned value.
+    pub result: Sx,
+}
+
+fn var(i: usize, fixed: [Option<f64>; 3]) -> Sx {
+    match fixed.get(i).copied().flatten() {
+        Some(v) => Sx::Lit(v),
+        None => Sx::Slot(i),
+    }
+}
+
+fn op(o: Op, args: Vec<Sx>) -> Sx {
+    Sx::Op(o, args)
+}
+
+/// The half-angle `asin(sqrt(-expm1(lnq / x) / 2))` of [`crate::derived`].
+fn half_angle(x: Sx) -> Sx {
+    op(
+        Op::Asin,
+        vec![op(
+            Op::Sqrt,
+            vec![op(
+                Op::Mul,
+                vec![
+                    op(Op::Expm1, vec![op(Op::Quot, vec![Sx::Slot(6), x])]),
+                    Sx::Lit(-0.5),
+                ],
+            )],
+        )],
+    )
+}
+
+/// Lowers the DAG from `root`, with the derived quantities it reads computed first (`fixed`:
+/// the material's fixed n, k, Q, as literals).
+pub fn lower(dag: &Dag, root: Id, fixed: [Option<f64>; 3]) -> Lowered {
+    let order = dag.schedule(root);
+    let mut slot_of = vec![usize::MAX; dag.nodes.len()];
+    let mut used = BTreeSet::new();
+    let value = |id: Id, slot_of: &[usize], used: &mut BTreeSet<usize>| -> Sx {
+        match dag.nodes[id] {
+            D::Var(p) => {
+                used.insert(p);
+                var(p, fixed)
+            }
+            D::Const(c) => Sx::Lit(c),
+            D::Op(..) | D::Quot(..) => Sx::Slot(slot_of[id]),
+        }
+    };
+    let mut body = Vec::new();
+    for (i, &id) in order.iter().enumerate() {
+        let sx = match dag.nodes[id] {
+            D::Quot(a, b) => op(
+                Op::Quot,
+                vec![value(a, &slot_of, &mut used), value(b, &slot_of, &mut used)],
+            ),
+            D::Op(f, a, b) => {
+                let x = value(a, &slot_of, &mut used);
+                let mut y = || value(b, &slot_of, &mut used);
+                match f {
+                    Function::Add => op(Op::Add, vec![x, y()]),
+                    Function::Sub => op(Op::Sub, vec![x, y()]),
+                    Function::Mul => op(Op::Mul, vec![x, y()]),
+                    // The DAG keeps a constant denominator only where |c| > 0.001.
+                    Function::Div if matches!(dag.nodes[b], D::Const(_)) => {
+                        op(Op::Quot, vec![x, y()])
+                    }
+                    Function::Div => op(Op::PDiv, vec![x, y()]),
+                    Function::Sqrt => op(Op::SqrtAbs, vec![x]),
+                    Function::Log => op(Op::PLog, vec![x]),
+                    Function::Abs => op(Op::Abs, vec![x]),
+                    Function::Neg => op(Op::Neg, vec![x]),
+                    Function::Inv => op(Op::PInv, vec![x]),
+                    Function::Max => op(Op::Max, vec![x, y()]),
+                    Function::Min => op(Op::Min, vec![x, y()]),
+                    Function::Sin => op(Op::Sin, vec![x]),
+                    Function::Cos => op(Op::Cos, vec![x]),
+                    Function::Tan => op(Op::Tan, vec![x]),
+                }
+            }
+            D::Var(_) | D::Const(_) => continue,
+        };
+        slot_of[id] = TEMPS + i;
+        body.push((TEMPS + i, sx));
+    }
+    let result = value(root, &slot_of, &mut used);
+    let result = match body.last() {
+        // The last operation is the result: return it, no temporary.
+        Some((s, _)) if result == Sx::Slot(*s) => body.pop().map_or(result, |(_, sx)| sx),
+        _ => result,
+    };
+    let derived: BTreeSet<usize> = used.iter().copied().filter(|&v| v >= 3).collect();
+    let need = super::Needs::of(&derived);
+    let mut stmts = Vec::new();
+    if need.lnq {
+        stmts.push((6, op(Op::Ln, vec![var(2, fixed)])));
+    }
+    if need.hk {
+        stmts.push((HK, half_angle(var(1, fixed))));
+    }
+    if need.a {
+        stmts.push((HN, half_angle(var(0, fixed))));
+        stmts.push((3, op(Op::Quot, vec![Sx::Slot(HK), Sx::Slot(HN)])));
+    }
+    if need.a2 {
+        stmts.push((4, op(Op::Mul, vec![Sx::Slot(3), Sx::Slot(3)])));
+    }
+    if need.s {
+        stmts.push((5, op(Op::Quot, vec![Sx::Lit(1.0), Sx::Slot(4)])));
+    }
+    if need.acos_k {
+        stmts.push((7, op(Op::Mul, vec![Sx::Lit(2.0), Sx::Slot(HK)])));
+    }
+    stmts.extend(body);
+    Lowered { stmts, result }
+}
+
+/// The arithmetic [`Lowered::eval`] runs in.
+pub trait Real: Copy {
+    /// From f64 (rounded).
+    fn of(v: f64) -> Self;
+    /// To f64 (exact).
+    fn to(self) -> f64;
+}
+impl Real for f32 {
+    fn of(v: f64) -> f32 {
+        v as f32
+    }
+    fn to(self) -> f64 {
+        f64::from(self)
+    }
+}
+impl Real for f64 {
+    fn of(v: f64) -> f64 {
+        v
+    }
+    fn to(self) -> f64 {
+        self
+    }
+}
+
+macro_rules! apply_in {
+    ($t:ty, $o:expr, $a:expr, $b:expr) => {{
+        let (a, b): ($t, $t) = ($a, $b);
+        let lim: $t = 0.001;
+        match $o {
+            Op::Add => a + b,
+            Op::Sub => a - b,
+            Op::Mul => a * b,
+            Op::Quot => a / b,
+            Op::Neg => -a,
+            Op::Abs => a.abs(),
+            Op::SqrtAbs => a.abs().sqrt(),
+            Op::Sqrt => a.sqrt(),
+            Op::Ln => a.ln(),
+            Op::Asin => a.asin(),
+            Op::Sin => a.sin(),
+            Op::Cos => a.cos(),
+            Op::Tan => a.tan(),
+            Op::Max => a.max(b),
+            Op::Min => a.min(b),
+            Op::PDiv => {
+                if b.abs() > lim {
+                    a / b
+                } else {
+                    1.0
+                }
+            }
+            Op::PLog => {
+                if a.abs() > lim {
+                    a.abs().ln()
+                } else {
+                    0.0
+                }
+            }
+            Op::PInv => {
+                if a.abs() > lim {
+                    1.0 / a
+                } else {
+                    0.0
+                }
+            }
+            // As the emitted helper computes it.
+            Op::Expm1 => {
+                if a.abs() < EXPM1_TAYLOR as $t {
+                    let inner = EXPM1_C
+                        .iter()
+                        .rev()
+                        .fold(0.0 as $t, |acc, c| *c as $t + a * acc);
+                    a * (1.0 + a * inner)
+                } else {
+                    a.exp() - 1.0
+                }
+            }
+        }
+    }};
+}
+
+/// Where the `expm1` helper uses its Taylor polynomial: `|x| < 0.5`.
+const EXPM1_TAYLOR: f64 = 0.5;
+/// Its coefficients `1/2!, ..., 1/11!` (degree 11: relative truncation error below 1.1e-12 at
+/// `|x| = 0.5`; beyond, `exp(x) - 1` loses at most a factor 2.5 of f32 precision).
+const EXPM1_C: [f64; 10] = [
+    1.0 / 2.0,
+    1.0 / 6.0,
+    1.0 / 24.0,
+    1.0 / 120.0,
+    1.0 / 720.0,
+    1.0 / 5040.0,
+    1.0 / 40320.0,
+    1.0 / 362880.0,
+    1.0 / 3628800.0,
+    1.0 / 39916800.0,
+];
+
+fn apply_f32(o: Op, a: f32, b: f32) -> f32 {
+    apply_in!(f32, o, a, b)
+}
+
+fn apply_f64(o: Op, a: f64, b: f64) -> f64 {
+    apply_in!(f64, o, a, b)
+}
+
+impl Lowered {
+    /// The value at `(n, k, q)` in f32 (what a shader computes, with IEEE f32 operations; a
+    /// GPU's `log`, `exp`, `sqrt` and `asin` may differ by a few ulps).
+    pub fn eval_f32(&self, nkq: [f64; 3]) -> f64 {
+        let mut slots = vec![0.0f32; TEMPS + self.stmts.len() + 1];
+        for (i, v) in nkq.iter().enumerate() {
+            slots[i] = *v as f32;
+        }
+        let get = |sx: &Sx, slots: &[f32]| eval32(sx, slots);
+        for (s, sx) in &self.stmts {
+            let v = get(sx, &slots);
+            if let Some(slot) = slots.get_mut(*s) {
+                *slot = v;
+            }
+        }
+        f64::from(get(&self.result, &slots))
+    }
+
+    /// The value at `(n, k, q)` in f64 (the same statements).
+    pub fn eval_f64(&self, nkq: [f64; 3]) -> f64 {
+        let mut slots = vec![0.0f64; TEMPS + self.stmts.len() + 1];
+        slots[..3].copy_from_slice(&nkq);
+        for (s, sx) in &self.stmts {
+            let v = eval64(sx, &slots);
+            if let Some(slot) = slots.get_mut(*s) {
+                *slot = v;
+            }
+        }
+        eval64(&self.result, &slots)
+    }
+
+    /// The helpers the statements call.
+    pub fn helpers(&self) -> BTreeSet<Helper> {
+        let mut out = BTreeSet::new();
+        fn walk(sx: &Sx, out: &mut BTreeSet<Helper>) {
+            if let Sx::Op(o, args) = sx {
+                if let Some(h) = o.helper() {
+                    out.insert(h);
+                }
+                args.iter().for_each(|a| walk(a, out));
+            }
+        }
+        for (_, sx) in &self.stmts {
+            walk(sx, &mut out);
+        }
+        walk(&self.result, &mut out);
+        out
+    }
+
+    /// Operations in the statements and the result.
+    pub fn ops(&self) -> usize {
+        fn count(sx: &Sx) -> usize {
+            match sx {
+                Sx::Op(_, args) => 1 + args.iter().map(count).sum::<usize>(),
+                _ => 0,
+            }
+        }
+        self.stmts.iter().map(|(_, s)| count(s)).sum::<usize>() + count(&self.result)
+    }
+
+    /// The parameters (0: n, 1: k, 2: q) the statements read.
+    pub fn reads(&self) -> BTreeSet<usize> {
+        let mut out = BTreeSet::new();
+        fn walk(sx: &Sx, out: &mut BTreeSet<usize>) {
+            match sx {
+                Sx::Slot(i) if *i < 3 => {
+                    out.insert(*i);
+                }
+                Sx::Op(_, args) => args.iter().for_each(|a| walk(a, out)),
+                _ => {}
+            }
+        }
+        for (_, sx) in &self.stmts {
+            walk(sx, &mut out);
+        }
+        walk(&self.result, &mut out);
+        out
+    }
+
+    /// Every literal, for the f32 range check.
+    fn literals(&self) -> Vec<f64> {
+        let mut out = Vec::new();
+        fn walk(sx: &Sx, out: &mut Vec<f64>) {
+            match sx {
+                Sx::Lit(v) => out.push(*v),
+                Sx::Op(_, args) => args.iter().for_each(|a| walk(a, out)),
+                Sx::Slot(_) => {}
+            }
+        }
+        for (_, sx) in &self.stmts {
+            walk(sx, &mut out);
+        }
+        walk(&self.result, &mut out);
+        out
+    }
+}
+
+fn eval32(sx: &Sx, slots: &[f32]) -> f32 {
+    match sx {
+        Sx::Slot(i) => slots.get(*i).copied().unwrap_or(f32::NAN),
+        Sx::Lit(v) => *v as f32,
+        Sx::Op(o, args) => {
+            let a = args.first().map_or(f32::NAN, |a| eval32(a, slots));
+            let b = args.get(1).map_or(0.0, |b| eval32(b, slots));
+            apply_f32(*o, a, b)
+        }
+    }
+}
+
+fn eval64(sx: &Sx, slots: &[f64]) -> f64 {
+    match sx {
+        Sx::Slot(i) => slots.get(*i).copied().unwrap_or(f64::NAN),
+        Sx::Lit(v) => *v,
+        Sx::Op(o, args) => {
+            let a = args.first().map_or(f64::NAN, |a| eval64(a, slots));
+            let b = args.get(1).map_or(0.0, |b| eval64(b, slots));
+            apply_f64(*o, a, b)
+        }
+    }
+}
+
+/// An f32 literal that WGSL and GLSL both read as `v` rounded to f32; a typed error where `v`
+/// is not a finite f32.
+pub fn literal32(v: f64) -> Result<String> {
+    let x = v as f32;
+    if !x.is_finite() {
+        return Err(Error::data(
+            "codegen",
+            format!(
+                "the constant {} is not a finite f32: it cannot be written in a shader",
+                crate::io::fmt_f64(v)
+            ),
+        ));
+    }
+    let s = format!("{x:?}");
+    Ok(if x < 0.0 || (x == 0.0 && x.is_sign_negative()) {
+        format!("({s})")
+    } else {
+        s
+    })
+}
+
+fn render(sx: &Sx, top: bool) -> String {
+    match sx {
+        Sx::Slot(i) => slot_name(*i),
+        // Literals were checked by `check_literals`.
+        Sx::Lit(v) => literal32(*v).unwrap_or_else(|_| "0.0".into()),
+        Sx::Op(o, args) => {
+            let a = |i: usize| args.get(i).map_or_else(String::new, |x| render(x, false));
+            let bare = |i: usize| args.get(i).map_or_else(String::new, |x| render(x, true));
+            let infix = |sym: &str| {
+                let s = format!("{} {sym} {}", a(0), a(1));
+                if top { s } else { format!("({s})") }
+            };
+            match o {
+                Op::Add => infix("+"),
+                Op::Sub => infix("-"),
+                Op::Mul => infix("*"),
+                Op::Quot => infix("/"),
+                Op::Neg => format!("-{}", a(0)),
+                Op::Abs => format!("abs({})", bare(0)),
+                Op::SqrtAbs => format!("sqrt(abs({}))", bare(0)),
+                Op::Sqrt => format!("sqrt({})", bare(0)),
+                Op::Ln => format!("log({})", bare(0)),
+                Op::Asin => format!("asin({})", bare(0)),
+                Op::Sin => format!("sin({})", bare(0)),
+                Op::Cos => format!("cos({})", bare(0)),
+                Op::Tan => format!("tan({})", bare(0)),
+                Op::Max => format!("max({}, {})", bare(0), bare(1)),
+                Op::Min => format!("min({}, {})", bare(0), bare(1)),
+                Op::PDiv => format!("normfit_pdiv({}, {})", bare(0), bare(1)),
+                Op::PLog => format!("normfit_plog({})", bare(0)),
+                Op::PInv => format!("normfit_pinv({})", bare(0)),
+                Op::Expm1 => format!("normfit_expm1({})", bare(0)),
+            }
+        }
+    }
+}
+
+/// A typed error unless every literal is a finite f32.
+pub fn check_literals(l: &Lowered) -> Result<()> {
+    l.literals()
+        .into_iter()
+        .try_for_each(|v| literal32(v).map(|_| ()))
+}
+
+/// The function `name(params)` in `lang` (WGSL or GLSL), `doc` before it.
+pub fn function(lang: Lang, name: &str, doc: &str, l: &Lowered, fixed: [Option<f64>; 3]) -> String {
+    let params: Vec<String> = (0..3)
+        .filter(|&i| fixed[i].is_none())
+        .map(|i| match lang {
+            Lang::Glsl => format!("float {}", super::VARS[i]),
+            _ => format!("{}: f32", super::VARS[i]),
+        })
+        .collect();
+    let mut s = String::from(doc);
+    s += &match lang {
+        Lang::Glsl => format!("float {name}({}) {{\n", params.join(", ")),
+        _ => format!("fn {name}({}) -> f32 {{\n", params.join(", ")),
+    };
+    for (slot, sx) in &l.stmts {
+        let v = render(sx, true);
+        s += &match lang {
+            Lang::Glsl => format!("    float {} = {v};\n", slot_name(*slot)),
+            _ => format!("    let {} = {v};\n", slot_name(*slot)),
+        };
+    }
+    s += &format!("    return {};\n}}\n", render(&l.result, true));
+    s
+}
+
+/// `const NAME: f32 = value;` in `lang`.
+pub fn constant(lang: Lang, name: &str, value: f64) -> Result<String> {
+    let v = literal32(value)?;
+    Ok(match lang {
+        Lang::Glsl => format!("const float {name} = {v};\n"),
+        _ => format!("const {name}: f32 = {v};\n"),
+    })
+}
+
+/// The helper's source in `lang`.
+pub fn helper(lang: Lang, h: Helper) -> String {
+    let (doc, name, args, cond, then, otherwise) = match h {
+        Helper::PDiv => (
+            "gplearn's protected division: x1 / x2 where |x2| > 0.001, else 1.",
+            "normfit_pdiv",
+            2,
+            "abs(x2) > 0.001",
+            "x1 / x2",
+            "1.0",
+        ),
+        Helper::PLog => (
+            "gplearn's protected logarithm: ln|x1| where |x1| > 0.001, else 0.",
+            "normfit_plog",
+            1,
+            "abs(x1) > 0.001",
+            "log(abs(x1))",
+            "0.0",
+        ),
+        Helper::PInv => (
+            "gplearn's protected inverse: 1 / x1 where |x1| > 0.001, else 0.",
+            "normfit_pinv",
+            1,
+            "abs(x1) > 0.001",
+            "1.0 / x1",
+            "0.0",
+        ),
+        Helper::Expm1 => (
+            "exp(x1) - 1 without the cancellation near 0 (shading languages have no expm1): its\n/// degree-11 Taylor polynomial where |x1| < 0.5 (truncation below 1.1e-12), else exp(x1) - 1.",
+            "normfit_expm1",
+            1,
+            "abs(x1) < 0.5",
+            "",
+            "exp(x1) - 1.0",
+        ),
+    };
+    let then = if h == Helper::Expm1 {
+        // Horner: x1 * (1 + x1 * (c2 + x1 * (c3 + ... + x1 * c11))).
+        let mut inner = literal32(EXPM1_C[EXPM1_C.len() - 1]).unwrap_or_default();
+        for c in EXPM1_C.iter().rev().skip(1) {
+            inner = format!("{} + x1 * {inner}", literal32(*c).unwrap_or_default());
+            inner = format!("({inner})");
+        }
+        format!("x1 * (1.0 + x1 * {inner})")
+    } else {
+        then.to_string()
+    };
+    let params: Vec<String> = (1..=args)
+        .map(|i| match lang {
+            Lang::Glsl => format!("float x{i}"),
+            _ => format!("x{i}: f32"),
+        })
+        .collect();
+    match lang {
+        Lang::Glsl => format!(
+            "/// {doc}\nfloat {name}({}) {{\n    return {cond} ? {then} : {otherwise};\n}}\n",
+            params.join(", ")
+        ),
+        _ => format!(
+            "/// {doc}\nfn {name}({}) -> f32 {{\n    if ({cond}) {{\n        return {then};\n    }}\n    return {otherwise};\n}}\n",
+            params.join(", ")
+        ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::codegen::dag::Input;
+    use crate::gp::Program;
+
+    #[test]
+    fn the_expm1_helper_is_accurate_in_f32_where_exp_minus_one_is_not() {
+        for x in [-0.499f64, -0.099, -0.0023, -1e-5, 1e-6, 0.05, 0.4] {
+            let want = x.exp_m1();
+            let got = f64::from(apply_f32(Op::Expm1, x as f32, 0.0));
+            assert!(((got - want) / want).abs() < 3e-7, "{x}: {got} vs {want}");
+        }
+        // What it replaces: exp(x) - 1 in f32 loses digits at small x.
+        let x = -1e-5f32;
+        let naive = f64::from(x.exp() - 1.0);
+        assert!(((naive - (-1e-5f64).exp_m1()) / 1e-5).abs() > 1e-3);
+    }
+
+    #[test]
+    fn the_expm1_helper_in_f64_is_expm1_to_12_digits() {
+        for x in [-2.3f64, -0.5, -0.4999, -0.1, -1e-3, 1e-8, 0.3] {
+            let got = apply_f64(Op::Expm1, x, 0.0);
+            assert!(((got - x.exp_m1()) / x.exp_m1()).abs() < 2e-12, "{x}");
+        }
+    }
+
+    #[test]
+    fn lowering_keeps_the_dags_value() {
+        let p = Program::parse("add(div(X0, sub(X1, 2.0)), mul(sqrt(X2), -3.0))", None).unwrap();
+        let inputs = [Input::Param(0), Input::Param(1), Input::Param(2)];
+        let (dag, root) = Dag::build(&p, &inputs);
+        let l = lower(&dag, root, [None; 3]);
+        for x in [[1.0, 3.0, 0.5], [2.0, 2.0005, 4.0], [-1.0, 7.0, 0.25]] {
+            assert_eq!(l.eval_f64(x), dag.eval(root, &x), "{x:?}");
+        }
+        assert!(l.helpers().contains(&Helper::PDiv));
+    }
+
+    #[test]
+    fn literals_are_f32_and_infinite_ones_refused() {
+        assert_eq!(literal32(0.1).unwrap(), "0.1");
+        assert_eq!(literal32(-2.5).unwrap(), "(-2.5)");
+        assert_eq!(literal32(1e20).unwrap(), "1e20");
+        assert!(literal32(1e300).is_err());
+        assert!(literal32(f64::NAN).is_err());
+    }
+}
