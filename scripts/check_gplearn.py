@@ -10,14 +10,16 @@
   3. search behaviour: both engines with the same settings on both grids over several seeds:
      final best raw fitness, R^2, program length and the per-generation average length and
      fitness, as medians with quartiles and two-sided Mann-Whitney U tests;
-  4. time: wall time per run for both engines and the ratio;
+  4. time: wall time per run for both engines and the ratio (normfit's fits in-process through
+     the Python package where it is installed, `scripts/test_python.py` installs it; else, or
+     with --cli, through `normfit fit`);
   5. the committed fits: every fits/*.json program, evaluated by gplearn, earns its reported r2.
 
 Writes fits/check_gplearn.json (every figure) and fits/check_gplearn.md (tables). Exits non-zero
 when 1, 2 or 5 fails, or when normfit's median best fitness in 3 is worse than gplearn's with
 p < 0.01.
 
-Usage: python3 scripts/check_gplearn.py [--quick | --full] [--out-dir fits]
+Usage: python3 scripts/check_gplearn.py [--quick | --full] [--out-dir fits] [--cli]
   --quick (default): 8 seeds, population 300, 30 generations; under 10 minutes on 2 cores.
   --full: 5 seeds at the paper's settings (population 300 / 400, 1000 generations); about an hour.
 Without gplearn importable, it creates .venv from scripts/requirements.txt and re-runs itself
@@ -410,6 +412,36 @@ def run_ours(binary, grid_csv, population, generations, seed, tmp):
             "program": d["program"]}
 
 
+def run_ours_package(grid_csv, population, generations, seed, tmp):
+    """run_ours in-process, through the Python package (no process start, no CSV round trip);
+    the same program and log as the CLI (python/tests checks that they agree)."""
+    import normfit
+    _, data = read_csv(grid_csv)
+    X, y = data[:, :3], data[:, 3]
+    est = normfit.SymbolicRegressor(population_size=population, generations=generations,
+                                    random_state=seed, n_jobs=-1, feature_names=["n", "k", "Q"])
+    t0 = time.perf_counter()
+    est.fit(X, y)
+    wall = time.perf_counter() - t0
+    rd = est.run_details_
+    return {"best_fitness": float(est._program.raw_fitness_), "r2": float(est.score(X, y)),
+            "length": int(est._program.length_), "wall_s": wall, "fit_wall_s": wall,
+            "threads": os.cpu_count(),
+            "avg_length": [float(v) for v in rd["average_length"]],
+            "avg_fitness": [float(v) for v in rd["average_fitness"]],
+            "best_fitness_by_gen": [float(v) for v in rd["best_fitness"]],
+            "elapsed_s": list(np.cumsum(rd["generation_time"]).astype(float)),
+            "program": str(est._program)}
+
+
+def package_available():
+    try:
+        import normfit  # noqa: F401
+        return True
+    except ImportError:
+        return False
+
+
 def num(v):
     """A number from normfit's JSON: numbers, null, or the strings NaN / inf / -inf."""
     if v is None:
@@ -433,8 +465,8 @@ def compare(a, b):
     return float(mannwhitneyu(a, b, alternative="two-sided").pvalue)
 
 
-def check_search(binary, grids, seeds, settings, tmp):
-    out = {"seeds": seeds, "grids": {}}
+def check_search(binary, grids, seeds, settings, tmp, via="cli"):
+    out = {"seeds": seeds, "grids": {}, "normfit_via": via}
     ok = True
     for name, csv_path in grids.items():
         population, generations = settings[name]
@@ -443,7 +475,9 @@ def check_search(binary, grids, seeds, settings, tmp):
         runs = {"gplearn": [], "normfit": []}
         for s in range(seeds):
             runs["gplearn"].append(run_gplearn(X, y, population, generations, s))
-            runs["normfit"].append(run_ours(binary, csv_path, population, generations, s, tmp))
+            runs["normfit"].append(
+                run_ours_package(csv_path, population, generations, s, tmp) if via == "package"
+                else run_ours(binary, csv_path, population, generations, s, tmp))
             log(f"search {name} seed {s}: gplearn {runs['gplearn'][-1]['wall_s']:.2f} s "
                 f"R^2 {runs['gplearn'][-1]['r2']:.5f}, normfit {runs['normfit'][-1]['wall_s']:.2f} s "
                 f"R^2 {runs['normfit'][-1]['r2']:.5f}")
@@ -647,6 +681,9 @@ def main():
     mode.add_argument("--full", action="store_true", help="5 seeds at the paper's settings")
     ap.add_argument("--out-dir", default=os.path.join(ROOT, "fits"))
     ap.add_argument("--programs", type=int, default=2000, help="random programs for 1 and 2")
+    ap.add_argument("--cli", action="store_true",
+                    help="run normfit's fits in 3 through the CLI even where the Python package "
+                         "is installed (by default it is used in-process when importable)")
     args = ap.parse_args()
     full = args.full
     t_start = time.perf_counter()
@@ -668,7 +705,9 @@ def main():
             seeds, settings = 5, {"grid_low": (300, 1000), "grid_high": (400, 1000)}
         else:
             seeds, settings = 8, {"grid_low": (300, 30), "grid_high": (300, 30)}
-        res["search"] = check_search(binary, grids, seeds, settings, tmp)
+        via = "package" if package_available() and not args.cli else "cli"
+        log(f"search: normfit through the {'Python package, in-process' if via == 'package' else 'CLI'}")
+        res["search"] = check_search(binary, grids, seeds, settings, tmp, via)
         res["fits"] = check_fits(binary)
     res["pass"] = bool(res["evaluation"]["pass"] and res["fitness"]["pass"]
                        and res["search"]["pass"] and res["fits"]["pass"])

@@ -202,6 +202,45 @@ pub fn accurate(base: Params) -> Params {
     }
 }
 
+/// gplearn's own `ValueError` text for a parameter error where gplearn has one (the Python
+/// package raises it; the checks are [`Params::validate`] and the names' parsers, once).
+pub fn gplearn_wording(e: &Error) -> Option<String> {
+    let Error::Param {
+        name,
+        value,
+        allowed,
+    } = e
+    else {
+        return None;
+    };
+    let value = value.trim_matches('\'');
+    Some(match name.as_str() {
+        "function_set" if value == "(empty)" => "No valid functions found in `function_set`.".into(),
+        "function_set" => format!("invalid function name {value} found in `function_set`."),
+        "metric" => format!("Unsupported metric: {value}"),
+        "init_method" => format!(
+            "Valid program initializations methods include \"grow\", \"full\" and \"half and half\". Given {value}."
+        ),
+        "p_crossover + p_subtree_mutation + p_hoist_mutation + p_point_mutation" => {
+            "The sum of p_crossover, p_subtree_mutation, p_hoist_mutation and p_point_mutation should total to 1.0 or less.".into()
+        }
+        "init_depth" if allowed.contains("increasing") => {
+            "init_depth should be in increasing numerical order: (min_depth, max_depth).".into()
+        }
+        "const_range" => "const_range should be a tuple with length two, or None.".into(),
+        "generations" if allowed.contains("warm_start") => {
+            let done = allowed
+                .split_whitespace()
+                .find_map(|w| w.parse::<usize>().ok())
+                .unwrap_or(0);
+            format!(
+                "generations={value} must be larger or equal to len(_programs)={done} when warm_start==True"
+            )
+        }
+        _ => return None,
+    })
+}
+
 /// `fit --preset fast`: `base` with the steps beyond gplearn that cost almost nothing per program
 /// (the note of issue 14 has the evidence): linear scaling, programs of at most 40 nodes, the
 /// mean squared error, a small parsimony coefficient; no constant optimization.
@@ -469,6 +508,31 @@ by_name!(Function);
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn gplearns_own_errors_keep_its_words() {
+        let p = Params {
+            p_crossover: 0.99,
+            ..Params::default()
+        };
+        let e = p.validate().unwrap_err();
+        assert_eq!(
+            gplearn_wording(&e).unwrap(),
+            "The sum of p_crossover, p_subtree_mutation, p_hoist_mutation and p_point_mutation should total to 1.0 or less."
+        );
+        let e = "foo".parse::<Function>().unwrap_err();
+        assert_eq!(
+            gplearn_wording(&e).unwrap(),
+            "invalid function name foo found in `function_set`."
+        );
+        let e = "r2".parse::<Metric>().unwrap_err();
+        assert_eq!(gplearn_wording(&e).unwrap(), "Unsupported metric: r2");
+        let p = Params {
+            population_size: 0,
+            ..Params::default()
+        };
+        assert_eq!(gplearn_wording(&p.validate().unwrap_err()), None);
+    }
 
     #[test]
     fn defaults_are_gplearns() {

@@ -1,0 +1,12 @@
+"""normfit for Python: a drop-in for gplearn's SymbolicRegressor, native, parallel, deterministic.
+
+    from normfit import SymbolicRegressor      # instead of: from gplearn.genetic import ...
+
+Beyond gplearn: ``coef(n, k, Q)`` (vectorized), ``grid(range)``, fit records (``est.save(path)``
+writes a file the ``normfit`` CLI's ``report`` and ``codegen`` take; ``load(path)`` reads one back
+as a fitted estimator), and the opt-in search steps as keyword arguments (``linear_scaling``,
+``optimize_constants``, ``max_length``, ``max_time``, ``pareto``).
+"""
+from ._estimator import SymbolicRegressor, coef, grid, load
+
+__all__ = ["SymbolicRegressor", "coef", "grid", "load"]

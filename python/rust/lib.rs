@@ -1,0 +1,344 @@
+//! `normfit._core`: the Rust side of the Python package. Arrays come in through the buffer
+//! protocol (one copy, no per-row Python work) and go out as bytes that numpy reads in place;
+//! the GIL is released while the engine runs, and Ctrl-C stops a fit after its generation.
+//! The estimator itself (scikit-learn's interface, gplearn's names) is `normfit/_estimator.py`;
+//! its parameters are [`normfit::gp::Params`], the one parameter list, as JSON.
+
+use normfit::dataset::Dataset;
+use normfit::gp::regressor::{Hooks, SymbolicRegressor};
+use normfit::gp::{Columns, Evaluator, Params, Problem, Program};
+use normfit::record::{Fit, FitRecord, RecordOptions};
+use pyo3::buffer::PyBuffer;
+use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyBytes;
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// A normfit error as Python's ValueError, in gplearn's words where gplearn has them.
+fn value_error(e: normfit::Error) -> PyErr {
+    PyValueError::new_err(normfit::gp::params::gplearn_wording(&e).unwrap_or_else(|| e.to_string()))
+}
+
+/// The f64 values of a buffer (a C-contiguous float64 numpy array).
+fn floats(obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    let buf = PyBuffer::<f64>::get(obj)?;
+    buf.to_vec(obj.py())
+}
+
+fn bytes<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyBytes> {
+    let raw: Vec<u8> = v.iter().flat_map(|x| x.to_ne_bytes()).collect();
+    PyBytes::new(py, &raw)
+}
+
+/// Row-major `n_rows x n_cols` values as columns.
+fn columns(x: &[f64], n_rows: usize, n_cols: usize) -> PyResult<Vec<Vec<f64>>> {
+    if n_rows.checked_mul(n_cols) != Some(x.len()) {
+        return Err(PyValueError::new_err(format!(
+            "X holds {} values, not {n_rows} x {n_cols}",
+            x.len()
+        )));
+    }
+    Ok((0..n_cols)
+        .map(|j| (0..n_rows).map(|i| x[i * n_cols + j]).collect())
+        .collect())
+}
+
+/// The parameters from their JSON (gplearn's names; a missing key takes normfit's default).
+/// The named values are parsed first, so that a bad name gets gplearn's words.
+fn params(settings: &str) -> PyResult<Params> {
+    use std::str::FromStr;
+    let v: serde_json::Value = serde_json::from_str(settings)
+        .map_err(|e| PyValueError::new_err(format!("invalid parameters: {e}")))?;
+    if let Some(m) = v.get("metric").and_then(|m| m.as_str()) {
+        normfit::gp::Metric::from_str(m).map_err(value_error)?;
+    }
+    if let Some(m) = v.get("init_method").and_then(|m| m.as_str()) {
+        normfit::gp::InitMethod::from_str(m).map_err(value_error)?;
+    }
+    if let Some(fs) = v.get("function_set").and_then(|f| f.as_array()) {
+        for f in fs {
+            let name = f.as_str().ok_or_else(|| {
+                PyValueError::new_err(format!("invalid type {f} found in `function_set`."))
+            })?;
+            normfit::gp::Function::from_str(name).map_err(value_error)?;
+        }
+    }
+    let p: Params = serde_json::from_value(v)
+        .map_err(|e| PyValueError::new_err(format!("invalid parameters: {e}")))?;
+    p.validate().map_err(value_error)?;
+    Ok(p)
+}
+
+/// normfit's defaults of gplearn's parameters (and its own), as JSON.
+#[pyfunction]
+fn defaults() -> PyResult<String> {
+    serde_json::to_string(&Params::default()).map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// Checks parameters as `fit` would (ValueError otherwise).
+#[pyfunction]
+fn check_params(settings: &str) -> PyResult<()> {
+    params(settings).map(|_| ())
+}
+
+/// A regressor with its evolved state (kept for warm starts).
+#[pyclass]
+struct Engine {
+    reg: Option<SymbolicRegressor>,
+    n_features: usize,
+}
+
+#[pymethods]
+impl Engine {
+    #[new]
+    fn new() -> Engine {
+        Engine {
+            reg: None,
+            n_features: 0,
+        }
+    }
+
+    /// Fits on row-major `x` (`n_rows x n_features`), `y` and optional weights, with the
+    /// parameters `settings`; a warm start continues the previous fit. Returns whether Ctrl-C
+    /// stopped it (the caller raises KeyboardInterrupt after keeping the result).
+    #[allow(clippy::too_many_arguments)]
+    fn fit(
+        &mut self,
+        py: Python<'_>,
+        x: &Bound<'_, PyAny>,
+        n_rows: usize,
+        n_features: usize,
+        y: &Bound<'_, PyAny>,
+        w: Option<&Bound<'_, PyAny>>,
+        settings: &str,
+    ) -> PyResult<bool> {
+        let p = params(settings)?;
+        let (x, y) = (floats(x)?, floats(y)?);
+        let w = w.map(floats).transpose()?;
+        let cols = columns(&x, n_rows, n_features)?;
+        let mut reg = match self.reg.take() {
+            Some(mut r) if p.warm_start && self.n_features == n_features => {
+                r.params = p;
+                r
+            }
+            _ => SymbolicRegressor::new(p),
+        };
+        let stop = AtomicBool::new(false);
+        let result = py.detach(|| {
+            std::thread::scope(|s| {
+                let job = s.spawn(|| -> normfit::Result<()> {
+                    let cols = Columns::new(&cols, n_rows)?;
+                    let problem = Problem::new(cols, &y, w.as_deref())?;
+                    let hooks = Hooks {
+                        stop: Some(&stop),
+                        on_generation: None,
+                    };
+                    reg.fit_problem(&problem, hooks)
+                });
+                // Signals are handled on this (the main) thread: look every 50 ms.
+                let mut interrupted = false;
+                while !job.is_finished() {
+                    std::thread::sleep(std::time::Duration::from_millis(50));
+                    if !interrupted && Python::attach(|py| py.check_signals()).is_err() {
+                        stop.store(true, Ordering::SeqCst);
+                        interrupted = true;
+                    }
+                }
+                let r = job
+                    .join()
+                    .unwrap_or_else(|_| Err(normfit::Error::data("fit", "the fit thread failed")));
+                r.map(|()| interrupted)
+            })
+        });
+        match result {
+            Ok(interrupted) => {
+                self.reg = Some(reg);
+                self.n_features = n_features;
+                Ok(interrupted)
+            }
+            Err(e) => Err(value_error(e)),
+        }
+    }
+
+    /// The result as JSON: the program (feature names `X0, X1, ...`, and in the feature
+    /// names), its length, depth, fitnesses, and gplearn's `run_details_` lists.
+    fn result(&self) -> PyResult<String> {
+        let reg = self
+            .reg
+            .as_ref()
+            .ok_or_else(|| PyValueError::new_err("not fitted"))?;
+        let best = reg.program().map_err(value_error)?;
+        let program = best.scaled_program();
+        let names = reg.params.feature_names.as_deref();
+        let log = reg.log();
+        let v = serde_json::json!({
+            "program": program.to_gplearn(None),
+            "program_named": program.to_gplearn(names),
+            "length": program.len(),
+            "depth": program.depth(),
+            "raw_fitness": best.raw_fitness,
+            "fitness": best.fitness,
+            "oob_fitness": best.oob_fitness,
+            "random_state": reg.seed(),
+            "run_details": {
+                "generation": log.iter().map(|l| l.generation).collect::<Vec<_>>(),
+                "average_length": log.iter().map(|l| l.avg_length).collect::<Vec<_>>(),
+                "average_fitness": log.iter().map(|l| l.avg_fitness).collect::<Vec<_>>(),
+                "best_length": log.iter().map(|l| l.best_length).collect::<Vec<_>>(),
+                "best_fitness": log.iter().map(|l| l.best_fitness).collect::<Vec<_>>(),
+                "best_oob_fitness": log.iter().map(|l| l.best_oob_fitness.unwrap_or(f64::NAN)).collect::<Vec<_>>(),
+                "generation_time": log.iter().map(|l| l.generation_time).collect::<Vec<_>>(),
+            },
+        });
+        serde_json::to_string(&v).map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+
+    /// Writes the fit record to `path` with its training data beside it (`data_path`, a CSV
+    /// with the feature columns, the target and the weights), so that the CLI's `report`,
+    /// `codegen`, `score` and `coef --fit` take it.
+    #[allow(clippy::too_many_arguments)]
+    fn save(
+        &self,
+        x: &Bound<'_, PyAny>,
+        n_rows: usize,
+        y: &Bound<'_, PyAny>,
+        w: Option<&Bound<'_, PyAny>>,
+        columns_: Vec<String>,
+        target: &str,
+        path: &str,
+        data_path: &str,
+    ) -> PyResult<()> {
+        let reg = self
+            .reg
+            .as_ref()
+            .ok_or_else(|| PyValueError::new_err("not fitted"))?;
+        let cols = columns(&floats(x)?, n_rows, columns_.len())?;
+        let y = floats(y)?;
+        let w = w.map(floats).transpose()?;
+        normfit::gp::program::check_feature_names(&columns_, "feature_names")
+            .map_err(value_error)?;
+        let mut header: Vec<&str> = columns_.iter().map(String::as_str).collect();
+        header.push(target);
+        if w.is_some() {
+            header.push("sample_weight");
+        }
+        let rows: Vec<Vec<String>> = (0..n_rows)
+            .map(|i| {
+                let mut r: Vec<String> = cols.iter().map(|c| normfit::io::fmt_f64(c[i])).collect();
+                r.push(normfit::io::fmt_f64(y[i]));
+                if let Some(w) = &w {
+                    r.push(normfit::io::fmt_f64(w[i]));
+                }
+                r
+            })
+            .collect();
+        let text = normfit::io::csv_text(&header, &rows).map_err(value_error)?;
+        normfit::io::write_atomic(Path::new(data_path), text.as_bytes()).map_err(value_error)?;
+        let src = Dataset::open(
+            Path::new(data_path),
+            Some(&columns_),
+            Some(target),
+            w.as_ref().map(|_| "sample_weight"),
+        )
+        .map_err(value_error)?;
+        let rec = FitRecord::from_regressor(reg, &src, &RecordOptions::default(), false)
+            .map_err(value_error)?;
+        rec.save(Path::new(path)).map_err(value_error)
+    }
+}
+
+/// Predictions of `program` (gplearn syntax over `X0, X1, ...`) on row-major `x`, as float64
+/// bytes.
+#[pyfunction]
+fn execute<'py>(
+    py: Python<'py>,
+    program: &str,
+    n_features: usize,
+    x: &Bound<'py, PyAny>,
+    n_rows: usize,
+) -> PyResult<Bound<'py, PyBytes>> {
+    let p = Program::parse(program, None).map_err(value_error)?;
+    normfit::gp::regressor::check_features(&p, n_features).map_err(value_error)?;
+    let cols = columns(&floats(x)?, n_rows, n_features)?;
+    let out = py.detach(|| -> normfit::Result<Vec<f64>> {
+        let x = Columns::new(&cols, n_rows)?;
+        Ok(Evaluator::new().eval(&p, x))
+    });
+    Ok(bytes(py, &out.map_err(value_error)?))
+}
+
+/// `coef(n, k, Q)` at each point of three equally long float64 buffers, as float64 bytes.
+#[pyfunction]
+fn coef<'py>(
+    py: Python<'py>,
+    n: &Bound<'py, PyAny>,
+    k: &Bound<'py, PyAny>,
+    q: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyBytes>> {
+    let (n, k, q) = (floats(n)?, floats(k)?, floats(q)?);
+    if n.len() != k.len() || n.len() != q.len() {
+        return Err(PyValueError::new_err("n, k and Q must have one length"));
+    }
+    let out = py.detach(|| -> normfit::Result<Vec<f64>> {
+        (0..n.len())
+            .map(|i| normfit::integral::coef(n[i], k[i], q[i]).map(|c| c.coef))
+            .collect()
+    });
+    Ok(bytes(py, &out.map_err(value_error)?))
+}
+
+/// The paper's training grid of `range` (`low` or `high`): `(n, k, Q, coef)` as float64 bytes.
+#[pyfunction]
+fn grid<'py>(py: Python<'py>, range: &str) -> PyResult<Vec<Bound<'py, PyBytes>>> {
+    let r = match range {
+        "low" => normfit::grid::Range::Low,
+        "high" => normfit::grid::Range::High,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "range: '{other}' is not one of 'low', 'high'"
+            )));
+        }
+    };
+    let pts = normfit::grid::Spec::paper(r).points();
+    let rows = py
+        .detach(|| normfit::grid::compute(&pts))
+        .map_err(value_error)?;
+    let col = |f: &dyn Fn(&normfit::grid::Row) -> f64| -> Vec<f64> { rows.iter().map(f).collect() };
+    Ok(vec![
+        bytes(py, &col(&|r| r.n)),
+        bytes(py, &col(&|r| r.k)),
+        bytes(py, &col(&|r| r.q)),
+        bytes(py, &col(&|r| r.coef.coef)),
+    ])
+}
+
+/// A fit record: its JSON (as normfit writes it) and its data file's path, resolved.
+#[pyfunction]
+fn load(path: &str) -> PyResult<(String, String)> {
+    let fit = Fit::load(Path::new(path)).map_err(value_error)?;
+    let text =
+        serde_json::to_string(&fit.record).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    Ok((text, fit.record.data.clone()))
+}
+
+/// Raised by the estimator when Ctrl-C stopped a fit (after keeping its result).
+#[pyfunction]
+fn interrupted() -> PyErr {
+    PyKeyboardInterrupt::new_err(
+        "normfit: fit interrupted after a generation (the estimator keeps the best program so far)",
+    )
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Engine>()?;
+    m.add_function(wrap_pyfunction!(defaults, m)?)?;
+    m.add_function(wrap_pyfunction!(check_params, m)?)?;
+    m.add_function(wrap_pyfunction!(execute, m)?)?;
+    m.add_function(wrap_pyfunction!(coef, m)?)?;
+    m.add_function(wrap_pyfunction!(grid, m)?)?;
+    m.add_function(wrap_pyfunction!(load, m)?)?;
+    m.add_function(wrap_pyfunction!(interrupted, m)?)?;
+    Ok(())
+}
