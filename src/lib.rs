@@ -10,8 +10,8 @@
 //!   [`grid`], [`derived`];
 //! * the engine, which knows nothing of BRDFs: [`gp`] (with [`gp::params`], the one parameter
 //!   list) over [`dataset`] tables;
-//! * its uses: [`record`] (the fit record every command reads), [`report`], [`codegen`],
-//!   [`bench`];
+//! * its uses: [`record`] (the fit record every command reads), [`report`], [`codegen`] (Rust,
+//!   WGSL, GLSL), [`simplify`] and [`formula`] (readable formulas), [`bench`];
 //! * plumbing: [`error`], [`io`].
 //!
 //! [`prelude`] re-exports what a program using the library needs. Cargo features: `plots`

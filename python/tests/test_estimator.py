@@ -36,8 +36,8 @@ def binary():
 
 
 def test_scikit_learns_estimator_checks_pass():
-    # Every check runs; the one skipped is check_array_api_input (sklearn skips it unless
-    # SCIPY_ARRAY_API is set: the estimator takes numpy arrays only).
+    # Every check runs (pandas is in scripts/requirements.txt for the pandas-input checks); the
+    # one skipped is check_array_api_input (sklearn skips it unless SCIPY_ARRAY_API is set).
     results = check_estimator(SymbolicRegressor(population_size=200, generations=5,
                                                 random_state=0), on_fail=None)
     failed = [(r["check_name"], str(r["exception"])) for r in results
@@ -206,14 +206,20 @@ def test_coef_is_vectorized_and_matches_the_cli():
 
 def test_ctrl_c_stops_a_fit_after_a_generation_and_keeps_its_best():
     X, y = data(2000)
-    est = SymbolicRegressor(population_size=2000, generations=100000, random_state=0)
+    est = SymbolicRegressor(population_size=2000, generations=5000, random_state=0)
+    # Python's own Ctrl-C handler, even where the test runner inherited SIGINT ignored (a
+    # background job of a non-interactive shell).
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGINT))
     timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        est.fit(X, y)
-    timer.cancel()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            est.fit(X, y)
+    finally:
+        timer.cancel()
+        signal.signal(signal.SIGINT, previous)
     n = len(est.run_details_["generation"])
-    assert 0 < n < 100000
+    assert 0 < n < 5000
     assert est.predict(X).shape == (2000,)
 
 
