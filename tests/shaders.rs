@@ -143,6 +143,38 @@ fn a_scene_gives_constants_and_specialized_functions_in_both_languages() {
 }
 
 #[test]
+fn derived_inputs_with_fixed_parameters_fold_into_valid_shaders() {
+    // best_full reads a2 and s; a fixed Q makes ln Q a literal call.
+    let dir = temp_dir("shaders-derived");
+    let scene = dir.join("scene.json");
+    std::fs::write(
+        &scene,
+        r#"{"materials": [{"name": "steel", "n": 80, "k": 2.5, "Q": 0.45}],
+            "textured": [{"name": "paint", "n": [20, 400], "k": [1, 4], "Q": 0.45},
+                         {"name": "lacquer", "n": 150, "k": [2, 3], "Q": [0.2, 0.8]}]}"#,
+    )
+    .unwrap();
+    for simplify in [false, true] {
+        let mut args = vec!["--fits", "fits/best_full.json", "--scene", s(&scene)];
+        if simplify {
+            args.push("--simplify");
+        }
+        let wgsl = generate("wgsl", &args);
+        assert!(wgsl.contains("fn coef_paint(n: f32, k: f32) -> f32"));
+        assert!(wgsl.contains("log(0.45)"));
+        validate_wgsl(&wgsl);
+        let glsl = generate("glsl", &args);
+        validate_glsl(
+            &glsl,
+            "STEEL_COEF + coef_paint(100.0, 2.0) + coef_lacquer(2.5, 0.5)",
+        );
+        let errs = stated_f32_errors(&wgsl);
+        assert_eq!(errs.len(), 2);
+        assert!(errs.iter().all(|e| *e < 1e-4), "{errs:?}");
+    }
+}
+
+#[test]
 fn the_f32_formula_evaluated_in_rust_stays_close_to_the_f64_program() {
     for path in FITS {
         let fit = Fit::load(Path::new(path)).unwrap();
