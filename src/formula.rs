@@ -3,6 +3,7 @@
 //! and on 10^4 random points of the fit's domain, the largest relative difference reported.
 
 use crate::error::{Error, Result};
+use crate::gp::{Columns, Evaluator};
 use crate::record::Fit;
 use crate::simplify::{self, Expr, expr::func_legend};
 use serde::Serialize;
@@ -36,16 +37,21 @@ pub struct Formula {
     pub expr: Expr,
 }
 
-/// The relative difference of `got` from `want` (0 where both are 0; infinite where one is
-/// not finite and the other is).
-fn rel_diff(got: f64, want: f64) -> f64 {
-    if got == want {
-        0.0
-    } else if !(got.is_finite() && want.is_finite()) {
-        f64::INFINITY
-    } else {
-        (got - want).abs() / want.abs().max(f64::MIN_POSITIVE)
-    }
+/// The largest relative difference of `got` from `want`, pair by pair: 0 where they are
+/// equal, infinite where they differ and one is not finite.
+pub fn max_rel_diff(got: impl IntoIterator<Item = f64>, want: &[f64]) -> f64 {
+    got.into_iter()
+        .zip(want)
+        .map(|(g, &w)| {
+            if g == w {
+                0.0
+            } else if !(g.is_finite() && w.is_finite()) {
+                f64::INFINITY
+            } else {
+                (g - w).abs() / w.abs().max(f64::MIN_POSITIVE)
+            }
+        })
+        .fold(0.0, f64::max)
 }
 
 /// The formula of `fit`, checked against its program.
@@ -58,21 +64,14 @@ pub fn formula(fit: &Fit) -> Result<Formula> {
     let s = simplify::simplify(&fit.program, &domain);
     let (mut pts, _) = fit.training_data()?;
     pts.extend(fit.random_points(RANDOM_POINTS, SEED));
-    let want = fit.eval(&pts)?;
+    // The feature columns once, for the program and the formula.
     let cols = fit.feature_columns(&pts)?;
-    let mut row = vec![0.0; cols.len()];
-    let mut worst = 0.0f64;
-    for (i, w) in want.iter().enumerate() {
-        for (r, c) in row.iter_mut().zip(&cols) {
-            *r = c[i];
-        }
-        let d = rel_diff(s.expr.eval(&row), *w);
-        worst = if d.is_nan() {
-            f64::INFINITY
-        } else {
-            worst.max(d)
-        };
-    }
+    let want = Evaluator::new().eval(&fit.program, Columns::new(&cols, pts.len())?);
+    let got = (0..pts.len()).map(|i| {
+        let row: Vec<f64> = cols.iter().map(|c| c[i]).collect();
+        s.expr.eval(&row)
+    });
+    let worst = max_rel_diff(got, &want);
     let names = fit.features();
     let mut legend: Vec<String> = s
         .expr

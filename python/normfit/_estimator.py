@@ -11,6 +11,7 @@ import os
 
 import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin
+from sklearn.utils import check_random_state
 from sklearn.utils.validation import _check_sample_weight, check_is_fitted, validate_data
 
 from . import _core
@@ -27,6 +28,14 @@ _GPLEARN = ["population_size", "generations", "tournament_size", "stopping_crite
             "p_point_mutation", "p_point_replace", "max_samples", "feature_names", "warm_start",
             "low_memory", "n_jobs", "verbose", "random_state"]
 _OWN = [k for k in _DEFAULTS if k not in _GPLEARN]
+
+
+# gplearn's words for a parameter of the wrong shape.
+_SHAPE_ERRORS = {
+    "const_range": "const_range should be a tuple with length two, or None.",
+    "init_depth": "init_depth should be a tuple with length two.",
+    "function_set": "invalid type %s found in `function_set`.",
+}
 
 
 def _default(name):
@@ -80,36 +89,27 @@ class SymbolicRegressor(RegressorMixin, BaseEstimator):
            for n in _GPLEARN + _OWN])
 
     def _settings(self, n_features):
-        s = {}
-        for name in _GPLEARN + _OWN:
-            if name == "low_memory":
+        """The parameters as the engine's JSON (gplearn's names), with gplearn's own type
+        checks; the engine validates the values."""
+        s = {name: getattr(self, name) for name in _GPLEARN + _OWN if name != "low_memory"}
+        for name, length in (("const_range", 2), ("init_depth", 2), ("function_set", None)):
+            v = s[name]
+            if v is None and name == "const_range":
                 continue
-            v = getattr(self, name)
-            if name in _TUPLES and v is not None:
-                if isinstance(v, str) or not hasattr(v, "__len__"):
-                    if name == "const_range":
-                        raise ValueError("const_range should be a tuple with length two, or None.")
-                    if name == "init_depth":
-                        raise ValueError("init_depth should be a tuple with length two.")
-                    raise ValueError("invalid type %s found in `function_set`." % type(v))
-                v = list(v)
-                if name in ("const_range", "init_depth") and len(v) != 2:
-                    raise ValueError("const_range should be a tuple with length two, or None."
-                                     if name == "const_range" else
-                                     "init_depth should be a tuple with length two.")
-                for f in v if name == "function_set" else ():
-                    if not isinstance(f, str):
-                        raise ValueError("invalid type %s found in `function_set`." % type(f))
-            if name == "random_state" and v is not None and not isinstance(v, (int, np.integer)):
-                # gplearn takes a RandomState too: draw the seed from it, as check_random_state.
-                v = int(np.random.RandomState(v).randint(np.iinfo(np.int32).max)) \
-                    if not isinstance(v, np.random.RandomState) else \
-                    int(v.randint(np.iinfo(np.int32).max))
-            if isinstance(v, (np.integer,)):
-                v = int(v)
-            if isinstance(v, (np.floating,)):
-                v = float(v)
-            s[name] = v
+            if isinstance(v, str) or not hasattr(v, "__len__") or \
+                    (length is not None and len(v) != length):
+                msg = _SHAPE_ERRORS[name]
+                raise ValueError(msg % type(v) if "%s" in msg else msg)
+            s[name] = list(v)
+        for f in s["function_set"]:
+            if not isinstance(f, str):
+                raise ValueError(_SHAPE_ERRORS["function_set"] % type(f))
+        if s["random_state"] is not None:
+            # gplearn takes a seed or a RandomState: the engine takes the seed drawn from it.
+            rs = s["random_state"]
+            s["random_state"] = int(rs) if isinstance(rs, (int, np.integer)) else \
+                int(check_random_state(rs).randint(np.iinfo(np.int32).max))
+        s = {k: (v.item() if isinstance(v, np.generic) else v) for k, v in s.items()}
         if self.feature_names is not None:
             names = list(self.feature_names)
             if len(names) != n_features:
@@ -185,17 +185,13 @@ class SymbolicRegressor(RegressorMixin, BaseEstimator):
 def load(path):
     """A fitted estimator from a fit record (``normfit fit``'s or ``save``'s): it predicts and
     prints as the record's program; it cannot warm-start (the record holds no population)."""
-    text, _ = _core.load(os.fspath(path))
+    text, plain = _core.load(os.fspath(path))
     rec = json.loads(text)
     settings = dict(rec["settings"])
     est = SymbolicRegressor(**{k: (tuple(v) if k in _TUPLES and v is not None else v)
                                for k, v in settings.items() if k in _DEFAULTS})
     n = len(rec["features"])
     named = rec["program"]
-    # The record's program names its features; execute needs X0, X1, ...
-    plain = named
-    for i, f in sorted(enumerate(rec["features"]), key=lambda t: -len(t[1])):
-        plain = _rename(plain, f, "X%d" % i)
     log = rec.get("log", [])
     est._program = _Program(plain, named, rec["length"], rec["depth"], rec["raw_fitness"],
                             None, rec.get("oob_fitness"), n)
@@ -210,12 +206,6 @@ def load(path):
     }
     est.n_features_in_ = n
     return est
-
-
-def _rename(program, name, to):
-    """``name`` as a whole token of ``program`` replaced by ``to``."""
-    import re
-    return re.sub(r"(?<![A-Za-z0-9_.])%s(?![A-Za-z0-9_])" % re.escape(name), to, program)
 
 
 def coef(n, k, Q):

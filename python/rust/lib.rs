@@ -313,13 +313,14 @@ fn grid<'py>(py: Python<'py>, range: &str) -> PyResult<Vec<Bound<'py, PyBytes>>>
     ])
 }
 
-/// A fit record: its JSON (as normfit writes it) and its data file's path, resolved.
+/// A fit record: its JSON (as normfit writes it) and its program over `X0, X1, ...` (what
+/// `execute` takes).
 #[pyfunction]
 fn load(path: &str) -> PyResult<(String, String)> {
     let fit = Fit::load(Path::new(path)).map_err(value_error)?;
     let text =
         serde_json::to_string(&fit.record).map_err(|e| PyValueError::new_err(e.to_string()))?;
-    Ok((text, fit.record.data.clone()))
+    Ok((text, fit.program.to_gplearn(None)))
 }
 
 /// Raised by the estimator when Ctrl-C stopped a fit (after keeping its result).

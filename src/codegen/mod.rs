@@ -382,10 +382,6 @@ fn fit_doc(info: &FitInfo, ops_before: usize, fig: &Figures) -> String {
     d
 }
 
-fn function_ops(fit: &Fit) -> usize {
-    crate::simplify::program_ops(&fit.program)
-}
-
 /// What to generate: the language, and whether from the simplified formula.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Target {
@@ -449,18 +445,8 @@ fn function(
             ),
         };
         let want = fit.eval(&pts)?;
-        let mut worst = 0.0f64;
-        for (&(n, k, q), w) in pts.iter().zip(&want) {
-            let got = low.eval_f32([n, k, q]);
-            let e = ((got - w) / w).abs();
-            worst = if e.is_nan() && w.is_finite() {
-                f64::INFINITY
-            } else if e.is_nan() {
-                worst
-            } else {
-                worst.max(e)
-            };
-        }
+        let got = pts.iter().map(|&(n, k, q)| low.eval_f32([n, k, q]));
+        let worst = crate::formula::max_rel_diff(got, &want);
         shader_helpers.extend(low.helpers());
         let fig = Figures {
             ops: low.ops(),
@@ -566,7 +552,7 @@ pub fn generate_for(
                         "fit files with distinct names",
                     ));
                 }
-                let before = function_ops(f);
+                let before = crate::simplify::program_ops(&f.program);
                 let doc = |fig: &Figures| {
                     format!(
                         "/// Energy-normalization coefficient `coef(n, k, Q)`: the fit `{}`.\n///\n{}",
@@ -614,7 +600,7 @@ pub fn generate_for(
                 let fixed = [m.n.fixed(), m.k.fixed(), m.q.fixed()];
                 let name = format!("coef_{}", m.ident);
                 check_name(target, &name, "scene material name")?;
-                let before = function_ops(&info.fit);
+                let before = crate::simplify::program_ops(&info.fit.program);
                 let doc =
                     |fig: &Figures| scene::textured_doc(m, &choice, &fit_doc(info, before, fig));
                 let over = format!(

@@ -422,25 +422,6 @@ impl Lowered {
         self.stmts.iter().map(|(_, s)| count(s)).sum::<usize>() + count(&self.result)
     }
 
-    /// The parameters (0: n, 1: k, 2: q) the statements read.
-    pub fn reads(&self) -> BTreeSet<usize> {
-        let mut out = BTreeSet::new();
-        fn walk(sx: &Sx, out: &mut BTreeSet<usize>) {
-            match sx {
-                Sx::Slot(i) if *i < 3 => {
-                    out.insert(*i);
-                }
-                Sx::Op(_, args) => args.iter().for_each(|a| walk(a, out)),
-                _ => {}
-            }
-        }
-        for (_, sx) in &self.stmts {
-            walk(sx, &mut out);
-        }
-        walk(&self.result, &mut out);
-        out
-    }
-
     /// Every literal, for the f32 range check.
     fn literals(&self) -> Vec<f64> {
         let mut out = Vec::new();
