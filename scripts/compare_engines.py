@@ -14,8 +14,13 @@ Engines:
   normfit-lm-front  --optimize-constants (probability 0.1, 10 iterations), front member <= 35 nodes
   normfit-lm-all5   --optimize-constants with probability 1 and 5 iterations
   normfit-ls        --linear-scaling (parsimony 1e-9)
-  normfit-fast      --preset fast (linear scaling, at most 40 nodes)
-  normfit-accurate  --preset accurate (linear scaling, LM on every offspring, at most 60 nodes)
+  normfit-fast      --preset fast (linear scaling, at most 40 nodes, a short minimax polish of
+                    the best final program)
+  normfit-accurate  --preset accurate (linear scaling, LM on every offspring, at most 60 nodes,
+                    the minimax polish of 4 final programs)
+  Both add --polish-relative: the error measured is relative (|coef_fit / coef - 1| =
+  |t_fit / t - 1|), so the polish minimizes the largest relative residual; the search itself
+  sees the same data and target as pyoperon's.
   gplearn           gplearn 0.4.3 SymbolicRegressor, the settings of normfit-gplearn
   pyoperon          pyoperon 0.6.2 SymbolicRegressor (add, sub, mul, div; its defaults: linear
                     scaling, no local search)
@@ -29,7 +34,7 @@ budgets, with and without its local search, on 1 and on 2 threads (normfit `--n-
 search reaches pyoperon's median error in at most half its median wall time, with the thread count
 the same. Writes compare_engines.json and compare_engines.md into --out-dir (default fits/);
 `normfit report --paper` draws error against wall time with one curve per engine and thread count.
-Takes about 15 minutes on a 2-core machine; run it on an otherwise idle machine.
+Takes about 8 minutes on a 2-core machine; run it on an otherwise idle machine.
 
 Usage: python3 scripts/compare_engines.py [--seeds 3] [--no-table] [--no-sweep]
   [--budgets 1000x40] [--engines LIST] [--out-dir DIR]
@@ -56,8 +61,8 @@ NORMFIT = {
     "normfit-lm-all5": ["--optimize-constants", "--optimize-probability", "1",
                         "--optimize-iterations", "5", "--parsimony-coefficient", "1e-8"],
     "normfit-ls": ["--linear-scaling", "--parsimony-coefficient", "1e-9"],
-    "normfit-fast": ["--preset", "fast"],
-    "normfit-accurate": ["--preset", "accurate"],
+    "normfit-fast": ["--preset", "fast", "--polish-relative"],
+    "normfit-accurate": ["--preset", "accurate", "--polish-relative"],
 }
 PYOPERON = {"pyoperon": {}, "pyoperon-lm5": {"optimizer_iterations": 5}}
 ENGINES = list(NORMFIT) + ["gplearn"] + list(PYOPERON) + ["best_full"]
@@ -69,12 +74,12 @@ TABLE_ENGINES = ["normfit-gplearn", "normfit-lm-front", "normfit-lm-all5", "norm
 # pyoperon engines with budgets (population, generations).
 BIG = 1_000_000  # generations of a time-limited run: the time limit ends it
 SWEEP = {
-    1: {"normfit-fast": (500, [0.02, 0.05, 0.1, 0.25, 0.5]),
-        "normfit-accurate": (1000, [1, 2, 3, 5, 10]),
+    1: {"normfit-fast": (500, [0.01, 0.02, 0.05, 0.1, 0.2, 0.4]),
+        "normfit-accurate": (1000, [0.5, 1, 1.5, 2, 3, 5, 10]),
         "pyoperon": [(250, 20), (500, 30), (1000, 40), (1000, 100)],
         "pyoperon-lm5": [(1000, 5), (1000, 10), (1000, 20), (1000, 40)]},
-    2: {"normfit-fast": (500, [0.1, 0.25]),
-        "normfit-accurate": (1000, [3, 7, 14, 28]),
+    2: {"normfit-fast": (500, [0.1, 0.2]),
+        "normfit-accurate": (1000, [3, 7, 14, 27]),
         "pyoperon": [(1000, 40)],
         "pyoperon-lm5": [(1000, 40)]},
 }

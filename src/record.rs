@@ -85,6 +85,9 @@ pub struct FitRecord {
     pub program: String,
     /// The program in gplearn syntax with `X0, X1, ...`.
     pub program_x: String,
+    /// With `polish`: what the minimax polish did (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub polish: Option<PolishRecord>,
     /// R^2 of the program on every training row (unweighted, as scikit-learn's `score`).
     #[serde(with = "finite_or_text")]
     pub r2: f64,
@@ -114,6 +117,25 @@ pub struct FitRecord {
     pub version: String,
     /// Seconds the run took.
     pub wall_s: f64,
+}
+
+/// What a fit's minimax polish did ([`crate::gp::polish`]): residuals are `sqrt(w) |f - y|`
+/// over the training rows (sample weights applied).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PolishRecord {
+    /// Programs polished.
+    pub candidates: usize,
+    /// Rank (by penalized fitness, 0 the best) of the candidate that won.
+    pub rank: usize,
+    /// The largest residual of the program the fit returns without the polish.
+    #[serde(with = "finite_or_text")]
+    pub max_residual_before: f64,
+    /// The largest residual of the record's program.
+    #[serde(with = "finite_or_text")]
+    pub max_residual: f64,
+    /// Seconds the polish took (within `wall_s`).
+    pub seconds: f64,
 }
 
 /// One member of a record's Pareto front.
@@ -366,6 +388,16 @@ impl FitRecord {
             oob_fitness,
             program: program.to_gplearn(f),
             program_x: program.to_gplearn(None),
+            polish: reg
+                .polished()
+                .filter(|_| opts.pareto_max_length.is_none())
+                .map(|p| PolishRecord {
+                    candidates: p.candidates,
+                    rank: p.rank,
+                    max_residual_before: p.max_residual_before,
+                    max_residual: p.max_residual,
+                    seconds: p.seconds,
+                }),
             r2: r2_score(y, &pred, None),
             random_state: reg.seed(),
             raw_fitness,

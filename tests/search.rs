@@ -1,5 +1,6 @@
 //! The search beyond gplearn (issue 14): linear scaling, the length limit, the time budget and
-//! the `fast` and `accurate` presets, each opt-in; the same seed gives the same result for any thread count.
+//! the minimax polish and the `fast` and `accurate` presets, each opt-in; the same seed gives the
+//! same result for any thread count.
 
 mod common;
 use common::*;
@@ -181,6 +182,8 @@ fn a_preset_sets_its_fields_and_explicit_flags_override_it() {
     assert!(p.linear_scaling && p.optimize_constants.is_none());
     assert_eq!(p.max_length, Some(40));
     assert_eq!(p.metric, normfit::gp::fitness::Metric::Mse);
+    assert_eq!(p.polish.map(|q| (q.candidates, q.rounds)), Some((1, 10)));
+    assert!(fast.polish.is_some());
     let acc = fit(
         &dir.join("a.json"),
         "1",
@@ -198,9 +201,116 @@ fn a_preset_sets_its_fields_and_explicit_flags_override_it() {
     assert_eq!(p.optimize_constants.map(|c| c.iterations), Some(3));
     assert_eq!(p.max_length, Some(30));
     assert_eq!(p.metric, normfit::gp::fitness::Metric::Rmse);
+    assert_eq!(p.polish, Some(normfit::gp::Polish::default()));
     // The limit holds for every bred program; linear scaling's add(alpha, mul(beta, f)) adds
     // 4 nodes outside it, and generation 0 is gplearn's initialization.
     assert!(acc.log[1..].iter().all(|l| l.best_length <= 30 + 4));
     let o = normfit(&["fit", "--data", "data/grid_low.csv", "--preset", "quick"]);
     assert_usage_error(&o, "preset");
+}
+
+/// The training rows of data/train_full.csv: (k, a2, s) and coef.
+fn training_rows() -> (Vec<[f64; 3]>, Vec<f64>) {
+    let text =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("data/train_full.csv"))
+            .unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let at = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let (k, a2, sc, coef) = (at("k"), at("a2"), at("s"), at("coef"));
+    let (mut x, mut y) = (Vec::new(), Vec::new());
+    for l in lines.filter(|l| !l.trim().is_empty()) {
+        let v: Vec<f64> = l.split(',').map(|t| t.parse().unwrap()).collect();
+        x.push([v[k], v[a2], v[sc]]);
+        y.push(v[coef]);
+    }
+    (x, y)
+}
+
+#[test]
+fn the_polish_records_its_evidence_and_the_recorded_program_has_the_recorded_largest_residual() {
+    let dir = temp_dir("search-polish");
+    let out = dir.join("p.json");
+    let rec = fit(&out, "2", &["--preset", "fast", "--polish-relative"]);
+    let polish = rec.polish.clone().expect("a polish record");
+    assert_eq!(rec.settings.polish.map(|p| p.relative), Some(true));
+    assert!(polish.candidates >= 1 && polish.rank < polish.candidates);
+    assert!(
+        polish.max_residual <= polish.max_residual_before,
+        "{polish:?}"
+    );
+    // The largest relative residual of the recorded program, recomputed here from its
+    // predictions on the training rows.
+    let o = normfit(&[
+        "eval-program",
+        "--fit",
+        s(&out),
+        "--data",
+        "data/train_full.csv",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let pred: Vec<f64> = stdout(&o)
+        .split_whitespace()
+        .map(|t| t.parse().unwrap())
+        .collect();
+    let (_, coef) = training_rows();
+    assert_eq!(pred.len(), coef.len());
+    let max = pred
+        .iter()
+        .zip(&coef)
+        .map(|(p, c)| (p / c - 1.0).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        (max - polish.max_residual).abs() <= 1e-9 * max,
+        "{max} vs {}",
+        polish.max_residual
+    );
+    // Off by default: a gplearn-mode record has no polish key.
+    let plain = fit(&dir.join("g.json"), "1", &[]);
+    assert!(plain.polish.is_none() && plain.settings.polish.is_none());
+    let text = std::fs::read_to_string(dir.join("g.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert!(v.get("polish").is_none());
+}
+
+#[test]
+fn polish_flags_are_checked_once_with_the_parameter_named() {
+    let dir = temp_dir("search-polish-flags");
+    let out = dir.join("o.json");
+    let base = [
+        "fit",
+        "--data",
+        "data/grid_low.csv",
+        "--generations",
+        "1",
+        "--out",
+        s(&out),
+    ];
+    let run = |extra: &[&str]| normfit(&[&base[..], extra].concat());
+    assert_usage_error(&run(&["--polish-rounds", "3"]), "polish_rounds");
+    assert_usage_error(&run(&["--polish-relative"]), "polish_relative");
+    assert_usage_error(
+        &run(&["--polish", "--polish-candidates", "0"]),
+        "polish_candidates",
+    );
+    assert_usage_error(
+        &run(&["--polish", "--polish-iterations", "-1"]),
+        "polish_iterations",
+    );
+    // Relative residuals need a nonzero target: the file's row is named, before any search.
+    let csv = dir.join("zero.csv");
+    std::fs::write(&csv, "x,y\n1,2\n2,0\n3,4\n").unwrap();
+    let o = normfit(&[
+        "fit",
+        "--data",
+        s(&csv),
+        "--target",
+        "y",
+        "--polish",
+        "--polish-relative",
+        "--out",
+        s(&dir.join("z.json")),
+    ]);
+    assert_usage_error(&o, "row 2");
+    assert!(!dir.join("z.json").exists());
 }

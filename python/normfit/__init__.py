@@ -5,7 +5,8 @@
 Beyond gplearn: ``coef(n, k, Q)`` (vectorized), ``grid(range)``, fit records (``est.save(path)``
 writes a file the ``normfit`` CLI's ``report`` and ``codegen`` take; ``load(path)`` reads one back
 as a fitted estimator), and the opt-in search steps as keyword arguments (``linear_scaling``,
-``optimize_constants``, ``max_length``, ``max_time``, ``pareto``).
+``optimize_constants``, ``max_length``, ``max_time``, ``pareto``, ``polish``: a dict such as
+``{"candidates": 4, "relative": True}``, the missing keys at their defaults).
 """
 from ._estimator import SymbolicRegressor, coef, grid, load
 

@@ -235,3 +235,15 @@ def test_the_check_scripts_package_and_cli_paths_agree(tmp_path):
     assert pkg["program"] == cli["program"]
     for key in ("best_fitness", "length", "avg_length", "avg_fitness", "best_fitness_by_gen"):
         assert pkg[key] == cli[key], key
+
+
+def test_the_polish_is_a_keyword_and_never_worsens_the_largest_residual():
+    X, y = data()
+    plain = SymbolicRegressor(linear_scaling=True, metric="mse", **SMALL).fit(X, y)
+    polished = SymbolicRegressor(linear_scaling=True, metric="mse",
+                                 polish={"candidates": 3}, **SMALL).fit(X, y)
+    worst = lambda est: np.max(np.abs(est.predict(X) - y))
+    assert worst(polished) <= worst(plain)
+    assert str(polished._program) != str(plain._program)
+    with pytest.raises(ValueError, match="polish_rounds"):
+        SymbolicRegressor(polish={"rounds": 0}, **SMALL).fit(X, y)

@@ -5,7 +5,7 @@
 //! `Params::default()` and the help text prints them from there ([`with_defaults`]).
 
 use normfit::dataset::Dataset;
-use normfit::gp::{ConstOpt, Function, InitMethod, Metric, Params, Parsimony, Program};
+use normfit::gp::{ConstOpt, Function, InitMethod, Metric, Params, Parsimony, Polish, Program};
 use normfit::record::{DomainSpec, Fit};
 use normfit::{Error, Result};
 use std::path::{Path, PathBuf};
@@ -290,6 +290,24 @@ pub struct GpArgs {
     /// (the result then depends on the machine's speed; the record says `stopped_by`).
     #[arg(long, allow_hyphen_values = true, value_parser = super::number(positive_seconds))]
     pub max_time: Option<f64>,
+    /// Beyond gplearn: after the last generation, tune the best programs' constants for the
+    /// smallest largest residual (Lawson's reweighted least squares); the output's program is
+    /// the polished one with the smallest, and its `polish` says what it did.
+    #[arg(long)]
+    pub polish: bool,
+    /// With --polish: distinct programs of the last population polished, best first.
+    #[arg(long, allow_hyphen_values = true, value_parser = super::whole::<usize>("polish_candidates"))]
+    pub polish_candidates: Option<usize>,
+    /// With --polish: reweighting rounds per program.
+    #[arg(long, allow_hyphen_values = true, value_parser = super::whole::<usize>("polish_rounds"))]
+    pub polish_rounds: Option<usize>,
+    /// With --polish: Levenberg-Marquardt steps per round.
+    #[arg(long, allow_hyphen_values = true, value_parser = super::whole::<usize>("polish_iterations"))]
+    pub polish_iterations: Option<usize>,
+    /// With --polish: residuals relative to the target, |f - y| / |y| (every target value
+    /// nonzero).
+    #[arg(long)]
+    pub polish_relative: bool,
     /// Steps beyond gplearn switched on with settings chosen for error against run time
     /// (`fast`: cheap steps only; `accurate`: everything); explicit flags still override.
     #[arg(long, value_enum)]
@@ -380,6 +398,25 @@ impl GpArgs {
                 "only with --optimize-constants",
             ));
         }
+        if self.polish || p.polish.is_some() {
+            let d = p.polish.unwrap_or_default();
+            p.polish = Some(Polish {
+                candidates: self.polish_candidates.unwrap_or(d.candidates),
+                rounds: self.polish_rounds.unwrap_or(d.rounds),
+                iterations: self.polish_iterations.unwrap_or(d.iterations),
+                relative: self.polish_relative || d.relative,
+            });
+        } else if self.polish_relative
+            || self.polish_candidates.is_some()
+            || self.polish_rounds.is_some()
+            || self.polish_iterations.is_some()
+        {
+            return Err(Error::param(
+                "polish_candidates / polish_rounds / polish_iterations / polish_relative",
+                "given without --polish",
+                "only with --polish",
+            ));
+        }
         if self.pareto {
             p.pareto = true;
         }
@@ -448,6 +485,10 @@ pub fn with_defaults(cmd: clap::Command, base: &Params) -> clap::Command {
     let o = ConstOpt::default();
     shown.push(("optimize_probability".into(), o.probability.to_string()));
     shown.push(("optimize_iterations".into(), o.iterations.to_string()));
+    let d = Polish::default();
+    shown.push(("polish_candidates".into(), d.candidates.to_string()));
+    shown.push(("polish_rounds".into(), d.rounds.to_string()));
+    shown.push(("polish_iterations".into(), d.iterations.to_string()));
     let mut cmd = cmd;
     for (id, text) in shown {
         if cmd.get_arguments().any(|a| a.get_id() == id.as_str()) {

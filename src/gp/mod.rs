@@ -7,7 +7,8 @@
 //! [`fitness`] (metrics as numpy computes them), [`random`] (per-program random streams),
 //! [`params`] (the parameter list, defaults and validation), [`problem`] (checked features,
 //! target and weights), [`variation`] (gplearn's operators and the optional offspring steps),
-//! [`archive`] (the optional Pareto archive), [`console`] (gplearn's verbose table) and
+//! [`archive`] (the optional Pareto archive), [`polish`] (the optional minimax polish of the
+//! final programs' constants), [`console`] (gplearn's verbose table) and
 //! [`regressor`] (the evolutionary loop that composes them).
 
 pub mod archive;
@@ -19,6 +20,7 @@ pub mod init;
 pub mod operators;
 pub mod optimize;
 pub mod params;
+pub mod polish;
 pub mod problem;
 pub mod program;
 pub mod random;
@@ -34,6 +36,7 @@ pub use functions::Function;
 pub use init::InitMethod;
 pub use optimize::ConstOpt;
 pub use params::{Params, Parsimony};
+pub use polish::Polish;
 pub use problem::Problem;
 pub use program::{Node, Program};
 pub use regressor::{GenLog, Hooks, Individual, SymbolicRegressor, check_features};

@@ -157,17 +157,10 @@ fn on_batch(
     iterations: usize,
     opt: Optimizer,
 ) -> Program {
-    let rows = x.n_rows();
-    let pick: Vec<usize> = (0..MAX_ROWS).map(|i| i * rows / MAX_ROWS).collect();
-    let cols: Vec<Vec<f64>> = (0..x.n_cols())
-        .map(|j| pick.iter().map(|&r| x.col(j)[r]).collect())
-        .collect();
-    let ys: Vec<f64> = pick.iter().map(|&r| y[r]).collect();
-    let ws: Option<Vec<f64>> = w.map(|w| pick.iter().map(|&r| w[r]).collect());
-    // Every column was just sampled to MAX_ROWS values, so this cannot fail.
-    match Columns::new(&cols, MAX_ROWS) {
-        Ok(sub) => opt(program, sub, &ys, ws.as_deref(), iterations),
-        Err(_) => program.clone(),
+    let batch = super::problem::Batch::of(x, y, w, MAX_ROWS);
+    match batch.columns() {
+        Some(sub) => opt(program, sub, &batch.y, batch.w.as_deref(), iterations),
+        None => program.clone(),
     }
 }
 
@@ -514,6 +507,17 @@ pub fn optimize(
     if x.n_rows() > MAX_ROWS {
         return on_batch(program, x, y, w, iterations, optimize);
     }
+    optimize_on(program, x, y, w, iterations)
+}
+
+/// [`optimize`] on every row of `x` (no batch; the tape holds one value per node and row).
+pub fn optimize_on(
+    program: &Program,
+    x: Columns<'_>,
+    y: &[f64],
+    w: Option<&[f64]>,
+    iterations: usize,
+) -> Program {
     let theta0 = constants(program.nodes());
     let p = theta0.len();
     if p == 0 || p > MAX_CONSTANTS || iterations == 0 {

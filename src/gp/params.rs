@@ -8,6 +8,7 @@ use super::fitness::Metric;
 use super::functions::Function;
 use super::init::InitMethod;
 use super::optimize::ConstOpt;
+use super::polish::Polish;
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::str::FromStr;
@@ -89,6 +90,10 @@ pub struct Params {
     /// Beyond gplearn (none by default): stop after the generation during which this many
     /// seconds have passed (the result then depends on the machine's speed).
     pub max_time: Option<f64>,
+    /// Beyond gplearn (off by default): after the last generation, the best programs' constants
+    /// tuned for the smallest largest residual ([`super::polish`]); the result is the polished
+    /// program with the smallest one.
+    pub polish: Option<Polish>,
 }
 
 impl Default for Params {
@@ -120,6 +125,7 @@ impl Default for Params {
             linear_scaling: false,
             max_length: None,
             max_time: None,
+            polish: None,
         }
     }
 }
@@ -187,9 +193,10 @@ fn check_prob(name: &str, p: f64) -> Result<()> {
 /// chosen for error against run time on the full-domain task (the note of issue 14 has the
 /// evidence): linear scaling, constant optimization of every offspring with 3
 /// Levenberg-Marquardt iterations, programs of at most 60 nodes, the mean squared error, a small
-/// parsimony coefficient.
+/// parsimony coefficient, and the minimax polish of 4 final programs ([`Polish::default`]).
 pub fn accurate(base: Params) -> Params {
     Params {
+        polish: Some(Polish::default()),
         linear_scaling: true,
         optimize_constants: Some(ConstOpt {
             probability: 1.0,
@@ -243,9 +250,16 @@ pub fn gplearn_wording(e: &Error) -> Option<String> {
 
 /// `fit --preset fast`: `base` with the steps beyond gplearn that cost almost nothing per program
 /// (the note of issue 14 has the evidence): linear scaling, programs of at most 40 nodes, the
-/// mean squared error, a small parsimony coefficient; no constant optimization.
+/// mean squared error, a small parsimony coefficient; no constant optimization during the search,
+/// and a short minimax polish of the best final program (10 rounds of 20 steps).
 pub fn fast(base: Params) -> Params {
     Params {
+        polish: Some(Polish {
+            candidates: 1,
+            rounds: 10,
+            iterations: 20,
+            relative: false,
+        }),
         linear_scaling: true,
         max_length: Some(40),
         metric: Metric::Mse,
@@ -401,6 +415,9 @@ impl Params {
                 crate::io::fmt_f64(t),
                 "a finite number of seconds > 0",
             ));
+        }
+        if let Some(polish) = self.polish {
+            polish.validate()?;
         }
         self.check_memory()
     }

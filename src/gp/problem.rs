@@ -72,6 +72,43 @@ impl<'a> Problem<'a> {
     }
 }
 
+/// At most `m` rows of `(x, y, w)`, evenly spaced (every row when there are no more than `m`):
+/// the batch the constant optimizer and the polish read. Owned columns; see [`Batch::columns`].
+pub struct Batch {
+    /// Feature columns.
+    pub cols: Vec<Vec<f64>>,
+    /// Target.
+    pub y: Vec<f64>,
+    /// Sample weights, if any.
+    pub w: Option<Vec<f64>>,
+}
+
+impl Batch {
+    /// The batch of `(x, y, w)` with at most `m >= 1` rows.
+    pub fn of(x: Columns<'_>, y: &[f64], w: Option<&[f64]>, m: usize) -> Batch {
+        let n = x.n_rows();
+        if n <= m {
+            return Batch::rows(x, y, w, &(0..n).collect::<Vec<usize>>());
+        }
+        Batch::rows(x, y, w, &(0..m).map(|i| i * n / m).collect::<Vec<usize>>())
+    }
+
+    /// The rows `pick` (indices below `x.n_rows()`) of `(x, y, w)`, in that order.
+    pub fn rows(x: Columns<'_>, y: &[f64], w: Option<&[f64]>, pick: &[usize]) -> Batch {
+        let take = |v: &[f64]| pick.iter().map(|&r| v[r]).collect::<Vec<f64>>();
+        Batch {
+            cols: (0..x.n_cols()).map(|j| take(x.col(j))).collect(),
+            y: take(y),
+            w: w.map(take),
+        }
+    }
+
+    /// The batch's feature columns (`None` only for a batch of no rows or columns).
+    pub fn columns(&self) -> Option<Columns<'_>> {
+        Columns::new(&self.cols, self.y.len()).ok()
+    }
+}
+
 /// The one check of sample weights: `n` finite values `>= 0` with a positive sum (what gplearn
 /// needs for its weighted metrics to be defined).
 pub fn check_weights(w: &[f64], n: usize) -> Result<()> {

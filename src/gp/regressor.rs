@@ -8,7 +8,8 @@
 //! generation), the penalized fitness `raw - c * length * sign` used by the next tournaments,
 //! and the generation's log. The run stops early once the best raw fitness reaches
 //! `stopping_criteria`; the result is the program with the best raw fitness of the last
-//! generation.
+//! generation (with the optional [`Polish`](super::polish::Polish) step after the last
+//! generation: the polished program with the smallest largest residual).
 //!
 //! Beyond gplearn, without changing its semantics: slots are made in parallel (rayon), each
 //! from its own random stream derived from `(random_state, generation, i)`, so the result is
@@ -22,6 +23,7 @@ use super::eval::{Columns, Evaluator};
 use super::fitness::{self, Metric, Scratch, np_sum};
 use super::init::{Primitives, build_program};
 use super::params::{Params, Parsimony};
+use super::polish::Polished;
 use super::problem::Problem;
 use super::program::Program;
 use super::random::{Rng, program_rng};
@@ -135,6 +137,8 @@ struct State {
     /// The Pareto archive (with `pareto`).
     archive: Option<ParetoArchive>,
     front: Vec<FrontEntry>,
+    /// The polish of the last fit (with `polish`).
+    polished: Option<Polished>,
 }
 
 /// Per-thread working memory.
@@ -214,6 +218,9 @@ impl SymbolicRegressor {
 
     fn evolve(&mut self, problem: &Problem<'_>, hooks: Hooks<'_>) -> Result<()> {
         let p = self.params.clone();
+        if let Some(polish) = p.polish {
+            polish.check(problem)?;
+        }
         let (x, y, sample_weight) = (problem.x(), problem.y(), problem.w());
         let start = Instant::now();
         let mut state = match self.state.take() {
@@ -241,6 +248,7 @@ impl SymbolicRegressor {
                 threads: 1,
                 archive: p.pareto.then(ParetoArchive::new),
                 front: Vec::new(),
+                polished: None,
             },
         };
         state.threads = rayon::current_num_threads();
@@ -389,6 +397,13 @@ impl SymbolicRegressor {
         if let Some(archive) = &state.archive {
             state.front = archive.front(problem, metric, p.optimize_constants, p.linear_scaling);
         }
+        state.polished = match p.polish {
+            Some(polish) => {
+                let c = state.log.last().map_or(0.0, |l| l.parsimony_coefficient);
+                polish.run(&state.population, state.best, problem, metric, c)
+            }
+            None => None,
+        };
         state.elapsed = elapsed0 + start.elapsed().as_secs_f64();
         self.state = Some(state);
         Ok(())
@@ -405,10 +420,18 @@ impl SymbolicRegressor {
             .ok_or_else(|| Error::data("regressor", "not fitted yet"))
     }
 
-    /// The final program: best raw fitness of the last generation.
+    /// The final program: best raw fitness of the last generation, or with `polish` the
+    /// polished program.
     pub fn program(&self) -> Result<&Individual> {
         let s = self.state()?;
-        Ok(&s.population[s.best])
+        Ok(s.polished
+            .as_ref()
+            .map_or(&s.population[s.best], |p| &p.individual))
+    }
+
+    /// What the polish of the last fit did (with `polish`).
+    pub fn polished(&self) -> Option<&Polished> {
+        self.state.as_ref().and_then(|s| s.polished.as_ref())
     }
 
     /// The per-generation log.
