@@ -309,7 +309,7 @@ pub struct GpArgs {
     #[arg(long)]
     pub polish_relative: bool,
     /// Steps beyond gplearn switched on with settings chosen for error against run time
-    /// (`fast`: cheap steps only; `accurate`: everything); explicit flags still override.
+    /// (`fast`: the cheap steps and a short polish; `accurate`: everything); explicit flags still override.
     #[arg(long, value_enum)]
     pub preset: Option<Preset>,
 }
@@ -317,10 +317,10 @@ pub struct GpArgs {
 /// `--preset`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Preset {
-    /// Linear scaling and a length limit, no constant optimization (see
-    /// `normfit::gp::params::fast`).
+    /// Linear scaling, a length limit and a short polish of the best program, no constant
+    /// optimization during the search (see `normfit::gp::params::fast`).
     Fast,
-    /// Linear scaling, constant optimization of every offspring, a length limit (see
+    /// Linear scaling, constant optimization of every offspring, a length limit, the polish (see
     /// `normfit::gp::params::accurate`).
     Accurate,
 }
