@@ -12,6 +12,7 @@
 
 use super::eval::Columns;
 use super::functions::{Function, PROTECT};
+use super::problem::Batch;
 use super::program::{Node, Program};
 
 /// Constant optimization settings.
@@ -157,7 +158,11 @@ fn on_batch(
     iterations: usize,
     opt: Optimizer,
 ) -> Program {
-    let batch = super::problem::Batch::of(x, y, w, MAX_ROWS);
+    on_rows(program, &Batch::of(x, y, w, MAX_ROWS), iterations, opt)
+}
+
+/// Runs `opt` on the rows of `batch` (the program itself for a batch of no rows).
+pub fn on_rows(program: &Program, batch: &Batch, iterations: usize, opt: Optimizer) -> Program {
     match batch.columns() {
         Some(sub) => opt(program, sub, &batch.y, batch.w.as_deref(), iterations),
         None => program.clone(),

@@ -17,7 +17,7 @@
 
 use super::eval::{Columns, Evaluator};
 use super::fitness::{Metric, Scratch};
-use super::optimize::optimize_on;
+use super::optimize::{on_rows, optimize_on};
 use super::problem::{Batch, Problem};
 use super::program::Program;
 use super::regressor::Individual;
@@ -114,7 +114,7 @@ impl Polish {
 
     /// Polishes the candidates of `population` (whose best raw fitness is `best`, scored with
     /// `metric` and parsimony coefficient `c`) on `problem` (passed [`check`](Self::check));
-    /// `None` when no candidate has a finite fitness.
+    /// `None` when the best's raw fitness is not finite.
     pub fn run(
         &self,
         population: &[Individual],
@@ -130,16 +130,9 @@ impl Polish {
         let mut order: Vec<usize> = (0..population.len())
             .filter(|&i| population[i].raw_fitness.is_finite())
             .collect();
-        order.sort_by(|&a, &b| {
-            let (fa, fb) = (population[a].fitness, population[b].fitness);
-            if metric.better(fa, fb) {
-                std::cmp::Ordering::Less
-            } else if metric.better(fb, fa) {
-                std::cmp::Ordering::Greater
-            } else {
-                a.cmp(&b)
-            }
-        });
+        // Best penalized fitness first (a stable sort: ties in population order).
+        let s = metric.sign();
+        order.sort_by(|&a, &b| (s * population[b].fitness).total_cmp(&(s * population[a].fitness)));
         // The program the fit returns without the polish comes first, so the result is never
         // worse than it; then the best by penalized fitness.
         let mut picked: Vec<Program> = vec![population.get(best)?.scaled_program()];
@@ -166,7 +159,6 @@ impl Polish {
             .reduce(|a, b| if b.1.1 < a.1.1 { b } else { a })?;
         let pred = Evaluator::new().eval(&program, problem.x());
         let raw = metric.raw(problem.y(), &pred, problem.w(), &mut Scratch::default());
-        let raw = if raw.is_finite() { raw } else { metric.worst() };
         let fitness = metric.penalized(raw, c, program.len());
         Some(Polished {
             individual: Individual {
@@ -201,14 +193,19 @@ fn rows_of(problem: &Problem<'_>, relative: bool) -> Batch {
 /// `max_i sqrt(w_i) |pred_i - y_i|` (infinite where a prediction is not finite).
 pub fn max_residual(pred: &[f64], y: &[f64], w: Option<&[f64]>) -> f64 {
     let mut m: f64 = 0.0;
-    for (i, (p, t)) in pred.iter().zip(y).enumerate() {
-        let r = w.map_or(1.0, |w| w[i].sqrt()) * (p - t).abs();
+    for i in 0..y.len().min(pred.len()) {
+        let r = residual(pred, y, w, i);
         if !r.is_finite() {
             return f64::INFINITY;
         }
         m = m.max(r);
     }
     m
+}
+
+/// Row `i`'s weighted residual `sqrt(w_i) |pred_i - y_i|`.
+fn residual(pred: &[f64], y: &[f64], w: Option<&[f64]>, i: usize) -> f64 {
+    w.map_or(1.0, |w| w[i].sqrt()) * (pred[i] - y[i]).abs()
 }
 
 /// Weighted Levenberg-Marquardt on the rows whose weight is above [`ACTIVE`] times the largest
@@ -227,11 +224,12 @@ fn fit_active(
     if active.len() == y.len() {
         return optimize_on(program, x, y, Some(weights), iterations);
     }
-    let batch = Batch::rows(x, y, Some(weights), &active);
-    match batch.columns() {
-        Some(sub) => optimize_on(program, sub, &batch.y, batch.w.as_deref(), iterations),
-        None => program.clone(),
-    }
+    on_rows(
+        program,
+        &Batch::rows(x, y, Some(weights), &active),
+        iterations,
+        optimize_on,
+    )
 }
 
 /// `program` with its constants tuned for the smallest largest weighted residual on `(x, y, w)`
@@ -273,10 +271,9 @@ pub fn minimax(
             best = (current.clone(), max);
         }
         let mut sum = 0.0;
-        for i in 0..n {
-            let r = w.map_or(1.0, |w| w[i].sqrt()) * (pred[i] - y[i]).abs();
-            lawson[i] *= r / max + WEIGHT_FLOOR;
-            sum += lawson[i];
+        for (i, l) in lawson.iter_mut().enumerate() {
+            *l *= residual(&pred, y, w, i) / max + WEIGHT_FLOOR;
+            sum += *l;
         }
         let mean = sum / n as f64;
         if !(mean.is_finite() && mean > 0.0) {

@@ -133,14 +133,18 @@ impl Expr {
         }
     }
 
+    /// Whether this operand needs parentheses where precedence `min.abs()` is needed (`min`
+    /// negative: a right operand, where a negative number or a negation is parenthesized too).
+    fn needs_parens(&self, min: i8) -> bool {
+        self.prec() < min.abs() || (min < 0 && self.prec() == 3)
+    }
+
     /// Plain infix in the feature names: `+ - * /`, `^` for integer powers, the kept engine
     /// functions by name ([`func_name`]); constants print so that they parse back exactly.
     pub fn infix(&self, names: &[String]) -> String {
-        // `min`: the precedence an operand needs to go without parentheses; negative for a right
-        // operand, where a negative number or a negation is parenthesized too.
         let wrap = |e: &Expr, min: i8| {
             let s = e.infix(names);
-            if e.prec() < min.abs() || (min < 0 && e.prec() == 3) {
+            if e.needs_parens(min) {
                 format!("({s})")
             } else {
                 s
@@ -172,7 +176,7 @@ impl Expr {
     pub fn latex(&self, names: &[String]) -> String {
         let wrap = |e: &Expr, min: i8| {
             let s = e.latex(names);
-            if e.prec() < min.abs() || (min < 0 && e.prec() == 3) {
+            if e.needs_parens(min) {
                 format!("\\left({s}\\right)")
             } else {
                 s
