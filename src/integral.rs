@@ -121,11 +121,12 @@ pub struct Integral {
 /// (the integrand `cos t sin t = sin(2t) / 2`), `m = 2` for the Blinn BRDF's
 /// `Int_b = J / a` (in `t = theta / 2` the integrand is `2 F(t) cos 2t sin 2t = F(t) sin 4t`, up to
 /// `t = pi/4`).
-struct Scaled {
-    k: f64,
-    beta: f64,
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Scaled {
+    pub(crate) k: f64,
+    pub(crate) beta: f64,
     /// `U = min(pi/2, a pi/2)`.
-    upper: f64,
+    pub(crate) upper: f64,
     /// `pi/2 - U` computed without cancellation (0 when `a >= 1`).
     gap: f64,
     /// `a < 1`: then `beta U = pi` and `sin(beta u) = sin(beta (U - u))`.
@@ -133,7 +134,7 @@ struct Scaled {
 }
 
 impl Scaled {
-    fn new(lobe: &Lobe, norm: Normalization) -> Scaled {
+    pub(crate) fn new(lobe: &Lobe, norm: Normalization) -> Scaled {
         let m = norm.multiplier();
         let a = lobe.a;
         let clipped = a < m;
@@ -156,18 +157,24 @@ impl Scaled {
 
     /// The integrand at one node, accurate near both ends.
     fn integrand(&self, p: Node) -> f64 {
+        self.density(p.from_lo, p.from_hi)
+    }
+
+    /// The integrand `cos^k(u) sin(beta u)` at `u`, given also its distance `to_upper = U - u`
+    /// to the upper limit (each accurate to a few ulps of itself), accurate near both ends.
+    pub(crate) fn density(&self, u: f64, to_upper: f64) -> f64 {
         // cos^k u = exp(k ln cos u), with ln cos u = ln(1 - 2 sin^2(u/2)) near u = 0 (so huge k
         // still see the curvature of cos) and cos u = sin(pi/2 - u) = sin(gap + (U - u)) near
         // the cut-off (so cos^k keeps its digits where it vanishes).
-        let ln_c = if p.from_lo < 0.7 {
-            (-2.0 * (0.5 * p.from_lo).sin().powi(2)).ln_1p()
+        let ln_c = if u < 0.7 {
+            (-2.0 * (0.5 * u).sin().powi(2)).ln_1p()
         } else {
-            (self.gap + p.from_hi).sin().ln()
+            (self.gap + to_upper).sin().ln()
         };
-        let s = if self.clipped && p.from_hi < p.from_lo {
-            (self.beta * p.from_hi).sin()
+        let s = if self.clipped && to_upper < u {
+            (self.beta * to_upper).sin()
         } else {
-            (self.beta * p.from_lo).sin()
+            (self.beta * u).sin()
         };
         (self.k * ln_c).exp() * s
     }
@@ -187,12 +194,19 @@ impl Scaled {
 
     /// The closed form for integer `k` with its rounding bound, or `None` where it does not apply.
     fn closed_form(&self) -> Option<(f64, f64)> {
+        self.closed_form_to(self.upper)
+    }
+
+    /// The closed form of `integral_0^up cos^k(u) sin(beta u) du` (`0 <= up <= U`) for integer
+    /// `k` with its rounding bound, or `None` where it does not apply: the same expansion with a
+    /// variable upper limit (the cumulative distribution of [`crate::sampling`]).
+    pub(crate) fn closed_form_to(&self, up: f64) -> Option<(f64, f64)> {
         let k = self.k;
         if k.fract() != 0.0 || k > CLOSED_FORM_MAX_K {
             return None;
         }
         let kk = k as u32;
-        let (beta, up) = (self.beta, self.upper);
+        let beta = self.beta;
         let bu = beta * up;
         let (sin_bu, cos_bu) = bu.sin_cos();
         let sin2_half_bu = (0.5 * bu).sin().powi(2);

@@ -7,7 +7,7 @@
 //! The crate is layered; dependencies point one way:
 //!
 //! * the paper's math and the training data: [`lobe`], [`quadrature`], [`integral`], [`paper`],
-//!   [`grid`], [`derived`];
+//!   [`grid`], [`derived`]; the lobe's exact importance sampler, [`sampling`];
 //! * the engine, which knows nothing of BRDFs: [`gp`] (with [`gp::params`], the one parameter
 //!   list) over [`dataset`] tables;
 //! * its uses: [`record`] (the fit record every command reads), [`report`], [`codegen`] (Rust,
@@ -76,6 +76,7 @@ pub mod paper;
 pub mod quadrature;
 pub mod record;
 pub mod report;
+pub mod sampling;
 pub mod simplify;
 
 pub use error::{Error, Result};
@@ -92,4 +93,5 @@ pub mod prelude {
     pub use crate::grid::{Range, Spec, compute, to_csv};
     pub use crate::integral::coef;
     pub use crate::record::{DomainSpec, Fit, FitRecord, RecordOptions};
+    pub use crate::sampling::{Sample, Sampler};
 }

@@ -104,6 +104,24 @@ impl Lobe {
         })
     }
 
+    /// The lobe's shape alone: `F(x) = cos^k(a x)` for a given `a` (its `n`, `Q`, `x_Q` and
+    /// `arccos(Q^(1/k))` are unknown, NaN). The shape is all that sampling tables need: two
+    /// materials with the same `k` and `a` have the same lobe.
+    pub(crate) fn from_shape(k: f64, a: f64) -> Result<Lobe> {
+        let k = check_k(k)?;
+        if !(a.is_finite() && a > 0.0) {
+            return Err(Error::param("a", crate::io::fmt_f64(a), "0 < a < infinity"));
+        }
+        Ok(Lobe {
+            n: f64::NAN,
+            k,
+            q: f64::NAN,
+            x_q: f64::NAN,
+            acos_k: f64::NAN,
+            a,
+        })
+    }
+
     /// `gran = pi / (2 a)`: the first zero of `F`, where the lobe is cut off.
     pub fn gran(&self) -> f64 {
         FRAC_PI_2 / self.a

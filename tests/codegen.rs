@@ -127,9 +127,7 @@ fn a_scene_gets_only_what_it_needs_and_is_clippy_clean() {
     let dir = temp_dir("scene");
     let scene = dir.join("scene.json");
     std::fs::write(&scene, HIGH_ONLY).unwrap();
-    let crate_dir = dir.join("scenecrate");
-    std::fs::create_dir_all(crate_dir.join("src")).unwrap();
-    let lib = crate_dir.join("src/lib.rs");
+    let lib = dir.join("scene_lib.rs");
     let o = normfit(&[
         "codegen",
         "--fits",
@@ -165,22 +163,7 @@ fn a_scene_gets_only_what_it_needs_and_is_clippy_clean() {
     let v = high.eval(&[(120.0, 3.0, 0.6)]).unwrap()[0];
     assert!(src.contains(&format!("pub const BRUSHED_STEEL_COEF: f64 = {v:?};")));
     // It builds on its own, and clippy is clean with -D warnings.
-    std::fs::write(
-        crate_dir.join("Cargo.toml"),
-        "[package]\nname = \"scenecrate\"\nversion = \"0.0.0\"\nedition = \"2021\"\n[lib]\npath = \"src/lib.rs\"\n[workspace]\n",
-    )
-    .unwrap();
-    let clippy = Command::new(env!("CARGO"))
-        .args(["clippy", "--offline", "--quiet", "--", "-D", "warnings"])
-        .current_dir(&crate_dir)
-        .env("CARGO_TARGET_DIR", dir.join("target"))
-        .output()
-        .expect("cargo clippy");
-    assert!(
-        clippy.status.success(),
-        "clippy: {}",
-        String::from_utf8_lossy(&clippy.stderr)
-    );
+    assert_clippy_clean_crate(&dir, "scenecrate", &src);
 }
 
 #[test]

@@ -4,6 +4,7 @@
 //! are refused.
 
 mod common;
+use common::shaders::*;
 use common::*;
 use normfit::codegen::{self, Lang, Target, dag::Dag, dag::Input, shader};
 use normfit::record::Fit;
@@ -21,38 +22,6 @@ fn generate(lang: &str, extra: &[&str]) -> String {
     let o = normfit(&args);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     std::fs::read_to_string(&out).unwrap()
-}
-
-fn validate_wgsl(src: &str) {
-    let module = naga::front::wgsl::parse_str(src)
-        .unwrap_or_else(|e| panic!("WGSL parse: {}\n{src}", e.emit_to_string(src)));
-    naga::valid::Validator::new(
-        naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::all(),
-    )
-    .validate(&module)
-    .unwrap_or_else(|e| panic!("WGSL validation: {e:?}\n{src}"));
-}
-
-/// The library inside a fragment shader whose `main` calls `calls` (GLSL needs a version and an
-/// entry point; the generated library has neither, by design).
-fn validate_glsl(lib: &str, calls: &str) {
-    assert!(!lib.lines().any(|l| l.starts_with("#version")) && !lib.contains("void main("));
-    let src = format!(
-        "#version 450\n{lib}\nlayout(location = 0) out vec4 o_color;\nvoid main() {{\n    o_color = vec4({calls});\n}}\n"
-    );
-    let module = naga::front::glsl::Frontend::default()
-        .parse(
-            &naga::front::glsl::Options::from(naga::ShaderStage::Fragment),
-            &src,
-        )
-        .unwrap_or_else(|e| panic!("GLSL parse: {e:?}\n{src}"));
-    naga::valid::Validator::new(
-        naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::all(),
-    )
-    .validate(&module)
-    .unwrap_or_else(|e| panic!("GLSL validation: {e:?}\n{src}"));
 }
 
 /// The f32 errors the functions' comments state.
@@ -252,7 +221,7 @@ fn names_a_language_reserves_and_rust_only_options_are_refused() {
     let sc = codegen::Scene::load(&scene).unwrap();
     let t = Target {
         lang: Lang::Wgsl,
-        simplify: false,
+        ..Target::default()
     };
     validate_wgsl(&codegen::generate_for(&fits, Some(&sc), None, t).unwrap());
 }

@@ -323,6 +323,107 @@ fn load(path: &str) -> PyResult<(String, String)> {
     Ok((text, fit.program.to_gplearn(None)))
 }
 
+/// The lobe's exact importance sampler (`normfit::sampling::Sampler`) for one material and use.
+#[pyclass(name = "Sampler", frozen)]
+struct PySampler {
+    s: normfit::sampling::Sampler,
+}
+
+#[pymethods]
+impl PySampler {
+    #[new]
+    fn new(n: f64, k: f64, q: f64, use_: &str) -> PyResult<PySampler> {
+        let u = normfit::furnace::Use::from_name(use_).map_err(value_error)?;
+        if u == normfit::furnace::Use::BlinnBrdf {
+            return Err(PyValueError::new_err(
+                "invalid use = blinn-brdf: allowed phong or microfacet (the sampling density is the paper's lobe)",
+            ));
+        }
+        let s = normfit::sampling::Sampler::new(n, k, q, u).map_err(value_error)?;
+        Ok(PySampler { s })
+    }
+
+    /// The density's normalization: the paper's exact coefficient.
+    #[getter]
+    fn coef(&self) -> f64 {
+        self.s.coef()
+    }
+
+    /// `min(gran, pi/2)`: where the lobe ends.
+    #[getter]
+    fn theta_max(&self) -> f64 {
+        self.s.theta_max()
+    }
+
+    /// Whether the sample is the half vector (microfacet) rather than the outgoing direction.
+    #[getter]
+    fn half_vector(&self) -> bool {
+        self.s.half_vector()
+    }
+
+    /// `(x, y, z, pdf)`: a direction in the lobe's frame and its density per solid angle.
+    fn sample(&self, u1: f64, u2: f64) -> (f64, f64, f64, f64) {
+        let x = self.s.sample(u1, u2);
+        (x.dir[0], x.dir[1], x.dir[2], x.pdf)
+    }
+
+    /// Many samples: float64 bytes of `x, y, z, pdf` (four arrays) from two float64 buffers.
+    fn sample_many<'py>(
+        &self,
+        py: Python<'py>,
+        u1: &Bound<'py, PyAny>,
+        u2: &Bound<'py, PyAny>,
+    ) -> PyResult<Vec<Bound<'py, PyBytes>>> {
+        let (u1, u2) = (floats(u1)?, floats(u2)?);
+        if u1.len() != u2.len() {
+            return Err(PyValueError::new_err("u1 and u2 must have one length"));
+        }
+        let out: Vec<_> = py.detach(|| {
+            u1.iter()
+                .zip(&u2)
+                .map(|(&a, &b)| self.s.sample(a, b))
+                .collect()
+        });
+        let col = |i: usize| -> Vec<f64> {
+            out.iter()
+                .map(|x| if i < 3 { x.dir[i] } else { x.pdf })
+                .collect()
+        };
+        Ok((0..4).map(|i| bytes(py, &col(i))).collect())
+    }
+
+    /// The density per solid angle at `cos_theta` (0 outside the cap).
+    fn pdf(&self, cos_theta: f64) -> f64 {
+        self.s.pdf(cos_theta)
+    }
+
+    /// The normalized lobe `coef F(theta)` at `cos_theta`.
+    fn eval(&self, cos_theta: f64) -> f64 {
+        self.s.eval(cos_theta)
+    }
+
+    /// `C(theta)`.
+    fn cdf(&self, theta: f64) -> f64 {
+        self.s.cdf(theta)
+    }
+
+    /// The `theta` with `C(theta) = u`.
+    fn inverse_cdf(&self, u: f64) -> f64 {
+        self.s.inverse_cdf(u)
+    }
+}
+
+/// A fit record's coefficient at `(n, k, Q)`, inside its domain only (ValueError outside it).
+#[pyfunction]
+fn fit_coef(path: &str, n: f64, k: f64, q: f64) -> PyResult<f64> {
+    let fit = Fit::load(Path::new(path)).map_err(value_error)?;
+    fit.check_domain(n, k, q).map_err(value_error)?;
+    let v = fit.eval(&[(n, k, q)]).map_err(value_error)?;
+    v.first()
+        .copied()
+        .ok_or_else(|| PyValueError::new_err("no value"))
+}
+
 /// Raised by the estimator when Ctrl-C stopped a fit (after keeping its result).
 #[pyfunction]
 fn interrupted() -> PyErr {
@@ -334,6 +435,8 @@ fn interrupted() -> PyErr {
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Engine>()?;
+    m.add_class::<PySampler>()?;
+    m.add_function(wrap_pyfunction!(fit_coef, m)?)?;
     m.add_function(wrap_pyfunction!(defaults, m)?)?;
     m.add_function(wrap_pyfunction!(check_params, m)?)?;
     m.add_function(wrap_pyfunction!(execute, m)?)?;

@@ -1,5 +1,5 @@
 //! `normfit codegen --fits FILE.json [FILE.json ...] [--scene SCENE.json] [--lang rust|wgsl|glsl]
-//! [--simplify] [--module NAME] --out FILE`
+//! [--simplify] [--sampling] [--module NAME] --out FILE`
 
 use normfit::Result;
 use normfit::codegen::{self, FixedValue, Lang, Scene, Target};
@@ -17,7 +17,14 @@ phong (default), microfacet or blinn-brdf, the coefficient the material needs. A
 
 Each material is checked against every fit's whole domain (n, k, Q ranges and its n >= k + 1 rule); of the \
 fits that cover it, the one with the lowest energy error at the material (against the exact coefficient) \
-serves it, and the generated comment says which and why.";
+serves it, and the generated comment says which and why. With --fixed exact a fixed material needs no fit (it \
+holds the exact coefficient).
+
+--sampling adds, for every material, its importance sampler: <name>_sample(u1, u2) (the direction in the lobe's frame \
+and its density per solid angle; a textured material's takes its ranges first) and <name>_pdf(cos_theta), and \
+normfit_reflected_pdf(pdf_h, i_dot_h) when a material samples half vectors (microfacet, blinn-brdf). Each sampler \
+draws from a piecewise-linear density that follows the lobe (its comment states how closely) and returns exactly the \
+density of what it draws.";
 
 #[derive(Debug, clap::Args)]
 #[command(after_long_help = SCENE_HELP, after_help = SCENE_HELP)]
@@ -38,6 +45,10 @@ pub struct Args {
     /// Emit the simplified formula (`normfit formula`) instead of the bit-exact program.
     #[arg(long)]
     simplify: bool,
+    /// Also emit, for each material of the scene, its importance sampler:
+    /// `<name>_sample(u1, u2)` (direction and pdf) and `<name>_pdf(cos_theta)` (needs --scene).
+    #[arg(long, requires = "scene")]
+    sampling: bool,
     /// Output file ('-' for stdout).
     #[arg(long)]
     out: PathBuf,
@@ -76,6 +87,7 @@ pub fn run(a: Args) -> Result<()> {
             Some(LangArg::Rust) | None => Lang::Rust,
         },
         simplify: a.simplify,
+        sampling: a.sampling,
     };
     let src = codegen::generate_for(&fits, scene.as_ref(), a.module.as_deref(), target)?;
     super::write_output(&a.out, &src)?;

@@ -7,9 +7,9 @@ use normfit::record::Fit;
 use normfit::{Error, Result, io::fmt_f64, lobe, paper};
 use std::path::{Path, PathBuf};
 
-/// The material and where its coefficient comes from (shared with `furnace`).
-#[derive(Debug, Clone, clap::Args)]
-pub struct Material {
+/// A material's n, k and Q (shared with `furnace` and `sample`).
+#[derive(Debug, Clone, Copy, clap::Args)]
+pub struct Point {
     /// Specular exponent n (> 0).
     #[arg(long, value_parser = super::number(lobe::check_n), allow_hyphen_values = true)]
     pub n: f64,
@@ -19,6 +19,13 @@ pub struct Material {
     /// Level Q at which the lobes coincide (0 < Q < 1).
     #[arg(long = "Q", visible_alias = "q", value_parser = super::number(lobe::check_q), allow_hyphen_values = true)]
     pub q: f64,
+}
+
+/// The material and where its coefficient comes from (shared with `furnace`).
+#[derive(Debug, Clone, clap::Args)]
+pub struct Material {
+    #[command(flatten)]
+    pub at: Point,
     /// exact: the integral (closed form or quadrature); paper: the paper's fitted formulas;
     /// fit: normfit's single formula (fits/best_full.json, built in). [default: exact]
     #[arg(long, value_enum, conflicts_with = "fit")]
@@ -78,8 +85,8 @@ fn fit_value(fit: &Fit, m: &Material, norm: Normalization) -> Result<f64> {
             ),
         ));
     }
-    fit.check_domain(m.n, m.k, m.q)?;
-    Ok(fit.eval(&[(m.n, m.k, m.q)])?[0])
+    fit.check_domain(m.at.n, m.at.k, m.at.q)?;
+    Ok(fit.eval(&[(m.at.n, m.at.k, m.at.q)])?[0])
 }
 
 impl Material {
@@ -96,7 +103,7 @@ impl Material {
         }
         Ok(match self.method.unwrap_or(Method::Exact) {
             Method::Exact => {
-                let c = integral::coef_for(self.n, self.k, self.q, norm)?;
+                let c = integral::coef_for(self.at.n, self.at.k, self.at.q, norm)?;
                 Value {
                     coef: c.coef,
                     method: "exact",
@@ -125,7 +132,7 @@ impl Material {
                     ));
                 }
                 Value {
-                    coef: paper::paper_coef(self.n, self.k, self.q)?,
+                    coef: paper::paper_coef(self.at.n, self.at.k, self.at.q)?,
                     method: "paper",
                     source: "paper formula".into(),
                     exact: None,
@@ -142,7 +149,7 @@ pub fn run(a: Args) -> Result<()> {
     let use_name = a.use_.map_or("phong, microfacet", Use::name);
     let line = if a.json {
         let mut j = serde_json::json!({
-            "n": m.n, "k": m.k, "Q": m.q, "method": v.method, "coef": v.coef,
+            "n": m.at.n, "k": m.at.k, "Q": m.at.q, "method": v.method, "coef": v.coef,
         });
         // The contract keys stay as they were; `use` only when asked for.
         if let Some(u) = a.use_ {

@@ -30,7 +30,7 @@ pub fn run(a: Args) -> Result<()> {
     let rows = a
         .angles
         .iter()
-        .map(|&deg| furnace::albedo(m.n, m.k, m.q, a.use_, v.coef, deg))
+        .map(|&deg| furnace::albedo(m.at.n, m.at.k, m.at.q, a.use_, v.coef, deg))
         .collect::<Result<Vec<_>>>()?;
     let out = if a.json {
         let rows: Vec<serde_json::Value> = rows
@@ -42,7 +42,7 @@ pub fn run(a: Args) -> Result<()> {
             })
             .collect();
         serde_json::json!({
-            "n": m.n, "k": m.k, "Q": m.q, "use": a.use_.name(), "method": v.method,
+            "n": m.at.n, "k": m.at.k, "Q": m.at.q, "use": a.use_.name(), "method": v.method,
             "coef": v.coef, "rows": rows,
         })
         .to_string()
@@ -50,9 +50,9 @@ pub fn run(a: Args) -> Result<()> {
     } else {
         let mut s = format!(
             "white furnace: n = {}, k = {}, Q = {}, {} use, coef = {} ({})\ntheta_i_deg,albedo,albedo_err\n",
-            fmt_f64(m.n),
-            fmt_f64(m.k),
-            fmt_f64(m.q),
+            fmt_f64(m.at.n),
+            fmt_f64(m.at.k),
+            fmt_f64(m.at.q),
             a.use_.name(),
             fmt_f64(v.coef),
             v.source

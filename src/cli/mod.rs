@@ -11,6 +11,7 @@ mod gpargs;
 mod grid;
 mod report;
 mod reproduce;
+mod sample;
 mod score;
 mod sweep;
 
@@ -36,6 +37,8 @@ enum Command {
     Coef(coef::Args),
     /// The white-furnace test: the directional albedo of the normalized lobe as a BRDF.
     Furnace(furnace::Args),
+    /// Directions from the lobe's exact importance sampler, with their density.
+    Sample(sample::Args),
     /// Fit a program with the native gplearn-compatible SymbolicRegressor.
     Fit(Box<fit::Args>),
     /// Print the predictions of one program, or of one program per line of a file.
@@ -104,6 +107,7 @@ pub fn run(args: impl IntoIterator<Item = OsString>) -> i32 {
         Command::Coef(a) => coef::run(a),
         Command::Fit(a) => fit::run(*a),
         Command::Furnace(a) => furnace::run(a),
+        Command::Sample(a) => sample::run(a),
         Command::EvalProgram(a) => evalprog::run(a),
         Command::Score(a) => score::run(a),
         Command::Report(a) => report::run(a),

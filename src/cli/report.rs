@@ -26,6 +26,10 @@ pub struct Args {
     /// fits/compare_engines.json].
     #[arg(long)]
     engines: Option<PathBuf>,
+    /// scripts/furnace_render.py's JSON, for the Mitsuba 3 renders (skipped if absent)
+    /// [default: fits/furnace_render.json].
+    #[arg(long)]
+    renders: Option<PathBuf>,
     /// Include the paper's own sections: Table 1, the integral's stability table, the engines
     /// comparison and the check script's runs (reproduce passes it).
     #[arg(long)]
@@ -46,6 +50,7 @@ pub fn run(a: Args) -> Result<()> {
         zone_level: a.zone_level.unwrap_or(d.zone_level),
         gplearn_check: a.gplearn_check.or(d.gplearn_check),
         engines: a.engines.or(d.engines),
+        renders: a.renders.or(d.renders),
         data: a.data,
         paper: a.paper,
         quick: false,

@@ -5,13 +5,16 @@
 //! `pub fn coef(n, k, q) -> Option<f64>` that picks the fit whose training domain holds the point.
 //! With a scene: a `pub const <NAME>_COEF` per fixed material, a function specialized to each
 //! textured material (fixed parameters folded in as constants, only the fit that covers its
-//! ranges), and nothing else: no dispatcher, no unused fit, no unused helper.
+//! ranges), and nothing else: no dispatcher, no unused fit, no unused helper. With `--sampling`,
+//! each material's importance sampler too ([`sampling`]).
 //!
 //! The generated code computes exactly what the engine computes: the same operations in the same
 //! order, simplified only where the result is bit-for-bit the same ([`dag`]).
 
 pub mod dag;
 pub mod emit;
+pub mod kernel;
+pub mod sampling;
 pub mod scene;
 pub mod shader;
 
@@ -389,6 +392,8 @@ pub struct Target {
     pub lang: Lang,
     /// Emit the simplified formula (`normfit formula`) instead of the bit-exact program.
     pub simplify: bool,
+    /// Also emit each scene material's importance sampler ([`sampling`]); needs a scene.
+    pub sampling: bool,
 }
 
 /// Random points a shader function's f32 error is measured on.
@@ -535,6 +540,13 @@ pub fn generate_for(
             "only with --lang rust (WGSL and GLSL have no modules)",
         ));
     }
+    if target.sampling && scene.is_none() {
+        return Err(Error::param(
+            "sampling",
+            "(no scene)",
+            "--sampling with --scene (samplers are made for a scene's materials)",
+        ));
+    }
     let mut items: Vec<String> = Vec::new();
     let mut helpers = BTreeSet::new();
     let mut shader_helpers = BTreeSet::new();
@@ -578,11 +590,16 @@ pub fn generate_for(
         }
         Some(scene) => {
             for m in &scene.materials {
-                let choice = scene::choose(m, fits)?;
+                // With --fixed exact a fixed material needs no fit.
+                let choice = match scene::choose(m, fits) {
+                    Ok(c) => Some(c),
+                    Err(_) if scene.fixed == FixedValue::Exact => None,
+                    Err(e) => return Err(e),
+                };
                 if target.lang == Lang::Rust {
-                    items.push(scene::constant(m, &choice, scene.fixed)?);
+                    items.push(scene::constant(m, choice.as_ref(), scene.fixed)?);
                 } else {
-                    let c = scene::fixed_constant(m, &choice, scene.fixed)?;
+                    let c = scene::fixed_constant(m, choice.as_ref(), scene.fixed)?;
                     check_name(target, &c.name, "scene material name")?;
                     let v32 = f64::from(c.value as f32);
                     items.push(format!(
@@ -620,6 +637,27 @@ pub fn generate_for(
                     &mut shader_helpers,
                 )?);
             }
+            if target.sampling {
+                let all: Vec<&Material> = scene.materials.iter().chain(&scene.textured).collect();
+                for m in &all {
+                    check_name(
+                        target,
+                        &format!("{}_sample", m.ident),
+                        "scene material name",
+                    )?;
+                    let s = sampling::MaterialSampler::new(m)?;
+                    if s.sample.uses_expm1() {
+                        shader_helpers.insert(shader::Helper::Expm1);
+                    }
+                    items.push(s.source(target.lang, m)?);
+                }
+                if all.iter().any(|m| m.use_ != crate::furnace::Use::Phong) {
+                    items.push(sampling::reflected_pdf(target.lang));
+                }
+                if target.lang == Lang::Rust {
+                    items.push(kernel::RUST_SELECT.to_string());
+                }
+            }
         }
     }
     if target.lang == Lang::Rust {
@@ -639,10 +677,13 @@ pub fn generate_for(
         .iter()
         .map(|f| format!("`{}`", emit::doc_text(&f.fit.path.display().to_string())))
         .collect();
-    let header = match target.lang {
+    let mut header = match target.lang {
         Lang::Rust => HEADER.to_string(),
         lang => shader_header(lang),
     };
+    if target.sampling {
+        header += "// With importance samplers of the scene's lobes (--sampling): each states how close its\n// density is to the lobe's; the pdf it returns is the density of what it samples.\n";
+    }
     let mut out = format!("{header}// Fits: {}.\n", sources.join(", "));
     match module {
         None => {

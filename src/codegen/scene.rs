@@ -455,17 +455,47 @@ pub struct FixedConst {
 
 /// The constant `<NAME>_COEF` of a fixed material: the fit's value or (with
 /// [`FixedValue::Exact`]) the exact coefficient; its comment shows both, their relative error,
-/// and which fit serves the material and why.
-pub fn fixed_constant(m: &Material, choice: &Choice<'_>, fixed: FixedValue) -> Result<FixedConst> {
+/// and which fit serves the material and why. With [`FixedValue::Exact`] a material no fit
+/// covers (`choice` `None`) holds the exact coefficient, and its comment says so.
+pub fn fixed_constant(
+    m: &Material,
+    choice: Option<&Choice<'_>>,
+    fixed: FixedValue,
+) -> Result<FixedConst> {
     let (Some(n), Some(k), Some(q)) = (m.n.fixed(), m.k.fixed(), m.q.fixed()) else {
         return Err(Error::data(
             "scene",
             format!("material '{}' has a range", crate::io::short(&m.name)),
         ));
     };
+    let exact = crate::integral::coef_for(n, k, q, m.use_.normalization())?.coef;
+    let head = format!(
+        "/// `{}`: n = {}, k = {}, Q = {} ({} use)",
+        super::emit::doc_text(&m.name),
+        fmt_f64(n),
+        fmt_f64(k),
+        fmt_f64(q),
+        m.use_.name(),
+    );
+    let name = format!("{}_COEF", m.ident.to_ascii_uppercase());
+    let Some(choice) = choice else {
+        if fixed != FixedValue::Exact {
+            return Err(Error::data(
+                "scene",
+                format!("material '{}': no fit serves it", crate::io::short(&m.name)),
+            ));
+        }
+        return Ok(FixedConst {
+            doc: format!(
+                "{head}; holds the exact coefficient {} (no fit's domain covers it).\n",
+                fmt_f64(exact)
+            ),
+            name,
+            value: exact,
+        });
+    };
     let info = choice.info;
     let fit_value = info.fit.eval(&[(n, k, q)])?[0];
-    let exact = crate::integral::coef_for(n, k, q, m.use_.normalization())?.coef;
     let (value, holds) = match fixed {
         FixedValue::Fit => (fit_value, "the fit's value"),
         FixedValue::Exact => (exact, "the exact coefficient"),
@@ -473,12 +503,7 @@ pub fn fixed_constant(m: &Material, choice: &Choice<'_>, fixed: FixedValue) -> R
     let mut doc = String::new();
     let _ = writeln!(
         doc,
-        "/// `{}`: n = {}, k = {}, Q = {} ({} use); holds {holds}.\n/// Fit `{}`: {}; exact: {}; relative error of the fit {:.2e}.\n/// Served by `{}`: {}.",
-        super::emit::doc_text(&m.name),
-        fmt_f64(n),
-        fmt_f64(k),
-        fmt_f64(q),
-        m.use_.name(),
+        "{head}; holds {holds}.\n/// Fit `{}`: {}; exact: {}; relative error of the fit {:.2e}.\n/// Served by `{}`: {}.",
         info.fit.name,
         fmt_f64(fit_value),
         fmt_f64(exact),
@@ -486,15 +511,11 @@ pub fn fixed_constant(m: &Material, choice: &Choice<'_>, fixed: FixedValue) -> R
         info.fit.name,
         choice.why
     );
-    Ok(FixedConst {
-        doc,
-        name: format!("{}_COEF", m.ident.to_ascii_uppercase()),
-        value,
-    })
+    Ok(FixedConst { doc, name, value })
 }
 
 /// `pub const <NAME>_COEF: f64` for a fixed material, with its comment.
-pub fn constant(m: &Material, choice: &Choice<'_>, fixed: FixedValue) -> Result<String> {
+pub fn constant(m: &Material, choice: Option<&Choice<'_>>, fixed: FixedValue) -> Result<String> {
     let c = fixed_constant(m, choice, fixed)?;
     Ok(format!(
         "{}pub const {}: f64 = {};\n",

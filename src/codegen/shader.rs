@@ -354,6 +354,11 @@ const EXPM1_C: [f64; 10] = [
     1.0 / 39916800.0,
 ];
 
+/// `normfit_expm1` as the shading languages run it, in f32.
+pub(crate) fn expm1_f32(x: f32) -> f32 {
+    apply_f32(Op::Expm1, x, 0.0)
+}
+
 fn apply_f32(o: Op, a: f32, b: f32) -> f32 {
     apply_in!(f32, o, a, b)
 }

@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 
 /// The markdown text of the report. `charts` says whether the PNG charts were drawn (they are
 /// only linked when they exist).
-pub fn render(r: &Report, charts: bool) -> String {
+pub fn render(r: &Report, charts: bool, out: &std::path::Path) -> String {
     let mut md = String::new();
     let _ = writeln!(md, "# normfit report\n");
     let _ = writeln!(
@@ -120,8 +120,84 @@ pub fn render(r: &Report, charts: bool) -> String {
         let _ = writeln!(md);
         image(&mut md, "engines", "engines_error_vs_time.png");
     }
+    if let Some(rd) = &r.renders {
+        renders(&mut md, rd, out);
+    }
     stability(&mut md, r);
     md
+}
+
+fn renders(md: &mut String, rd: &super::model::Renders, out: &std::path::Path) {
+    let _ = writeln!(
+        md,
+        "## Rendered in Mitsuba 3 (`{}`)\n\nThe white furnace: a sphere under a white constant \
+         emitter, direct lighting only (`{}`, Mitsuba {} `{}`), normfit's BSDF plugin \
+         (`normfit.mitsuba`: the exact sampler, its pdf normalized exactly), each tested pixel \
+         against `normfit furnace`'s albedo at its incidence angle (averaged over the pixel) in \
+         units of its own standard error; pixels inside theta_i <= {} degrees, every third in \
+         each direction. {}\n\n| n | k | Q | use | coef | pixels | max abs z | median standard \
+         error | centre (expected) | passed | image |\n|---|---|---|---|---|---|---|---|---|---|---|",
+        rd.path.display(),
+        rd.integrator,
+        rd.mitsuba,
+        rd.variant,
+        fmt_f64(rd.max_theta_i_deg),
+        if rd.passed {
+            format!(
+                "Every render is within {} standard errors at every tested pixel.",
+                fmt_f64(rd.z_limit)
+            )
+        } else {
+            format!(
+                "**Not every render is within {} standard errors.**",
+                fmt_f64(rd.z_limit)
+            )
+        }
+    );
+    for row in &rd.renders {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {:.2} | {:.1e} | {:.4} +- {:.4} ({:.4}) | {} | ![{}]({}) |",
+            fmt_f64(row.n),
+            fmt_f64(row.k),
+            fmt_f64(row.q),
+            row.use_,
+            row.coef,
+            row.pixels_tested,
+            row.max_abs_z,
+            row.median_se,
+            row.centre.value,
+            row.centre.se,
+            row.centre.expected,
+            if row.passed { "yes" } else { "**no**" },
+            row.use_,
+            rd.link(&row.image, out)
+        );
+    }
+    let _ = writeln!(md);
+    if let Some(c) = &rd.comparison {
+        let img = |k: &str| {
+            c.images
+                .get(k)
+                .map_or(String::new(), |i| format!("![{k}]({})", rd.link(i, out)))
+        };
+        let _ = writeln!(
+            md,
+            "The paper's comparison, rendered: the sphere under one directional light, phong use, \
+             n = {}, k = {}, Q = {}; one exposure (the highlight's peak {:.3} at white). Largest \
+             difference {:.3} ({:.1}% of the peak).\n\n| Blinn-Phong cos^n | the angle-based lobe \
+             cos^k(a x) | difference |\n|---|---|---|\n| {} | {} | {} |\n",
+            fmt_f64(c.n),
+            fmt_f64(c.k),
+            fmt_f64(c.q),
+            c.peak,
+            c.max_abs_difference,
+            100.0 * c.max_abs_difference / c.peak,
+            img("blinn-phong"),
+            img("angle"),
+            img("difference")
+        );
+    }
 }
 
 fn furnace(md: &mut String, r: &Report) {

@@ -47,7 +47,7 @@ pub fn write_report(
         progress("charts");
         charts::draw_all(&report, out)?;
     }
-    let md = markdown::render(&report, cfg!(feature = "plots"));
+    let md = markdown::render(&report, cfg!(feature = "plots"), out);
     write_atomic(&out.join("report.md"), md.as_bytes())?;
     Ok(report)
 }

@@ -19,6 +19,8 @@ pub struct Options {
     pub gplearn_check: Option<PathBuf>,
     /// `fits/compare_engines.json` (scripts/compare_engines.py): the engines on the full domain.
     pub engines: Option<PathBuf>,
+    /// `fits/furnace_render.json` (scripts/furnace_render.py): the lobe rendered in Mitsuba 3.
+    pub renders: Option<PathBuf>,
     /// The training data of every fit, instead of the one its record names.
     pub data: Option<PathBuf>,
     /// Include the paper's own sections: Table 1, the integral's stability table, the engines
@@ -34,6 +36,7 @@ impl Default for Options {
             zone_level: 0.6,
             gplearn_check: Some(PathBuf::from("fits/check_gplearn.json")),
             engines: Some(PathBuf::from("fits/compare_engines.json")),
+            renders: Some(PathBuf::from("fits/furnace_render.json")),
             data: None,
             paper: false,
             quick: false,
@@ -191,8 +194,127 @@ pub struct Report {
     pub n_check_runs: usize,
     /// The engines comparison, if its JSON was found.
     pub engines: Option<Engines>,
+    /// The Mitsuba 3 renders, if their JSON was found.
+    pub renders: Option<Renders>,
     /// The stiff and extreme cases of the integral (with `paper`).
     pub stability: Option<Vec<StabilityRow>>,
+}
+
+/// One white-furnace render of `scripts/furnace_render.py`, as its JSON holds it.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+pub struct RenderRow {
+    /// The material.
+    pub n: f64,
+    /// Its degree.
+    pub k: f64,
+    /// Its level.
+    #[serde(rename = "Q")]
+    pub q: f64,
+    /// `phong` or `microfacet`.
+    #[serde(rename = "use")]
+    pub use_: String,
+    /// `exact` or the fit record whose coefficient scaled the BSDF.
+    pub coef: String,
+    /// Pixels compared with `normfit furnace`.
+    pub pixels_tested: usize,
+    /// The largest |rendered - expected| / standard error over them.
+    pub max_abs_z: f64,
+    /// The median standard error of those pixels.
+    pub median_se: f64,
+    /// The centre pixel.
+    pub centre: RenderCentre,
+    /// Whether every check held.
+    pub passed: bool,
+    /// The image, relative to the JSON's folder.
+    pub image: String,
+    /// Image size in pixels.
+    pub resolution: usize,
+    /// Samples per pixel.
+    pub spp: usize,
+}
+
+/// The centre pixel of a render.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+pub struct RenderCentre {
+    /// Its rendered value.
+    pub value: f64,
+    /// Its standard error.
+    pub se: f64,
+    /// `normfit furnace`'s albedo averaged over the pixel.
+    pub expected: f64,
+    /// Whether the albedo at normal incidence is 1 (then the value is checked against 1).
+    pub albedo_one: bool,
+}
+
+/// The paper's comparison, rendered.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+pub struct RenderComparison {
+    /// The material.
+    pub n: f64,
+    /// Its degree.
+    pub k: f64,
+    /// Its level.
+    #[serde(rename = "Q")]
+    pub q: f64,
+    /// The brightest pixel of either image.
+    pub peak: f64,
+    /// The largest difference between the two images.
+    pub max_abs_difference: f64,
+    /// The images (`blinn-phong`, `angle`, `difference`), relative to the JSON's folder.
+    pub images: std::collections::BTreeMap<String, String>,
+}
+
+/// `scripts/furnace_render.py`'s JSON.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+pub struct Renders {
+    /// Where it was read (image paths are relative to its folder).
+    #[serde(skip)]
+    pub path: PathBuf,
+    /// Mitsuba's variant.
+    pub variant: String,
+    /// Mitsuba's version.
+    pub mitsuba: String,
+    /// The integrator.
+    pub integrator: String,
+    /// Pixels whose area lies inside this incidence angle were tested.
+    pub max_theta_i_deg: f64,
+    /// The limit on |z|.
+    pub z_limit: f64,
+    /// The furnace renders.
+    pub renders: Vec<RenderRow>,
+    /// The paper's comparison.
+    pub comparison: Option<RenderComparison>,
+    /// Whether every render passed.
+    pub passed: bool,
+}
+
+impl Renders {
+    /// The renders' JSON at `path`, if it exists (a file that does not parse is an error
+    /// naming it).
+    pub fn load(path: &Path) -> Result<Option<Renders>> {
+        if !path.exists() {
+            return Ok(None);
+        }
+        let text = crate::io::read_text(path, crate::record::MAX_RECORD_BYTES)?;
+        let mut r: Renders = serde_json::from_str(&text)
+            .map_err(|e| Error::data(path.display(), format!("not a furnace-render file: {e}")))?;
+        r.path = path.to_path_buf();
+        Ok(Some(r))
+    }
+
+    /// An image's link from a report written into `out`.
+    pub fn link(&self, image: &str, out: &Path) -> String {
+        let dir = self.path.parent().unwrap_or(Path::new(""));
+        let same = match (dir.canonicalize(), out.canonicalize()) {
+            (Ok(a), Ok(b)) => a == b,
+            _ => false,
+        };
+        if same {
+            image.to_string()
+        } else {
+            dir.join(image).display().to_string()
+        }
+    }
 }
 
 /// Max energy error of `program` (over `fit`'s features) on `cells`.
@@ -654,6 +776,10 @@ pub fn build(fits: Vec<Fit>, opts: &Options, progress: &dyn Fn(&str)) -> Result<
         fig9_absent,
         engines: match (&opts.engines, opts.paper) {
             (Some(p), true) => engines(p)?,
+            _ => None,
+        },
+        renders: match (&opts.renders, opts.paper) {
+            (Some(p), true) => Renders::load(p)?,
             _ => None,
         },
         stability: if opts.paper {

@@ -1,6 +1,9 @@
 //! Helpers for the integration tests that drive the `normfit` binary.
 #![allow(dead_code)]
 
+pub mod chi2;
+pub mod shaders;
+
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
@@ -37,4 +40,30 @@ pub fn temp_dir(tag: &str) -> PathBuf {
 /// Stdout as a string.
 pub fn stdout(out: &Output) -> String {
     String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// Builds `src` as the `src/lib.rs` of its own crate under `dir` and asserts that
+/// `cargo clippy -- -D warnings` is clean (generated code must stand alone).
+pub fn assert_clippy_clean_crate(dir: &std::path::Path, name: &str, src: &str) {
+    let crate_dir = dir.join(name);
+    std::fs::create_dir_all(crate_dir.join("src")).unwrap();
+    std::fs::write(crate_dir.join("src/lib.rs"), src).unwrap();
+    std::fs::write(
+        crate_dir.join("Cargo.toml"),
+        format!(
+            "[package]\nname = \"{name}\"\nversion = \"0.0.0\"\nedition = \"2024\"\n[lib]\npath = \"src/lib.rs\"\n[workspace]\n"
+        ),
+    )
+    .unwrap();
+    let clippy = Command::new(env!("CARGO"))
+        .args(["clippy", "--offline", "--quiet", "--", "-D", "warnings"])
+        .current_dir(&crate_dir)
+        .env("CARGO_TARGET_DIR", dir.join("target"))
+        .output()
+        .expect("cargo clippy");
+    assert!(
+        clippy.status.success(),
+        "clippy: {}",
+        String::from_utf8_lossy(&clippy.stderr)
+    );
 }
