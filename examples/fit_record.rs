@@ -11,16 +11,14 @@ fn main() -> Result<()> {
         Some(d) => PathBuf::from(d),
         None => std::env::temp_dir().join("normfit-example"),
     };
-    normfit::io::ensure_dir(&dir)?;
     let data = dir.join("grid_low.csv");
-    let rows = compute(&Spec::paper(Range::Low).points())?;
-    normfit::io::write_atomic(&data, to_csv(&rows, false)?.as_bytes())?;
+    save_grid(&data, &compute(&Spec::paper(Range::Low).points())?, false)?;
 
     let src = Dataset::open(&data, None, Some("coef"), None)?;
     // The paper's settings for this range (population 300, 1000 generations), one seed.
     let params = Params {
-        population_size: 300,
-        generations: 1000,
+        population_size: normfit::paper::population(Range::Low),
+        generations: normfit::paper::GENERATIONS,
         random_state: Some(5),
         ..Params::default()
     };

@@ -61,8 +61,8 @@ pub fn coef_best_full(n: f64, k: f64, q: f64) -> f64 {
     0.213275237864457 - t13
 }
 
-/// `coef(n, k, Q)` from the first fit whose training domain holds the point; `None` outside
-/// every domain (and for NaN).
+/// `coef(n, k, Q)` from the most accurate fit (the lowest max energy error over its own
+/// domain) whose training domain holds the point; `None` outside every domain (and for NaN).
 ///
 /// * `coef_best_full`: n in [k + 1, 1000], k in [1, 5], Q in [0.1, 0.9]
 pub fn coef(n: f64, k: f64, q: f64) -> Option<f64> {

@@ -169,17 +169,17 @@ pub fn coef_paper_high(n: f64, k: f64, q: f64) -> f64 {
     t7 + t46
 }
 
-/// `coef(n, k, Q)` from the first fit whose training domain holds the point; `None` outside
-/// every domain (and for NaN).
+/// `coef(n, k, Q)` from the most accurate fit (the lowest max energy error over its own
+/// domain) whose training domain holds the point; `None` outside every domain (and for NaN).
 ///
-/// * `coef_paper_low`: n in [1, 1000], k in [1, 5], Q in [0.1, 0.4]
 /// * `coef_paper_high`: n in [1, 1000], k in [1, 5], Q in [0.5, 0.9]
+/// * `coef_paper_low`: n in [1, 1000], k in [1, 5], Q in [0.1, 0.4]
 pub fn coef(n: f64, k: f64, q: f64) -> Option<f64> {
-    if within(n, 1.0, 1000.0) && within(k, 1.0, 5.0) && within(q, 0.1, 0.4) {
-        return Some(coef_paper_low(n, k, q));
-    }
     if within(n, 1.0, 1000.0) && within(k, 1.0, 5.0) && within(q, 0.5, 0.9) {
         return Some(coef_paper_high(n, k, q));
+    }
+    if within(n, 1.0, 1000.0) && within(k, 1.0, 5.0) && within(q, 0.1, 0.4) {
+        return Some(coef_paper_low(n, k, q));
     }
     None
 }

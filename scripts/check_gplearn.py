@@ -15,11 +15,13 @@
      with --cli, through `normfit fit`);
   5. the committed fits: every fits/*.json program, evaluated by gplearn, earns its reported r2.
 
-Writes fits/check_gplearn.json (every figure) and fits/check_gplearn.md (tables). Exits non-zero
+Writes check_gplearn.json (every figure) and check_gplearn.md (tables) into --out-dir:
+target/check_gplearn by default, so the test command leaves the tree clean; the committed
+fits/check_gplearn.* (which the report draws) come from `--out-dir fits`. Exits non-zero
 when 1, 2 or 5 fails, or when normfit's median best fitness in 3 is worse than gplearn's with
 p < 0.01.
 
-Usage: python3 scripts/check_gplearn.py [--quick | --full] [--out-dir fits] [--cli]
+Usage: python3 scripts/check_gplearn.py [--quick | --full] [--out-dir DIR] [--cli]
   --quick (default): 8 seeds, population 300, 30 generations; under 10 minutes on 2 cores.
   --full: 5 seeds at the paper's settings (population 300 / 400, 1000 generations); about an hour.
 Without gplearn importable, it creates .venv from scripts/requirements.txt and re-runs itself
@@ -679,7 +681,7 @@ def main():
     mode = ap.add_mutually_exclusive_group()
     mode.add_argument("--quick", action="store_true", help="8 seeds, population 300, 30 generations (default)")
     mode.add_argument("--full", action="store_true", help="5 seeds at the paper's settings")
-    ap.add_argument("--out-dir", default=os.path.join(ROOT, "fits"))
+    ap.add_argument("--out-dir", default=os.path.join(ROOT, "target", "check_gplearn"))
     ap.add_argument("--programs", type=int, default=2000, help="random programs for 1 and 2")
     ap.add_argument("--cli", action="store_true",
                     help="run normfit's fits in 3 through the CLI even where the Python package "

@@ -128,7 +128,7 @@ class Runner:
             args = [self.binary, "fit", "--data", self.train_csv, "--features", "k,a2,s",
                     "--target", "t", "--metric", "mse", "--population-size", str(pop),
                     "--generations", str(gens), "--random-state", str(seed), "--verbose", "0",
-                    "--n-jobs", str(threads), "--out", out] + NORMFIT[engine]
+                    "--n-jobs", str(threads), "--out", out] + NORMFIT[engine] + self.extra
             if max_time is not None:
                 args += ["--max-time", repr(float(max_time))]
             t0 = time.perf_counter()
@@ -141,7 +141,7 @@ class Runner:
             path = os.path.join(ROOT, "fits", "best_full.json")
             d = json.load(open(path))
             # Its target is coef itself: the validation file has that column.
-            coef = predict_record(self.binary, path, os.path.join(ROOT, "data", "validation.csv"))
+            coef = predict_record(self.binary, path, self.val_source)
             return d["wall_s"], coef * self.Xva[:, 2], d["program"], d["length"], d["generations_run"]
         if engine == "gplearn":
             from gplearn.genetic import SymbolicRegressor
@@ -167,7 +167,7 @@ class Runner:
 
 def budget_text(g):
     if g["engine"] == "best_full":
-        return "2000 x 60 (committed record)"
+        return f"{g['population_size']} x {g['generations']} (committed record)"
     if g["max_time"] is not None:
         return f"{g['population_size']}, --max-time {g['max_time']:g}"
     return f"{g['population_size']} x {g['generations']}"
@@ -274,6 +274,15 @@ def main():
     ap.add_argument("--no-table", action="store_true", help="skip the table's runs")
     ap.add_argument("--no-sweep", action="store_true", help="skip the budget sweep")
     ap.add_argument("--out-dir", default=os.path.join(ROOT, "fits"))
+    ap.add_argument("--fresh", type=int, default=None, metavar="SEED",
+                    help="a fresh sample of the task instead of the committed files: 800 "
+                         "training points (normfit grid --random, seed SEED) and 3000 validation "
+                         "points (seed SEED + 1)")
+    ap.add_argument("--times", default=None,
+                    help="with --no-table: only these normfit --max-time budgets (comma-separated)")
+    ap.add_argument("--threads", default=None, help="only these thread counts (comma-separated)")
+    ap.add_argument("--extra", default="", help="flags appended to every normfit run (for "
+                    "developing settings)")
     args = ap.parse_args()
     if args.seeds < 1:
         ap.error("--seeds: at least 1")
@@ -291,26 +300,46 @@ def main():
         for pop, gens in budgets:
             for e in engines:
                 add("table", e, 1, pop, gens, None)
+    only_times = [float(t) for t in args.times.split(",")] if args.times else None
+    only_threads = [int(t) for t in args.threads.split(",")] if args.threads else None
     if not args.no_sweep:
         for threads, sweep in SWEEP.items():
+            if only_threads and threads not in only_threads:
+                continue
             for e, plan in sweep.items():
+                if only_times and e not in engines:
+                    continue
                 if e in NORMFIT:
                     pop, times = plan
                     for t in times:
-                        add("sweep", e, threads, pop, BIG, t)
+                        if only_times is None or t in only_times:
+                            add("sweep", e, threads, pop, BIG, t)
                 else:
                     for pop, gens in plan:
                         add("sweep", e, threads, pop, gens, None)
-    subprocess.check_call(["cargo", "build", "--release", "--quiet"], cwd=ROOT)
-    binary = os.path.join(ROOT, "target", "release", "normfit")
-    Xtr, ttr, _, _ = read(os.path.join(ROOT, "data", "train_full.csv"))
-    Xva, tva, cva, a2va = read(os.path.join(ROOT, "data", "validation.csv"))
+    # NORMFIT_BIN: another build (e.g. a copy that a rebuild cannot replace mid-run).
+    binary = os.environ.get("NORMFIT_BIN")
+    if not binary:
+        subprocess.check_call(["cargo", "build", "--release", "--quiet"], cwd=ROOT)
+        binary = os.path.join(ROOT, "target", "release", "normfit")
+    train_path = os.path.join(ROOT, "data", "train_full.csv")
+    val_path = os.path.join(ROOT, "data", "validation.csv")
+    fresh_dir = tempfile.mkdtemp(prefix="normfit-fresh-") if args.fresh is not None else None
+    if fresh_dir:
+        train_path, val_path = (os.path.join(fresh_dir, f) for f in ("train.csv", "val.csv"))
+        for path, count, seed in ((train_path, 800, args.fresh), (val_path, 3000, args.fresh + 1)):
+            subprocess.run([binary, "grid", "--random", str(count), "--seed", str(seed),
+                            "--derived", "--out", path], check=True, capture_output=True)
+    Xtr, ttr, _, _ = read(train_path)
+    Xva, tva, cva, a2va = read(val_path)
     runs = []
     with tempfile.TemporaryDirectory() as tmp:
         train_csv, val_csv = os.path.join(tmp, "train.csv"), os.path.join(tmp, "val.csv")
         write_task(train_csv, Xtr, ttr)
         write_task(val_csv, Xva, tva)
         runner = Runner(binary, tmp, Xtr, ttr, Xva, train_csv, val_csv)
+        runner.val_source = val_path
+        runner.extra = args.extra.split()
         # Seeds outermost, so that a slow spell of the machine touches every engine alike.
         for seed in range(args.seeds):
             for i, (part, engine, threads, pop, gens, max_time) in enumerate(specs):
@@ -319,6 +348,12 @@ def main():
                 wall, tp, prog, length, gens_run = runner.run(engine, threads, pop, gens,
                                                               max_time, seed)
                 r2, err = scores(tp, cva, a2va)
+                if engine == "best_full":
+                    # The committed record's own settings, not the spec's placeholders.
+                    rec = json.load(open(os.path.join(ROOT, "fits", "best_full.json")))
+                    threads = rec["threads"]
+                    pop = rec["settings"]["population_size"]
+                    gens = rec["settings"]["generations"]
                 runs.append({"part": part, "engine": engine, "threads": threads,
                              "population_size": pop, "generations": gens, "max_time": max_time,
                              "seed": seed, "wall_s": wall, "val_r2": r2,
@@ -332,7 +367,11 @@ def main():
     res = {"task": "coef on Q in [0.1, 0.9], k in [1, 5], n in [k+1, 1000]; features k, a2, s; "
                    "target coef * s", "machine": f"{os.cpu_count()} cores",
            "seeds": f"0-{args.seeds - 1}", "runs": runs, "groups": groups,
-           "dominance": dominance(groups), "goals": goals(groups)}
+           "dominance": dominance(groups), "goals": goals(groups),
+           "sample": ("committed: data/train_full.csv (1500), data/validation.csv (10^4)"
+                      if args.fresh is None else
+                      f"fresh: 800 training points (seed {args.fresh}), 3000 validation points "
+                      f"(seed {args.fresh + 1})")}
     md = markdown(res)
     os.makedirs(args.out_dir, exist_ok=True)
     for name, text in (("compare_engines.json", json.dumps(res, indent=1) + "\n"),

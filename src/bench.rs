@@ -14,6 +14,7 @@ pub fn programs(count: usize, seed: u64) -> Vec<Program> {
         functions: vec![Function::Add, Function::Sub, Function::Mul, Function::Div],
         n_features: 3,
         const_range: Some((-1.0, 1.0)),
+        weighted: false,
     };
     (0..count)
         .map(|i| {

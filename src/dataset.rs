@@ -57,12 +57,31 @@ pub struct Table {
     pub columns: Vec<Vec<f64>>,
 }
 
+/// The column names, for a message: listed where they are names (identifiers, a few), else
+/// not quoted at all, so that a file that is not a table (say `/etc/passwd`) is not echoed.
+pub fn columns_text(names: &[String]) -> String {
+    let plain = names.len() <= 64
+        && names.iter().all(|n| {
+            !n.is_empty()
+                && n.len() <= 64
+                && n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+        });
+    if plain {
+        format!("columns: {}", names.join(", "))
+    } else {
+        format!(
+            "its header of {} fields is not a list of column names",
+            names.len()
+        )
+    }
+}
+
 impl Table {
     /// Reads a CSV file with a header row; every field must be a number (`nan`, `inf` and
     /// `-inf` are numbers too).
     pub fn read_csv(path: &Path) -> Result<Table> {
         let origin = path.display().to_string();
-        let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        let file = crate::io::open_for_reading(path)?;
         if let Ok(m) = file.metadata() {
             if m.is_dir() {
                 return Err(Error::io(path, "is a directory, expected a CSV file"));
@@ -140,7 +159,11 @@ impl Table {
         self.names.iter().position(|n| n == name).ok_or_else(|| {
             Error::data(
                 &self.origin,
-                format!("no column '{name}' (columns: {})", self.names.join(", ")),
+                format!(
+                    "no column '{}' ({})",
+                    crate::io::short(name),
+                    columns_text(&self.names)
+                ),
             )
         })
     }

@@ -32,6 +32,10 @@ pub struct Formula {
     pub points: usize,
     /// What the kept protected functions mean (empty where there are none).
     pub legend: Vec<String>,
+    /// Set where the algebra gave up (its work budget, proportional to the program's size):
+    /// the formula is then the program with constants folded.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
     /// The formula itself.
     #[serde(skip)]
     pub expr: Expr,
@@ -56,6 +60,12 @@ pub fn max_rel_diff(got: impl IntoIterator<Item = f64>, want: &[f64]) -> f64 {
 
 /// The formula of `fit`, checked against its program.
 pub fn formula(fit: &Fit) -> Result<Formula> {
+    if fit.program.has_custom() {
+        return Err(crate::error::Error::data(
+            fit.path.display(),
+            "the program calls a function made at run time (make_function): it has no formula",
+        ));
+    }
     let domain: Vec<(f64, f64)> = fit
         .features()
         .iter()
@@ -89,6 +99,11 @@ pub fn formula(fit: &Fit) -> Result<Formula> {
         max_rel_diff: worst,
         points: pts.len(),
         legend,
+        note: s.gave_up.then(|| {
+            "the algebra stopped at its work budget (proportional to the program's size): \
+             this is the program with constants folded"
+                .to_string()
+        }),
         expr: s.expr,
     })
 }

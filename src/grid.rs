@@ -168,6 +168,15 @@ pub fn to_csv(rows: &[Row], detail: bool) -> Result<String> {
     to_csv_with(rows, detail, false)
 }
 
+/// Writes the rows as CSV ([`to_csv`]) to `path` through the one atomic writer, creating its
+/// folder.
+pub fn save(path: &std::path::Path, rows: &[Row], detail: bool) -> Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        crate::io::ensure_dir(dir)?;
+    }
+    crate::io::write_atomic(path, to_csv(rows, detail)?.as_bytes())
+}
+
 /// [`to_csv`] with, if `derived`, the columns of [`crate::derived::NAMES`] before `coef` (so
 /// `coef` stays the last column, the default target).
 pub fn to_csv_with(rows: &[Row], detail: bool, derived: bool) -> Result<String> {

@@ -4,20 +4,6 @@ use crate::error::{Error, Result};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// Writes `text` to stderr, ignoring failure: progress and diagnostics must never turn a closed
-/// or full stderr into a panic (`eprint!` would).
-pub fn stderr_text(text: &str) {
-    let _ = std::io::stderr().lock().write_all(text.as_bytes());
-}
-
-/// `eprintln!` that cannot panic ([`stderr_text`]).
-#[macro_export]
-macro_rules! say_err {
-    ($($t:tt)*) => {
-        $crate::io::stderr_text(&(format!($($t)*) + "\n"))
-    };
-}
-
 /// The folder a file at `path` goes in (`.` for a bare name).
 fn folder_of(path: &Path) -> &Path {
     match path.parent() {
@@ -216,11 +202,32 @@ pub fn check_writable(path: &Path) -> Result<()> {
     }
 }
 
+/// Opens a file for reading; a folder, a FIFO or a socket is a typed error at once (opening a
+/// FIFO would wait for a writer forever).
+pub fn open_for_reading(path: &Path) -> Result<std::fs::File> {
+    let m = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    if m.is_dir() {
+        return Err(Error::io(path, "is a directory, expected a file"));
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        let t = m.file_type();
+        if t.is_fifo() || t.is_socket() {
+            return Err(Error::io(
+                path,
+                "is a FIFO or a socket: normfit reads regular files",
+            ));
+        }
+    }
+    std::fs::File::open(path).map_err(|e| Error::io(path, e))
+}
+
 /// Reads a text file of at most `max_bytes` (a larger one, or one that is not UTF-8, is an
 /// error naming the file).
 pub fn read_text(path: &Path, max_bytes: u64) -> Result<String> {
     use std::io::Read;
-    let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let f = open_for_reading(path)?;
     let mut buf = Vec::new();
     f.take(max_bytes + 1)
         .read_to_end(&mut buf)
@@ -254,101 +261,9 @@ pub fn ensure_dir(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, format!("cannot create: {e}")))
 }
 
-/// `text` for an error message: at most 40 characters (longer text is cut, with `...`), so a
-/// message stays one readable line whatever the input.
-pub fn short(text: &str) -> String {
-    let t: String = text
-        .chars()
-        .take(40)
-        .map(|c| if c.is_control() { ' ' } else { c })
-        .collect();
-    if text.chars().count() > 40 {
-        format!("{t}...")
-    } else {
-        t
-    }
-}
-
-/// The shortest decimal that parses back to exactly `v` (Rust's float formatting is
-/// shortest-round-trip); exponent notation for very large or small magnitudes.
-pub fn fmt_f64(v: f64) -> String {
-    let a = v.abs();
-    if v == 0.0 || v.is_nan() || v.is_infinite() || (1e-5..1e16).contains(&a) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
-    }
-}
-
-/// serde: an `f64` written as `null` when not finite (serde_json's behaviour) is read back as
-/// NaN.
-pub fn nullable_f64<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<f64, D::Error> {
-    use serde::Deserialize;
-    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
-}
-
-/// A JSON value that is a number or a string (for fields that take either, such as
-/// `parsimony_coefficient` or a non-finite number written as text).
-#[derive(serde::Deserialize)]
-#[serde(untagged)]
-pub enum NumberOrText {
-    /// A number.
-    Num(f64),
-    /// A string.
-    Text(String),
-}
-
-/// serde for an `f64` that may not be finite: a JSON number, or the strings `"NaN"`, `"inf"`,
-/// `"-inf"` (what Python's `float()` reads).
-pub mod finite_or_text {
-    use serde::{Deserialize, Deserializer, Serializer};
-
-    /// Writes a number, or its text when not finite.
-    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
-        if v.is_finite() {
-            s.serialize_f64(*v)
-        } else {
-            s.serialize_str(&super::fmt_f64(*v))
-        }
-    }
-
-    /// Reads a number or `"NaN"`, `"inf"`, `"-inf"`.
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-        use super::NumberOrText;
-        match NumberOrText::deserialize(d)? {
-            NumberOrText::Num(v) => Ok(v),
-            NumberOrText::Text(t) => match t.as_str() {
-                "NaN" | "nan" => Ok(f64::NAN),
-                "inf" => Ok(f64::INFINITY),
-                "-inf" => Ok(f64::NEG_INFINITY),
-                _ => Err(serde::de::Error::custom(format!(
-                    "'{}' is not a number",
-                    super::short(&t)
-                ))),
-            },
-        }
-    }
-
-    /// The same for an optional value (`null` is `None`).
-    pub mod option {
-        use serde::{Deserialize, Deserializer, Serializer};
-
-        /// Writes `null`, a number, or its text when not finite.
-        pub fn serialize<S: Serializer>(v: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
-            match v {
-                Some(v) => super::serialize(v, s),
-                None => s.serialize_none(),
-            }
-        }
-
-        /// Reads `null`, a number or `"NaN"`, `"inf"`, `"-inf"`.
-        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
-            #[derive(Deserialize)]
-            struct Wrap(#[serde(with = "super")] f64);
-            Ok(Option::<Wrap>::deserialize(d)?.map(|w| w.0))
-        }
-    }
-}
+pub use normfit_gp::text::{
+    NumberOrText, finite_or_text, fmt_f64, nullable_f64, short, stderr_text,
+};
 
 #[cfg(test)]
 mod tests {

@@ -33,7 +33,7 @@
 //! let dir = tempfile::tempdir().map_err(|e| Error::io("tempdir", e))?;
 //! let data = dir.path().join("grid.csv");
 //! let spec = Spec { n: vec![2.0, 5.0, 10.0, 50.0, 200.0], k: vec![1.0, 2.0, 3.0], q: vec![0.2, 0.3] };
-//! normfit::io::write_atomic(&data, to_csv(&compute(&spec.points())?, false)?.as_bytes())?;
+//! save_grid(&data, &compute(&spec.points())?, false)?;
 //!
 //! // Fit it (gplearn's defaults, a small budget) and keep the record.
 //! let src = Dataset::open(&data, None, Some("coef"), None)?;
@@ -67,12 +67,12 @@ pub mod derived;
 pub mod error;
 pub mod formula;
 pub mod furnace;
-pub mod gp;
 pub mod grid;
 pub mod integral;
 pub mod io;
 pub mod lobe;
 pub mod paper;
+pub mod presets;
 pub mod quadrature;
 pub mod record;
 pub mod report;
@@ -80,6 +80,9 @@ pub mod sampling;
 pub mod simplify;
 
 pub use error::{Error, Result};
+/// The engine, its own crate (`normfit-gp`): gplearn's `SymbolicRegressor` and the steps beyond it.
+pub use normfit_gp as gp;
+pub use normfit_gp::say_err;
 
 /// What a program using normfit usually needs, in one `use normfit::prelude::*`.
 pub mod prelude {
@@ -90,7 +93,7 @@ pub mod prelude {
         Columns, ConstOpt, Evaluator, FrontEntry, Function, GenLog, Hooks, Individual, InitMethod,
         Metric, Params, Parsimony, Problem, Program, SymbolicRegressor,
     };
-    pub use crate::grid::{Range, Spec, compute, to_csv};
+    pub use crate::grid::{Range, Spec, compute, save as save_grid, to_csv};
     pub use crate::integral::coef;
     pub use crate::record::{DomainSpec, Fit, FitRecord, RecordOptions};
     pub use crate::sampling::{Sample, Sampler};

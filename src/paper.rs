@@ -20,6 +20,18 @@ pub const R2_LOW: f64 = 0.99977;
 /// The paper's reported R^2 of the high-range fit.
 pub const R2_HIGH: f64 = 0.99999;
 
+/// The paper's run settings: gplearn's `SymbolicRegressor` with its defaults but for the
+/// population (300 on the low range, 400 on the high) and 1000 generations.
+pub const GENERATIONS: usize = 1000;
+
+/// The paper's population size on `range` ([`GENERATIONS`] generations).
+pub fn population(range: crate::grid::Range) -> usize {
+    match range {
+        crate::grid::Range::Low => 300,
+        crate::grid::Range::High => 400,
+    }
+}
+
 /// The paper's low-range formula, without a range check.
 pub fn coef_low(n: f64, k: f64, q: f64) -> f64 {
     0.608 * n * (q - 0.193) / (2.0 * q + 2.0 * k) + 0.161 * n + 0.284

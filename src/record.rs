@@ -72,6 +72,11 @@ pub struct FitRecord {
     pub interrupted: bool,
     /// Length of the program (nodes).
     pub length: usize,
+    /// The training levels of each input data column that holds at most [`MAX_LEVELS`]
+    /// distinct values (a grid's `k` and `Q`); absent for the others and in older records.
+    /// Reports and generated docs take a fit's `k` and `Q` levels from here.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub levels: BTreeMap<String, Vec<f64>>,
     /// One entry per generation.
     pub log: Vec<GenLog>,
     /// The smallest `n - k` of the training rows (when the data has `n` and `k`).
@@ -108,6 +113,10 @@ pub struct FitRecord {
     pub target: String,
     /// Threads the run used.
     pub threads: usize,
+    /// With `max_time`: how the time was spent (`budget`, `search`, `front`, `polish`, `total`,
+    /// seconds; absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time: Option<crate::gp::budget::TimeSpent>,
     /// The coefficient fitted: `paper` (the paper's, for a Phong lobe or a microfacet NDF) or
     /// `blinn-brdf` (the plain BRDF `c F(theta_h)`'s; a target column named `coef_blinn`, as
     /// `grid --use blinn-brdf` writes it).
@@ -219,6 +228,31 @@ fn input_columns(table: &Table, sel: &Selection) -> Vec<usize> {
     cols
 }
 
+/// The most distinct values a column may hold to be recorded as levels ([`FitRecord::levels`]).
+pub const MAX_LEVELS: usize = 24;
+
+/// The distinct training values of each input column that has at most [`MAX_LEVELS`] of them.
+fn data_levels(table: &Table, sel: &Selection) -> BTreeMap<String, Vec<f64>> {
+    let mut out = BTreeMap::new();
+    for j in input_columns(table, sel) {
+        let mut v: Vec<f64> = Vec::new();
+        for &x in &table.columns[j] {
+            if !v.contains(&x) {
+                if v.len() == MAX_LEVELS {
+                    v.clear();
+                    break;
+                }
+                v.push(x);
+            }
+        }
+        if !v.is_empty() {
+            v.sort_by(f64::total_cmp);
+            out.insert(table.names[j].clone(), v);
+        }
+    }
+    out
+}
+
 fn data_domain(
     table: &Table,
     sel: &Selection,
@@ -258,6 +292,66 @@ fn data_domain(
     Ok(domain)
 }
 
+/// The one check of a domain, for records read (`field 'domain.Q'`) and for the data a fit is
+/// about to write a record of (`column 'Q'`), so that what `fit` writes every consumer accepts:
+/// finite `lo <= hi`, and the material parameters' own ranges (`n` in (0, 1e12], `k` in
+/// (0, 1e6], `Q` in (0, 1): beyond them no coefficient is defined, and a formula check over
+/// such a box would compare undefined values).
+pub fn check_domain_values(
+    domain: &BTreeMap<String, [f64; 2]>,
+    features: &[String],
+    columns: &[String],
+    what: &dyn Fn(&str) -> String,
+) -> Result<()> {
+    for (name, [lo, hi]) in domain {
+        // The quantity a column holds ([`quantity_of`]): `N` stands for n after
+        // `--feature-names n,...`.
+        let quantity = features
+            .iter()
+            .zip(columns)
+            .find(|(_, c)| *c == name)
+            .map_or(name.as_str(), |(f, c)| quantity_of(f, c));
+        let range = || format!("[{}, {}]", fmt_f64(*lo), fmt_f64(*hi));
+        if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+            return Err(Error::param(
+                &what(name),
+                range(),
+                "[lo, hi] with finite lo <= hi",
+            ));
+        }
+        let allowed = match quantity {
+            "n" => Some(("0 < lo <= hi <= 1e12", *lo > 0.0 && *hi <= 1e12)),
+            "k" => Some(("0 < lo <= hi <= 1e6", *lo > 0.0 && *hi <= 1e6)),
+            "Q" => Some(("0 < lo <= hi < 1", *lo > 0.0 && *hi < 1.0)),
+            _ => None,
+        };
+        if let Some((text, false)) = allowed {
+            return Err(Error::param(&what(name), range(), text));
+        }
+    }
+    Ok(())
+}
+
+/// A typed error where the target's scale makes R^2 meaningless (its variance overflows).
+pub fn check_target_scale(y: &[f64], name: &str) -> Result<()> {
+    let n = y.len().max(1) as f64;
+    let mean = y.iter().map(|v| v / n).sum::<f64>();
+    let var = y
+        .iter()
+        .map(|v| ((v - mean) / n.sqrt()).powi(2))
+        .sum::<f64>();
+    if var.is_finite() {
+        Ok(())
+    } else {
+        let top = y.iter().copied().fold(0.0f64, |m, v| m.max(v.abs()));
+        Err(Error::param(
+            &format!("column '{}'", crate::io::short(name)),
+            format!("values up to {}", fmt_f64(top)),
+            "a target whose variance is finite in f64 (R^2 means nothing otherwise: rescale it)",
+        ))
+    }
+}
+
 /// Checks `params`, the feature names and `opts` against the data, before any work is done.
 pub fn check_request(src: &Dataset, params: &Params, opts: &RecordOptions) -> Result<Vec<String>> {
     params.validate()?;
@@ -272,7 +366,14 @@ pub fn check_request(src: &Dataset, params: &Params, opts: &RecordOptions) -> Re
     }
     check_feature_names(&names, "feature_names")?;
     check_positional_names(&names, "feature_names")?;
-    data_domain(&src.table, &src.selection, &opts.domain)?;
+    let domain = data_domain(&src.table, &src.selection, &opts.domain)?;
+    check_domain_values(&domain, &names, &columns, &|name| {
+        format!("column '{}'", crate::io::short(name))
+    })?;
+    let (table, sel) = (&src.table, &src.selection);
+    if let Some(t) = sel.target {
+        check_target_scale(&table.columns[t], &table.names[t])?;
+    }
     if opts.pareto_max_length.is_some() && !params.pareto {
         return Err(Error::param(
             "pareto_max_length",
@@ -348,7 +449,10 @@ impl FitRecord {
             .ok_or_else(|| Error::param("target", "none", "a column to fit"))?;
         let y = &table.columns[target];
         let pred = Evaluator::new().eval(&program, x);
-        let n_minus_k_min = match (table.index("n"), table.index("k")) {
+        let n_minus_k_min = match (
+            table.index(column_for(&features, &columns, "n")),
+            table.index(column_for(&features, &columns, "k")),
+        ) {
             (Ok(i), Ok(j)) => Some(
                 table.columns[i]
                     .iter()
@@ -359,7 +463,7 @@ impl FitRecord {
             _ => None,
         };
         let f = Some(features.as_slice());
-        Ok(FitRecord {
+        let rec = FitRecord {
             columns,
             data: absolute(&src.path)?.display().to_string(),
             depth: program.depth(),
@@ -382,6 +486,7 @@ impl FitRecord {
             infix: program.to_infix(f),
             interrupted,
             length: program.len(),
+            levels: data_levels(table, sel),
             log: reg.log().to_vec(),
             n_minus_k_min,
             n_rows: table.n_rows(),
@@ -406,10 +511,14 @@ impl FitRecord {
             settings: params.clone(),
             target: table.names[target].clone(),
             threads: reg.threads(),
+            time: reg.time_spent(),
             normalization: crate::grid::normalization_of(&table.names[target]),
             version: env!("CARGO_PKG_VERSION").into(),
             wall_s: reg.wall_s(),
-        })
+        };
+        // What a fit writes, every consumer reads: the consumers' own check, before any file.
+        rec.check()?;
+        Ok(rec)
     }
 
     /// The file's text for a record saved at `at` (`data` made relative to `at`'s folder).
@@ -487,30 +596,9 @@ impl FitRecord {
         self.settings
             .validate()
             .map_err(|e| Error::data("field 'settings'", e))?;
-        for (name, [lo, hi]) in &self.domain {
-            if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
-                return Err(Error::param(
-                    &format!("field 'domain.{name}'"),
-                    format!("[{}, {}]", fmt_f64(*lo), fmt_f64(*hi)),
-                    "[lo, hi] with finite lo <= hi",
-                ));
-            }
-            // The material parameters' own ranges.
-            let allowed = match name.as_str() {
-                "n" => Some(("0 < lo <= hi (finite)", *lo > 0.0)),
-                "k" => Some(("0 < lo <= hi (finite)", *lo > 0.0)),
-                "Q" => Some(("0 < lo <= hi < 1", *lo > 0.0 && *hi < 1.0)),
-                _ => None,
-            };
-            if let Some((text, false)) = allowed {
-                return Err(Error::param(
-                    &format!("field 'domain.{name}'"),
-                    format!("[{}, {}]", fmt_f64(*lo), fmt_f64(*hi)),
-                    text,
-                ));
-            }
-        }
-        Ok(())
+        check_domain_values(&self.domain, &self.features, &self.columns, &|name| {
+            format!("field 'domain.{name}'")
+        })
     }
 
     /// The program, parsed in the record's feature names.
@@ -520,13 +608,21 @@ impl FitRecord {
         check_features(&p, self.features.len()).map_err(|e| Error::data("field 'program'", e))?;
         Ok(p)
     }
+}
 
-    /// The data column behind feature `name` (`name` itself if it is a column).
-    pub fn column_of<'a>(&'a self, name: &'a str) -> &'a str {
-        self.features
-            .iter()
-            .position(|f| f == name)
-            .map_or(name, |j| self.columns[j].as_str())
+/// `p` as generated text shows it ([`Fit::shown_path`]).
+pub fn shown_path(p: &Path) -> String {
+    if p.is_relative() {
+        return p.display().to_string();
+    }
+    let below = std::env::current_dir()
+        .ok()
+        .and_then(|d| p.strip_prefix(d).ok().map(Path::to_path_buf));
+    match below {
+        Some(r) if !r.as_os_str().is_empty() => r.display().to_string(),
+        _ => p
+            .file_name()
+            .map_or_else(String::new, |f| f.to_string_lossy().into_owned()),
     }
 }
 
@@ -590,6 +686,20 @@ fn samples(inside: Vec<f64>, lo: f64, hi: f64) -> Vec<f64> {
     v
 }
 
+/// `v` with the range's ends `lo` and `hi` (a domain's edge is where a fit is often worst):
+/// sorted, a level within 1e-12 of an end taken as that end.
+fn with_ends(v: Vec<f64>, lo: f64, hi: f64) -> Vec<f64> {
+    let mut v: Vec<f64> = v
+        .into_iter()
+        .filter(|x| (x - lo).abs() > 1e-12 && (x - hi).abs() > 1e-12)
+        .collect();
+    v.push(lo);
+    v.push(hi);
+    v.sort_by(f64::total_cmp);
+    v.dedup();
+    v
+}
+
 /// The integers of `[lo, hi]` (at most about 10^4 of them, evenly thinned beyond).
 fn integers(lo: f64, hi: f64) -> Vec<f64> {
     let (a, b) = (lo.ceil(), hi.floor());
@@ -610,6 +720,26 @@ fn material_quantity(name: &str, n: f64, k: f64, q: f64) -> Option<f64> {
         "Q" => Some(q),
         other => crate::derived::quantity(other, n, k, q),
     }
+}
+
+/// The material quantity a feature stands for: the feature's own name where it names one
+/// (`--feature-names n,k,Q` over columns `N,K,q`), else its column's name.
+pub fn quantity_of<'a>(feature: &'a str, column: &'a str) -> &'a str {
+    if material_quantity(feature, 2.0, 1.0, 0.5).is_some() {
+        feature
+    } else {
+        column
+    }
+}
+
+/// The data column holding material quantity `name` (`n`, `k`, `Q`, ...): the column of the
+/// feature of that meaning, or a column of that name.
+pub fn column_for<'a>(features: &'a [String], columns: &'a [String], name: &'a str) -> &'a str {
+    features
+        .iter()
+        .zip(columns)
+        .find(|(f, c)| quantity_of(f, c) == name)
+        .map_or(name, |(_, c)| c.as_str())
 }
 
 /// Material points `(n, k, Q)`.
@@ -655,6 +785,36 @@ impl Fit {
         })
     }
 
+    /// The record's path as generated text shows it: as given where relative, relative to the
+    /// current folder where it lies below it, else its file name (never a machine's absolute
+    /// path).
+    pub fn shown_path(&self) -> String {
+        shown_path(&self.path)
+    }
+
+    /// What ran, in words: `1000 generations`, or `16 of 20 generations (stopped by max_time)`
+    /// where the run stopped early; a preset searching until its time was spent says only how
+    /// many ran.
+    pub fn generations_text(&self) -> String {
+        use crate::gp::regressor::StopReason;
+        let r = &self.record;
+        let asked = r.settings.generations;
+        let why = match r.stopped_by {
+            StopReason::Generations => None,
+            StopReason::StoppingCriteria => Some("stopping_criteria"),
+            StopReason::MaxTime => Some("max_time"),
+            StopReason::Interrupted => Some("interrupted"),
+        };
+        match why {
+            _ if r.generations_run == asked => format!("{asked} generations"),
+            Some(why) => format!(
+                "{} of {asked} generations (stopped by {why})",
+                r.generations_run
+            ),
+            None => format!("{} generations", r.generations_run),
+        }
+    }
+
     /// The training data file.
     pub fn data_path(&self) -> &Path {
         Path::new(&self.record.data)
@@ -669,26 +829,42 @@ impl Fit {
     pub fn range(&self, name: &str) -> Option<(f64, f64)> {
         self.record
             .domain
-            .get(self.record.column_of(name))
+            .get(self.column_for(name))
             .map(|r| (r[0], r[1]))
     }
 
-    /// Sample degrees inside the fit's `k` range: its integers, or its ends and middle when it
-    /// holds none (the paper's 1..5 when no range is recorded).
+    /// Sample degrees of the fit's `k` range: its training levels where recorded, else its
+    /// integers (its ends and middle when it holds none; the paper's 1..5 when no range is
+    /// recorded); the range's ends always.
     pub fn k_samples(&self) -> Vec<f64> {
         let (lo, hi) = self.range("k").unwrap_or((1.0, 5.0));
-        samples(integers(lo, hi), lo, hi)
+        let inside = self
+            .recorded_levels("k")
+            .unwrap_or_else(|| integers(lo, hi));
+        with_ends(samples(inside, lo, hi), lo, hi)
     }
 
-    /// Sample levels inside the fit's `Q` range: the paper's levels 0.1..0.9 there, or its ends
-    /// and middle when it holds none.
+    /// The training levels of quantity `name` ([`FitRecord::levels`]), if recorded.
+    fn recorded_levels(&self, name: &str) -> Option<Vec<f64>> {
+        self.record
+            .levels
+            .get(self.column_for(name))
+            .filter(|v| !v.is_empty())
+            .cloned()
+    }
+
+    /// Sample levels of the fit's `Q` range: its training levels where recorded, else the
+    /// paper's levels 0.1..0.9 inside it (its ends and middle when it holds none); the range's
+    /// ends always.
     pub fn q_samples(&self) -> Vec<f64> {
         let (lo, hi) = self.range("Q").unwrap_or((0.1, 0.9));
-        let levels: Vec<f64> = (1..=9)
-            .map(|i| i as f64 / 10.0)
-            .filter(|q| *q >= lo - 1e-12 && *q <= hi + 1e-12)
-            .collect();
-        samples(levels, lo, hi)
+        let levels: Vec<f64> = self.recorded_levels("Q").unwrap_or_else(|| {
+            (1..=9)
+                .map(|i| i as f64 / 10.0)
+                .filter(|q| *q >= lo - 1e-12 && *q <= hi + 1e-12)
+                .collect()
+        });
+        with_ends(samples(levels, lo, hi), lo, hi)
     }
 
     /// The `n` range of the fit at degree `k`: its `n` range, from `k + 1` where it was trained
@@ -761,12 +937,26 @@ impl Fit {
         parts.join(", ")
     }
 
-    /// The feature columns at material points `(n, k, Q)`: each feature's column is `n`, `k`,
-    /// `Q` or a derived quantity of them.
-    pub fn feature_columns(&self, points: &[(f64, f64, f64)]) -> Result<Vec<Vec<f64>>> {
+    /// The material quantity behind each feature, in program order ([`quantity_of`]).
+    pub fn quantities(&self) -> Vec<&str> {
         self.record
-            .columns
+            .features
             .iter()
+            .zip(&self.record.columns)
+            .map(|(f, c)| quantity_of(f, c))
+            .collect()
+    }
+
+    /// The data column holding material quantity `name` ([`column_for`]).
+    pub fn column_for<'a>(&'a self, name: &'a str) -> &'a str {
+        column_for(&self.record.features, &self.record.columns, name)
+    }
+
+    /// The feature columns at material points `(n, k, Q)`: each feature is `n`, `k`, `Q` or a
+    /// derived quantity of them ([`Fit::quantities`]).
+    pub fn feature_columns(&self, points: &[(f64, f64, f64)]) -> Result<Vec<Vec<f64>>> {
+        self.quantities()
+            .into_iter()
             .map(|c| {
                 if material_quantity(c, 2.0, 1.0, 0.5).is_none() {
                     return Err(Error::data(
@@ -801,7 +991,12 @@ impl Fit {
             )
         })?;
         let col = |name: &str| table.index(name).map(|j| table.columns[j].clone());
-        let (n, k, q, y) = (col("n")?, col("k")?, col("Q")?, col(&self.record.target)?);
+        let (n, k, q, y) = (
+            col(self.column_for("n"))?,
+            col(self.column_for("k"))?,
+            col(self.column_for("Q"))?,
+            col(&self.record.target)?,
+        );
         let pts = (0..table.n_rows()).map(|i| (n[i], k[i], q[i])).collect();
         Ok((pts, y))
     }
@@ -825,8 +1020,18 @@ impl Fit {
                     lo
                 }
             };
-            let k = u(&mut rng, klo, khi);
-            let q = u(&mut rng, qlo, qhi);
+            // A range over more than two decades: every other point log-uniform, so the small
+            // end (where uniform points never fall) is checked too.
+            let wide = |lo: f64, hi: f64| lo > 0.0 && hi / lo > 100.0 && tries.is_multiple_of(2);
+            let v = |rng: &mut rand_chacha::ChaCha8Rng, lo: f64, hi: f64| {
+                if wide(lo, hi) {
+                    u(rng, lo.ln(), hi.ln()).exp().clamp(lo, hi)
+                } else {
+                    u(rng, lo, hi)
+                }
+            };
+            let k = v(&mut rng, klo, khi);
+            let q = v(&mut rng, qlo, qhi);
             let Some((nlo, nhi)) = self.n_span(k) else {
                 continue;
             };

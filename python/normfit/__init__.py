@@ -12,7 +12,8 @@ The lobe's exact importance sampler: ``Sampler(n, k, Q, use)`` (``sample``, ``pd
 ``cdf``, ``inverse_cdf``); Mitsuba 3 gets it as a BSDF plugin: ``import normfit.mitsuba``,
 ``normfit.mitsuba.register()`` (``mitsuba`` is an optional dependency, imported only there).
 """
-from ._estimator import SymbolicRegressor, coef, grid, load
+from ._estimator import SymbolicRegressor, coef, grid, load, make_fitness, make_function
 from ._sampling import Sampler, fit_coef, reflected_pdf
 
-__all__ = ["SymbolicRegressor", "Sampler", "coef", "fit_coef", "grid", "load", "reflected_pdf"]
+__all__ = ["SymbolicRegressor", "Sampler", "coef", "fit_coef", "grid", "load", "make_fitness",
+           "make_function", "reflected_pdf"]

@@ -1,9 +1,10 @@
 //! `normfit._core`: the Rust side of the Python package. Arrays come in through the buffer
 //! protocol (one copy, no per-row Python work) and go out as bytes that numpy reads in place;
-//! the GIL is released while the engine runs, and Ctrl-C stops a fit after its generation.
+//! the GIL is released while the engine runs, and Ctrl-C stops a fit within its current step (keeping the best so far).
 //! The estimator itself (scikit-learn's interface, gplearn's names) is `normfit/_estimator.py`;
 //! its parameters are [`normfit::gp::Params`], the one parameter list, as JSON.
 
+mod wording;
 use normfit::dataset::Dataset;
 use normfit::gp::regressor::{Hooks, SymbolicRegressor};
 use normfit::gp::{Columns, Evaluator, Params, Problem, Program};
@@ -17,7 +18,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 /// A normfit error as Python's ValueError, in gplearn's words where gplearn has them.
 fn value_error(e: normfit::Error) -> PyErr {
-    PyValueError::new_err(normfit::gp::params::gplearn_wording(&e).unwrap_or_else(|| e.to_string()))
+    PyValueError::new_err(wording::gplearn_wording(&e).unwrap_or_else(|| e.to_string()))
 }
 
 /// The f64 values of a buffer (a C-contiguous float64 numpy array).
@@ -64,10 +65,7 @@ fn params(settings: &str) -> PyResult<Params> {
             normfit::gp::Function::from_str(name).map_err(value_error)?;
         }
     }
-    let p: Params = serde_json::from_value(v)
-        .map_err(|e| PyValueError::new_err(format!("invalid parameters: {e}")))?;
-    p.validate().map_err(value_error)?;
-    Ok(p)
+    wording::from_json(settings).map_err(value_error)
 }
 
 /// normfit's defaults of gplearn's parameters (and its own), as JSON.
@@ -80,6 +78,97 @@ fn defaults() -> PyResult<String> {
 #[pyfunction]
 fn check_params(settings: &str) -> PyResult<()> {
     params(settings).map(|_| ())
+}
+
+/// `base` (the parameters' JSON) with the preset `name` applied; `generations_given`: whether
+/// the caller chose the number of generations (otherwise a preset with `max_time` searches
+/// until the time is spent).
+#[pyfunction]
+fn preset(name: &str, base: &str, generations_given: bool) -> PyResult<String> {
+    let p = params(base)?;
+    let pr = normfit::presets::Preset::from_name(name).map_err(value_error)?;
+    serde_json::to_string(&pr.apply(p, generations_given))
+        .map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// float64 values of a Python object (a numpy array after `ascontiguousarray`).
+fn values_of(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    let np = py.import("numpy")?;
+    let arr = np.call_method1("ascontiguousarray", (obj, "float64"))?;
+    let raw = arr.call_method0("tobytes")?;
+    let b = raw.cast::<PyBytes>()?.as_bytes();
+    Ok(b.chunks_exact(8)
+        .map(|c| f64::from_ne_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]))
+        .collect())
+}
+
+/// A numpy float64 array holding `v`.
+fn array_of<'py>(py: Python<'py>, v: &[f64]) -> PyResult<Bound<'py, PyAny>> {
+    let np = py.import("numpy")?;
+    np.call_method1("frombuffer", (bytes(py, v), "float64"))
+}
+
+/// Registers the Python callable `function` (numpy arrays in, one array out) as the function
+/// `name` of `arity` (gplearn's `make_function`), evaluated over blocks of rows with the GIL
+/// held; a value it cannot give (an exception, a wrong shape) is NaN.
+#[pyfunction]
+fn register_function(name: &str, arity: usize, function: Py<PyAny>) -> PyResult<()> {
+    let call: normfit::gp::functions::CustomCall =
+        std::sync::Arc::new(move |args: &[&[f64]], out: &mut [f64]| {
+            let got = Python::attach(|py| -> PyResult<Vec<f64>> {
+                let arrays = args
+                    .iter()
+                    .map(|a| array_of(py, a))
+                    .collect::<PyResult<Vec<_>>>()?;
+                let tuple = pyo3::types::PyTuple::new(py, arrays)?;
+                let r = function.bind(py).call1(tuple)?;
+                values_of(py, &r)
+            });
+            match got {
+                Ok(v) if v.len() == out.len() => out.copy_from_slice(&v),
+                _ => out.fill(f64::NAN),
+            }
+        });
+    normfit::gp::functions::register(name, arity, call)
+        .map(|_| ())
+        .map_err(value_error)
+}
+
+/// Registers the Python callable `function(y, y_pred, sample_weight) -> number` as the metric
+/// `name` (gplearn's `make_fitness`).
+#[pyfunction]
+fn register_metric(name: &str, greater_is_better: bool, function: Py<PyAny>) -> PyResult<()> {
+    let call: normfit::gp::fitness::MetricCall =
+        std::sync::Arc::new(move |y: &[f64], p: &[f64], w: &[f64]| {
+            Python::attach(|py| -> PyResult<f64> {
+                let r = function.bind(py).call1((
+                    array_of(py, y)?,
+                    array_of(py, p)?,
+                    array_of(py, w)?,
+                ))?;
+                r.extract::<f64>()
+            })
+            .unwrap_or(f64::NAN)
+        });
+    normfit::gp::fitness::register_metric(name, greater_is_better, call)
+        .map(|_| ())
+        .map_err(value_error)
+}
+
+/// The nodes of a program (gplearn syntax over `X0, X1, ...`), as gplearn's `_Program.program`
+/// lists them: `("f", name, arity)`, `("x", index)`, `("c", value)`.
+#[pyfunction]
+fn nodes(program: &str) -> PyResult<Vec<(String, String, f64)>> {
+    let p = Program::parse(program, None).map_err(value_error)?;
+    Ok(p.nodes()
+        .iter()
+        .map(|n| match *n {
+            normfit::gp::Node::Func(f) => ("f".into(), f.name().into(), f.arity() as f64),
+            normfit::gp::Node::Feature(j) => ("x".into(), String::new(), f64::from(j)),
+            normfit::gp::Node::Const(c) => ("c".into(), String::new(), c),
+            normfit::gp::Node::Weighted(j, w) => ("w".into(), j.to_string(), w),
+        })
+        .collect())
 }
 
 /// A regressor with its evolved state (kept for warm starts).
@@ -172,7 +261,51 @@ impl Engine {
         let program = best.scaled_program();
         let names = reg.params.feature_names.as_deref();
         let log = reg.log();
+        let lineage = |l: &Option<normfit::gp::variation::Lineage>| -> serde_json::Value {
+            use normfit::gp::variation::Lineage as L;
+            let range = |(a, b): (usize, usize)| (a..b).collect::<Vec<_>>();
+            match l {
+                None => serde_json::Value::Null,
+                Some(L::Crossover {
+                    parent,
+                    removed,
+                    donor,
+                    donated,
+                }) => serde_json::json!({
+                    "method": "Crossover", "parent_idx": parent, "parent_nodes": range(*removed),
+                    "donor_idx": donor, "donor_nodes": donated,
+                }),
+                Some(L::SubtreeMutation { parent, removed }) => serde_json::json!({
+                    "method": "Subtree Mutation", "parent_idx": parent,
+                    "parent_nodes": range(*removed),
+                }),
+                Some(L::HoistMutation { parent, removed }) => serde_json::json!({
+                    "method": "Hoist Mutation", "parent_idx": parent, "parent_nodes": removed,
+                }),
+                Some(L::PointMutation { parent, mutated }) => serde_json::json!({
+                    "method": "Point Mutation", "parent_idx": parent, "parent_nodes": mutated,
+                }),
+                Some(L::Reproduction { parent }) => serde_json::json!({
+                    "method": "Reproduction", "parent_idx": parent, "parent_nodes": [],
+                }),
+            }
+        };
+        let population: Vec<serde_json::Value> = reg
+            .population()
+            .iter()
+            .map(|ind| {
+                let p = ind.scaled_program();
+                serde_json::json!({
+                    "program": p.to_gplearn(None), "program_named": p.to_gplearn(names),
+                    "length": p.len(), "depth": p.depth(), "raw_fitness": ind.raw_fitness,
+                    "fitness": ind.fitness, "oob_fitness": ind.oob_fitness,
+                    "parents": lineage(&ind.lineage),
+                })
+            })
+            .collect();
         let v = serde_json::json!({
+            "population": population,
+            "parents": lineage(&best.lineage),
             "program": program.to_gplearn(None),
             "program_named": program.to_gplearn(names),
             "length": program.len(),
@@ -428,7 +561,7 @@ fn fit_coef(path: &str, n: f64, k: f64, q: f64) -> PyResult<f64> {
 #[pyfunction]
 fn interrupted() -> PyErr {
     PyKeyboardInterrupt::new_err(
-        "normfit: fit interrupted after a generation (the estimator keeps the best program so far)",
+        "normfit: fit interrupted (the estimator keeps the best program so far)",
     )
 }
 
@@ -439,6 +572,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fit_coef, m)?)?;
     m.add_function(wrap_pyfunction!(defaults, m)?)?;
     m.add_function(wrap_pyfunction!(check_params, m)?)?;
+    m.add_function(wrap_pyfunction!(preset, m)?)?;
+    m.add_function(wrap_pyfunction!(register_function, m)?)?;
+    m.add_function(wrap_pyfunction!(register_metric, m)?)?;
+    m.add_function(wrap_pyfunction!(nodes, m)?)?;
     m.add_function(wrap_pyfunction!(execute, m)?)?;
     m.add_function(wrap_pyfunction!(coef, m)?)?;
     m.add_function(wrap_pyfunction!(grid, m)?)?;

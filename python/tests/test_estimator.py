@@ -5,6 +5,7 @@ import pickle
 import signal
 import subprocess
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -17,7 +18,7 @@ from sklearn.utils.estimator_checks import check_estimator
 import normfit
 from normfit import SymbolicRegressor
 
-ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+from conftest import ROOT, binary
 SMALL = dict(population_size=300, generations=8, random_state=0)
 
 
@@ -25,14 +26,6 @@ def data(n=200, seed=0):
     rng = np.random.RandomState(seed)
     X = rng.uniform(-1, 1, (n, 3))
     return X, X[:, 0] ** 2 + X[:, 1] - 0.5 * X[:, 2]
-
-
-def binary():
-    """The CLI, built if this checkout has none yet."""
-    path = os.path.join(ROOT, "target", "release", "normfit")
-    if not os.path.exists(path):
-        subprocess.run(["cargo", "build", "--release", "--quiet"], cwd=ROOT, check=True)
-    return path
 
 
 def test_scikit_learns_estimator_checks_pass():
@@ -174,10 +167,10 @@ def test_the_same_seed_gives_the_program_of_normfit_fit(tmp_path):
 
 
 def test_a_saved_record_serves_the_cli_and_loads_back(tmp_path):
-    g = normfit.grid("low")
-    X = np.column_stack([g["n"], g["k"], g["Q"]])
+    X, y = normfit.grid("low")
+    assert X.shape == (260, 3) and y.shape == (260,)
     est = SymbolicRegressor(population_size=300, generations=10, random_state=1,
-                            feature_names=["n", "k", "Q"]).fit(X, g["coef"])
+                            feature_names=["n", "k", "Q"]).fit(X, y)
     path = tmp_path / "py_low.json"
     est.save(path, target="coef")
     assert (tmp_path / "py_low.data.csv").exists()
@@ -204,22 +197,37 @@ def test_coef_is_vectorized_and_matches_the_cli():
         normfit.coef(50.0, 5.0, 1.5)
 
 
-def test_ctrl_c_stops_a_fit_after_a_generation_and_keeps_its_best():
+@pytest.mark.parametrize("phase", ["search", "polish"])
+def test_ctrl_c_stops_a_fit_within_a_second_keeps_its_best_and_raises(phase):
     X, y = data(2000)
-    est = SymbolicRegressor(population_size=2000, generations=5000, random_state=0)
+    if phase == "search":
+        est = SymbolicRegressor(population_size=2000, generations=5000, random_state=0)
+    else:
+        # A short search, then a polish of a minute or more: the signal comes during the polish.
+        est = SymbolicRegressor(population_size=200, generations=2, random_state=0,
+                                polish=dict(candidates=8, rounds=10000, iterations=100))
     # Python's own Ctrl-C handler, even where the test runner inherited SIGINT ignored (a
     # background job of a non-interactive shell).
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)
-    timer = threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGINT))
+    sent = []
+    def interrupt():
+        sent.append(time.monotonic())
+        os.kill(os.getpid(), signal.SIGINT)
+    timer = threading.Timer(3.0, interrupt)
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
             est.fit(X, y)
+        after = time.monotonic() - sent[0]
     finally:
         timer.cancel()
         signal.signal(signal.SIGINT, previous)
+    # Issue 23: Ctrl-C during the polish ran 32 s more and returned without raising.
+    assert after < 3.0, after
     n = len(est.run_details_["generation"])
     assert 0 < n < 5000
+    if phase == "polish":
+        assert n == 2
     assert est.predict(X).shape == (2000,)
 
 

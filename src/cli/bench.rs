@@ -143,7 +143,11 @@ pub fn run(a: Args) -> Result<()> {
     report.insert("eval".into(), json!(evals));
 
     // 2. Paper-settings fits.
-    let generations = if a.quick { 100 } else { 1000 };
+    let generations = if a.quick {
+        100
+    } else {
+        normfit::paper::GENERATIONS
+    };
     say!(
         "\nPaper-settings fits ({generations} generations{}, seed 0, all threads)",
         if a.quick { ", quick" } else { "" }
@@ -156,7 +160,8 @@ pub fn run(a: Args) -> Result<()> {
         "generations/s"
     );
     let mut fits = Vec::new();
-    for (range, population) in [(Range::Low, 300), (Range::High, 400)] {
+    for (range, population) in [Range::Low, Range::High].map(|r| (r, normfit::paper::population(r)))
+    {
         let (wall, fitness) = paper_fit(range, population, generations)?;
         say!(
             "{:>6} {population:>11} {wall:>10.3} {:>14.0}",

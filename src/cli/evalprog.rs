@@ -29,7 +29,7 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<()> {
     let fit = a.programs.fit()?;
-    let data = a.data.load(fit.as_ref())?;
+    let data = a.data.load(fit.as_ref(), true)?;
     let names = match &fit {
         Some(f) => f.features().to_vec(),
         None => data.feature_names(),

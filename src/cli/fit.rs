@@ -39,7 +39,7 @@ pub fn run(a: Args) -> Result<()> {
     if !to_stdout {
         normfit::io::check_writable(&a.out)?;
     }
-    let src = a.data.load(None)?;
+    let src = a.data.load(None, false)?;
     // The first Ctrl-C (or SIGTERM) stops after the current generation; a second exits at once.
     let hooks = Hooks {
         stop: Some(super::graceful_stop()),

@@ -54,6 +54,9 @@ pub fn run(a: Args) -> Result<()> {
         for l in &f.legend {
             s += &format!("where {l}\n");
         }
+        if let Some(n) = &f.note {
+            s += &format!("note: {n}\n");
+        }
         s += &format!(
             "ops: {} (program: {}); max relative difference from the program: {:.3e} over {} points\n",
             f.ops, f.ops_program, f.max_rel_diff, f.points

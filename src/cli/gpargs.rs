@@ -30,8 +30,9 @@ pub struct DataArgs {
 
 impl DataArgs {
     /// The table and the columns chosen; with a fit, its columns, target and weights unless
-    /// given here.
-    pub fn load(&self, fit: Option<&Fit>) -> Result<Dataset> {
+    /// given here (`predict_only`: the fit's target and weights are not needed, so a file
+    /// without them is fine).
+    pub fn load(&self, fit: Option<&Fit>, predict_only: bool) -> Result<Dataset> {
         let path: PathBuf = match (&self.data, fit) {
             (Some(p), _) => p.clone(),
             (None, Some(f)) => f.data_path().to_path_buf(),
@@ -49,11 +50,17 @@ impl DataArgs {
             (None, Some(r)) => Some(r.columns.clone()),
             (None, None) => None,
         };
-        let target = self.target.clone().or_else(|| r.map(|r| r.target.clone()));
+        let r_scored = r.filter(|_| !predict_only);
+        let target = match (&self.target, r_scored, predict_only && fit.is_some()) {
+            (Some(t), _, _) => Some(t.clone()),
+            (None, Some(r), _) => Some(r.target.clone()),
+            (None, None, true) => Some("none".to_string()),
+            (None, None, false) => None,
+        };
         let weight = self
             .sample_weight
             .clone()
-            .or_else(|| r.and_then(|r| r.sample_weight.clone()));
+            .or_else(|| r_scored.and_then(|r| r.sample_weight.clone()));
         Dataset::open(
             &path,
             features.as_deref(),
@@ -282,12 +289,21 @@ pub struct GpArgs {
     /// closed form; the output's program carries them.
     #[arg(long)]
     pub linear_scaling: bool,
+    /// Beyond gplearn: the search scores programs on this many evenly spaced rows (the final
+    /// program, its polish and its record use every row).
+    #[arg(long, allow_hyphen_values = true, value_parser = super::whole::<usize>("batch_rows"))]
+    pub batch_rows: Option<usize>,
+    /// Beyond gplearn: every variable a program draws carries its own weight, tuned by the
+    /// constant optimizer (Operon's weighted variables; printed as mul(w, Xi)).
+    #[arg(long)]
+    pub weighted_variables: bool,
     /// Beyond gplearn: an offspring longer than this is replaced by its parent (the initial
     /// population is gplearn's; linear scaling's 4 nodes are outside the limit).
     #[arg(long, allow_hyphen_values = true, value_parser = super::whole::<usize>("max_length"))]
     pub max_length: Option<usize>,
-    /// Beyond gplearn: stop after the generation during which this many seconds have passed
-    /// (the result then depends on the machine's speed; the record says `stopped_by`).
+    /// Beyond gplearn: a time budget in seconds for the whole fit (the search, then the polish's
+    /// share); a generation running when it ends is dropped. The result then depends on the
+    /// machine's speed; the record says `stopped_by` and how the time was spent (`time`).
     #[arg(long, allow_hyphen_values = true, value_parser = super::number(positive_seconds))]
     pub max_time: Option<f64>,
     /// Beyond gplearn: after the last generation, tune the best programs' constants for the
@@ -309,7 +325,8 @@ pub struct GpArgs {
     #[arg(long)]
     pub polish_relative: bool,
     /// Steps beyond gplearn switched on with settings chosen for error against run time
-    /// (`fast`: the cheap steps and a short polish; `accurate`: everything); explicit flags still override.
+    /// (`fast`: the cheap steps and a short polish; `accurate`: everything); explicit flags still
+    /// override. With --max-time and no --generations, a preset searches until the time is spent.
     #[arg(long, value_enum)]
     pub preset: Option<Preset>,
 }
@@ -318,10 +335,10 @@ pub struct GpArgs {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Preset {
     /// Linear scaling, a length limit and a short polish of the best program, no constant
-    /// optimization during the search (see `normfit::gp::params::fast`).
+    /// optimization during the search (see `normfit::presets::fast`).
     Fast,
     /// Linear scaling, constant optimization of every offspring, a length limit, the polish (see
-    /// `normfit::gp::params::accurate`).
+    /// `normfit::presets::accurate`).
     Accurate,
 }
 
@@ -340,9 +357,14 @@ fn positive_seconds(v: f64) -> Result<f64> {
 impl GpArgs {
     /// `base` with every given flag applied, validated.
     pub fn apply(&self, base: Params) -> Result<Params> {
+        use normfit::presets::Preset as P;
+        let base = Params {
+            max_time: self.max_time.or(base.max_time),
+            ..base
+        };
         let mut p = match self.preset {
-            Some(Preset::Accurate) => normfit::gp::params::accurate(base),
-            Some(Preset::Fast) => normfit::gp::params::fast(base),
+            Some(Preset::Accurate) => P::Accurate.apply(base, self.generations.is_some()),
+            Some(Preset::Fast) => P::Fast.apply(base, self.generations.is_some()),
             None => base,
         };
         macro_rules! set {
@@ -422,6 +444,12 @@ impl GpArgs {
         }
         if self.linear_scaling {
             p.linear_scaling = true;
+        }
+        if self.weighted_variables {
+            p.weighted_variables = true;
+        }
+        if self.batch_rows.is_some() {
+            p.batch_rows = self.batch_rows;
         }
         if self.max_length.is_some() {
             p.max_length = self.max_length;

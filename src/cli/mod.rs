@@ -83,7 +83,7 @@ fn install_signal_handler() {
     let _ = ctrlc::set_handler(|| {
         if GRACEFUL.load(Ordering::SeqCst) && !STOP.swap(true, Ordering::SeqCst) {
             normfit::say_err!(
-                "normfit: interrupted: stopping after this generation (Ctrl-C again to abort)"
+                "normfit: interrupted: stopping, keeping the best program so far (Ctrl-C again to abort)"
             );
             return;
         }

@@ -30,6 +30,10 @@ pub struct Args {
     /// [default: fits/furnace_render.json].
     #[arg(long)]
     renders: Option<PathBuf>,
+    /// scripts/srbench.py's JSON, for the Feynman problems (skipped if absent) [default:
+    /// fits/srbench/srbench.json].
+    #[arg(long)]
+    srbench: Option<PathBuf>,
     /// Include the paper's own sections: Table 1, the integral's stability table, the engines
     /// comparison and the check script's runs (reproduce passes it).
     #[arg(long)]
@@ -51,6 +55,7 @@ pub fn run(a: Args) -> Result<()> {
         gplearn_check: a.gplearn_check.or(d.gplearn_check),
         engines: a.engines.or(d.engines),
         renders: a.renders.or(d.renders),
+        srbench: a.srbench.or(d.srbench),
         data: a.data,
         paper: a.paper,
         quick: false,

@@ -42,9 +42,14 @@ pub fn run(a: Args) -> Result<()> {
         }
     });
     normfit::io::ensure_dir(&data_dir)?;
-    let (generations, seeds) = if a.quick { (30, 2) } else { (1000, SEEDS) };
+    let (generations, seeds) = if a.quick {
+        (30, 2)
+    } else {
+        (normfit::paper::GENERATIONS, SEEDS)
+    };
     let mut fit_paths = Vec::new();
-    for (range, population) in [(Range::Low, 300), (Range::High, 400)] {
+    for (range, population) in [Range::Low, Range::High].map(|r| (r, normfit::paper::population(r)))
+    {
         let path = data_dir.join(format!("grid_{}.csv", range.name()));
         let rows = grid::compute(&Spec::paper(range).points())?;
         normfit::io::write_atomic(&path, grid::to_csv(&rows, false)?.as_bytes())?;

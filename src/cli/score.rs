@@ -47,7 +47,7 @@ pub fn run(a: Args) -> Result<()> {
     let parsimony = a
         .parsimony_coefficient
         .unwrap_or(base.parsimony_coefficient);
-    let data = a.data.load(fit.as_ref())?;
+    let data = a.data.load(fit.as_ref(), false)?;
     let slices = data.feature_slices();
     let problem = data.problem(&slices)?;
     let names = match &fit {

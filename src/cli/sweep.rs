@@ -32,7 +32,7 @@ pub fn run(a: Args) -> Result<()> {
     if a.seeds == 0 {
         return Err(Error::param("seeds", 0, ">= 1"));
     }
-    let src = a.data.load(None)?;
+    let src = a.data.load(None, false)?;
     let settings = |population_size: usize, generations: usize, seed: u64| Params {
         population_size,
         generations,

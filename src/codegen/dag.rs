@@ -191,6 +191,15 @@ impl Dag {
                 (self.intern(e), i + 1)
             }
             Node::Const(c) => (self.intern(Expr::Const(c)), i + 1),
+            // `mul(w, Xi)`, as the program prints it.
+            Node::Weighted(j, w) => {
+                let x = match inputs[j as usize] {
+                    Input::Param(p) => Expr::Var(p),
+                    Input::Fixed(v) => Expr::Const(v),
+                };
+                let (c, x) = (self.intern(Expr::Const(w)), self.intern(x));
+                (self.op(Function::Mul, c, x), i + 1)
+            }
             Node::Func(f) => {
                 let (a, next) = self.subtree(nodes, i + 1, inputs);
                 if f.arity() == 1 {

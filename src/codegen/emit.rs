@@ -20,6 +20,10 @@ pub enum Helper {
     Min,
     /// The dispatcher's range test.
     Within,
+    /// The opt-in protected exponential.
+    Exp,
+    /// The opt-in protected power.
+    Pow,
 }
 
 impl Helper {
@@ -78,6 +82,27 @@ fn pmin(x1: f64, x2: f64) -> f64 {
 }
 "
             }
+            Helper::Exp => {
+                "/// normfit's protected exponential: `exp(min(x1, 100))`.
+#[inline]
+fn pexp(x1: f64) -> f64 {
+    x1.min(100.0).exp()
+}
+"
+            }
+            Helper::Pow => {
+                "/// normfit's protected power: `|x1|^x2` where `|x1| > 0.001` and finite, else 1.
+#[inline]
+fn ppow(x1: f64, x2: f64) -> f64 {
+    if x1.abs() > 0.001 {
+        let r = x1.abs().powf(x2);
+        if r.is_finite() { r } else { 1.0 }
+    } else {
+        1.0
+    }
+}
+"
+            }
             Helper::Within => {
                 "/// Whether `lo <= v <= hi` (false for NaN).
 #[inline]
@@ -90,16 +115,39 @@ fn within(v: f64, lo: f64, hi: f64) -> bool {
     }
 }
 
-/// `text` made safe inside a comment: control characters (a newline would end the comment and
-/// start code) become spaces, backticks quotes.
+/// What may stand in a generated line comment, per language, and why the rest may not: every
+/// language's comments are safe with printable ASCII alone, so [`doc_text`] keeps exactly that.
+///
+/// | language | ends a line comment | changes how the text reads |
+/// |---|---|---|
+/// | Rust | LF, CR (and rustc refuses a bare CR in a doc comment) | bidi controls U+202A-202E, U+2066-2069 (rustc's `text_direction_codepoint_in_comment` is deny by default) |
+/// | WGSL | LF, VT, FF, CR, NEL U+0085, LS U+2028, PS U+2029 | bidi controls, as in any text a person reads |
+/// | GLSL | LF, CR; a backslash before a line break continues the comment onto the next line | bidi controls |
+///
+/// Backticks become quotes (they open code spans in rustdoc), `*/` and `/*` get a space; a
+/// backslash becomes its escape
+/// `\u{005C}`, so none can stand before a line break (GLSL) and every `\u{...}` in a comment
+/// is an escape.
+pub const COMMENT_SAFE: &str = "printable ASCII (0x20-0x7E) but the backtick and the backslash";
+
+/// `text` made safe inside a comment of every target language ([`COMMENT_SAFE`]): control
+/// characters become spaces, backticks quotes, and the backslash and every non-ASCII character
+/// its escape `\u{XXXX}` (so no line or paragraph separator, NEL, bidi control or line
+/// continuation reaches a comment).
 pub fn doc_text(text: &str) -> String {
-    text.chars()
-        .map(|c| match c {
-            c if c.is_control() => ' ',
-            '`' => '\'',
-            c => c,
-        })
-        .collect()
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '`' => out.push('\''),
+            '\\' => out.push_str("\\u{005C}"),
+            c if c.is_ascii_control() => out.push(' '),
+            c if c.is_ascii() => out.push(c),
+            c => out += &format!("\\u{{{:04X}}}", c as u32),
+        }
+    }
+    // No block comment can open or close in the text either (the code has none, but the text
+    // stays inert wherever it is pasted).
+    out.replace("*/", "* /").replace("/*", "/ *")
 }
 
 /// A Rust float literal that parses back to exactly `v`.
@@ -223,6 +271,16 @@ pub fn body(dag: &Dag, root: Id, params: &[&str]) -> Body {
             Function::Sin => format!("{x}.sin()"),
             Function::Cos => format!("{x}.cos()"),
             Function::Tan => format!("{x}.tan()"),
+            Function::Exp => {
+                helpers.insert(Helper::Exp);
+                format!("pexp({x})")
+            }
+            Function::Pow => {
+                helpers.insert(Helper::Pow);
+                format!("ppow({x}, {y})")
+            }
+            // Refused before emission (codegen takes no registered function).
+            Function::Custom(_) => "f64::NAN".to_string(),
         };
         if i + 1 == order.len() {
             text += &format!("    {expr}\n");

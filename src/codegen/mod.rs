@@ -2,7 +2,8 @@
 //! what the scene needs.
 //!
 //! Without a scene: one `pub fn coef_<stem>(n, k, q) -> f64` per fit and a dispatcher
-//! `pub fn coef(n, k, q) -> Option<f64>` that picks the fit whose training domain holds the point.
+//! `pub fn coef(n, k, q) -> Option<f64>` that picks, of the fits whose training domain holds the
+//! point, the most accurate (the lowest max energy error over its own domain).
 //! With a scene: a `pub const <NAME>_COEF` per fixed material, a function specialized to each
 //! textured material (fixed parameters folded in as constants, only the fit that covers its
 //! ranges), and nothing else: no dispatcher, no unused fit, no unused helper. With `--sampling`,
@@ -47,6 +48,12 @@ impl FitInfo {
     pub fn new(fit: Fit) -> Result<FitInfo> {
         // Its name lands in identifiers and comments: only a plain file stem is taken.
         fit_ident(&fit.name).map_err(|e| Error::data(fit.path.display(), e))?;
+        if fit.program.has_custom() {
+            return Err(Error::data(
+                fit.path.display(),
+                "the program calls a function made at run time (make_function): no code can be generated for it",
+            ));
+        }
         input_map(&fit)?;
         let cells = tables::domain_cells(&fit)?;
         let mut e = if cells.is_empty() { f64::NAN } else { 0.0f64 };
@@ -74,11 +81,10 @@ const VARS: [&str; 8] = ["n", "k", "q", "a", "a2", "s", "lnq", "acos_k"];
 
 /// Index into [`VARS`] of each of the fit's features (by the data column behind it).
 fn input_map(fit: &Fit) -> Result<Vec<usize>> {
-    fit.record
-        .columns
-        .iter()
+    fit.quantities()
+        .into_iter()
         .map(|c| {
-            let name = if c == "Q" { "q" } else { c.as_str() };
+            let name = if c == "Q" { "q" } else { c };
             VARS.iter().position(|v| *v == name).ok_or_else(|| {
                 Error::data(
                     fit.path.display(),
@@ -303,12 +309,12 @@ fn fit_doc(info: &FitInfo, ops_before: usize, fig: &Figures) -> String {
     let mut d = String::new();
     let _ = writeln!(
         d,
-        "/// Source: `{}` (engine {}, random_state {}, population {}, {} generations).",
-        emit::doc_text(&f.path.display().to_string()),
+        "/// Source: `{}` (engine {}, random_state {}, population {}, {}).",
+        emit::doc_text(&f.shown_path()),
         emit::doc_text(&f.record.engine),
         f.record.random_state.map_or("?".into(), |s| s.to_string()),
         f.record.settings.population_size,
-        f.record.settings.generations
+        f.generations_text()
     );
     let _ = writeln!(
         d,
@@ -415,7 +421,7 @@ fn function(
     let map = input_map(fit)?;
     let feature_inputs: Vec<Input> = map
         .iter()
-        .zip(&fit.record.columns)
+        .zip(fit.quantities())
         .map(|(&v, f)| {
             if v < 3 {
                 return match inputs[v] {
@@ -512,16 +518,35 @@ pub fn generate(fits: &[FitInfo], scene: Option<&Scene>, module: Option<&str>) -
     generate_for(fits, scene, module, Target::default())
 }
 
-/// A name the target language can take: GLSL reserves every identifier holding `__`.
+/// A name the target language can take: WGSL reserves identifiers that start with `__`, GLSL
+/// every identifier that holds `__` or starts with `gl_`; and no generated name may start with
+/// `normfit`, the helpers' prefix. (Every generated name carries a prefix or suffix of its
+/// own, `coef_`, `_COEF`, `_sample`, `_pdf`, `_SAMPLING_`, so none is a keyword.)
 fn check_name(target: Target, name: &str, what: &str) -> Result<()> {
-    if target.lang == Lang::Glsl && name.contains("__") {
-        return Err(Error::param(
+    let lower = name.to_ascii_lowercase();
+    let bad = match target.lang {
+        Lang::Wgsl if name.starts_with("__") => {
+            Some("a name not starting with '__' (WGSL reserves them)")
+        }
+        Lang::Glsl if name.contains("__") => {
+            Some("a name without '__' (GLSL reserves identifiers that hold it)")
+        }
+        Lang::Glsl if lower.starts_with("gl_") => {
+            Some("a name not starting with 'gl_' (GLSL reserves them)")
+        }
+        _ if lower.starts_with("normfit") => {
+            Some("a name not starting with 'normfit' (the helpers' prefix)")
+        }
+        _ => None,
+    };
+    match bad {
+        Some(allowed) => Err(Error::param(
             what,
             format!("'{}'", crate::io::short(name)),
-            "a name without '__' (GLSL reserves identifiers that hold it)",
-        ));
+            allowed,
+        )),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 /// Generates the source for `fits` (and `scene`) in `target`'s language: Rust (optionally in
@@ -589,6 +614,23 @@ pub fn generate_for(
             }
         }
         Some(scene) => {
+            // Every name a material gives the output, checked once for the language.
+            for m in scene.materials.iter().chain(&scene.textured) {
+                let up = m.ident.to_ascii_uppercase();
+                let mut names = vec![format!("{up}_COEF"), format!("coef_{}", m.ident)];
+                if target.sampling {
+                    names.extend([
+                        format!("{}_sample", m.ident),
+                        format!("{}_pdf", m.ident),
+                        format!("{up}_SAMPLING_CDF"),
+                    ]);
+                }
+                for n in names {
+                    check_name(target, &n, "scene material name").map_err(|e| {
+                        Error::data("scene", format!("material '{}': {e}", m.ident))
+                    })?;
+                }
+            }
             for m in &scene.materials {
                 // With --fixed exact a fixed material needs no fit.
                 let choice = match scene::choose(m, fits) {
@@ -600,7 +642,6 @@ pub fn generate_for(
                     items.push(scene::constant(m, choice.as_ref(), scene.fixed)?);
                 } else {
                     let c = scene::fixed_constant(m, choice.as_ref(), scene.fixed)?;
-                    check_name(target, &c.name, "scene material name")?;
                     let v32 = f64::from(c.value as f32);
                     items.push(format!(
                         "{}/// f32: {} (relative rounding {:.1e}).\n{}",
@@ -616,7 +657,6 @@ pub fn generate_for(
                 let info = choice.info;
                 let fixed = [m.n.fixed(), m.k.fixed(), m.q.fixed()];
                 let name = format!("coef_{}", m.ident);
-                check_name(target, &name, "scene material name")?;
                 let before = crate::simplify::program_ops(&info.fit.program);
                 let doc =
                     |fig: &Figures| scene::textured_doc(m, &choice, &fit_doc(info, before, fig));
@@ -640,11 +680,6 @@ pub fn generate_for(
             if target.sampling {
                 let all: Vec<&Material> = scene.materials.iter().chain(&scene.textured).collect();
                 for m in &all {
-                    check_name(
-                        target,
-                        &format!("{}_sample", m.ident),
-                        "scene material name",
-                    )?;
                     let s = sampling::MaterialSampler::new(m)?;
                     if s.sample.uses_expm1() {
                         shader_helpers.insert(shader::Helper::Expm1);
@@ -675,7 +710,7 @@ pub fn generate_for(
     let body = items.join("\n");
     let sources: Vec<String> = fits
         .iter()
-        .map(|f| format!("`{}`", emit::doc_text(&f.fit.path.display().to_string())))
+        .map(|f| format!("`{}`", emit::doc_text(&f.fit.shown_path())))
         .collect();
     let mut header = match target.lang {
         Lang::Rust => HEADER.to_string(),
@@ -740,11 +775,30 @@ fn shader_header(lang: Lang) -> String {
     )
 }
 
+/// The order the dispatcher tries fits in: the most accurate first (the lowest max energy
+/// error over its own domain, as a scene's materials are served), `--fits` order on ties and
+/// for fits without a figure.
+fn by_accuracy(fits: &[FitInfo]) -> Vec<&FitInfo> {
+    let mut v: Vec<&FitInfo> = fits.iter().collect();
+    v.sort_by(|a, b| {
+        let key = |f: &FitInfo| {
+            if f.max_energy_error.is_nan() {
+                f64::INFINITY
+            } else {
+                f.max_energy_error
+            }
+        };
+        key(a).total_cmp(&key(b))
+    });
+    v
+}
+
 fn dispatcher(fits: &[FitInfo]) -> String {
+    let fits = by_accuracy(fits);
     let mut s = String::from(
-        "/// `coef(n, k, Q)` from the first fit whose training domain holds the point; `None` outside\n/// every domain (and for NaN).\n///\n",
+        "/// `coef(n, k, Q)` from the most accurate fit (the lowest max energy error over its own\n/// domain) whose training domain holds the point; `None` outside every domain (and for NaN).\n///\n",
     );
-    for info in fits {
+    for info in &fits {
         let _ = writeln!(
             s,
             "/// * `coef_{}`: {}",
@@ -753,7 +807,7 @@ fn dispatcher(fits: &[FitInfo]) -> String {
         );
     }
     let _ = writeln!(s, "pub fn coef(n: f64, k: f64, q: f64) -> Option<f64> {{");
-    for info in fits {
+    for info in &fits {
         let f = &info.fit;
         let cond: Vec<String> = [("n", "n"), ("k", "k"), ("Q", "q")]
             .iter()

@@ -81,6 +81,10 @@ pub enum Op {
     PInv,
     /// Helper: `exp(a) - 1` without cancellation.
     Expm1,
+    /// Helper: normfit's protected `exp(min(a, 100))`.
+    PExp,
+    /// Helper: normfit's protected power.
+    PPow,
 }
 
 /// The helpers a shader module may need.
@@ -94,6 +98,10 @@ pub enum Helper {
     PInv,
     /// `normfit_expm1`.
     Expm1,
+    /// `normfit_pexp`.
+    PExp,
+    /// `normfit_ppow`.
+    PPow,
 }
 
 impl Op {
@@ -103,6 +111,8 @@ impl Op {
             Op::PLog => Some(Helper::PLog),
             Op::PInv => Some(Helper::PInv),
             Op::Expm1 => Some(Helper::Expm1),
+            Op::PExp => Some(Helper::PExp),
+            Op::PPow => Some(Helper::PPow),
             _ => None,
         }
     }
@@ -212,6 +222,10 @@ pub fn lower(dag: &Dag, root: Id, fixed: [Option<f64>; 3]) -> Lowered {
                     Function::Abs => op(Op::Abs, vec![x]),
                     Function::Neg => op(Op::Neg, vec![x]),
                     Function::Inv => op(Op::PInv, vec![x]),
+                    Function::Exp => op(Op::PExp, vec![x]),
+                    Function::Pow => op(Op::PPow, vec![x, y()]),
+                    // Refused before lowering (codegen takes no registered function).
+                    Function::Custom(_) => Sx::Lit(f64::NAN),
                     Function::Max => op(Op::Max, vec![x, y()]),
                     Function::Min => op(Op::Min, vec![x, y()]),
                     Function::Sin => op(Op::Sin, vec![x]),
@@ -319,6 +333,15 @@ macro_rules! apply_in {
                     1.0 / a
                 } else {
                     0.0
+                }
+            }
+            Op::PExp => a.min(100.0).exp(),
+            // As the emitted helper computes it (no overflow guard in the shader).
+            Op::PPow => {
+                if a.abs() > lim {
+                    a.abs().powf(b)
+                } else {
+                    1.0
                 }
             }
             // As the emitted helper computes it.
@@ -482,7 +505,18 @@ pub fn literal32(v: f64) -> Result<String> {
             ),
         ));
     }
-    let s = format!("{x:?}");
+    let mut s = format!("{x:?}");
+    // The shortest decimal of f32::MAX (3.4028235e38) is above it as a real number, and WGSL
+    // compilers (tint) refuse it: near the edge, the nine-digit decimal truncated toward zero.
+    if s.parse::<f64>()
+        .map_or(true, |d| d.abs() > f64::from(f32::MAX))
+    {
+        s = format!("{:.8e}", f64::from(x));
+        let d = s.parse::<f64>().unwrap_or(0.0);
+        if d.abs() > f64::from(f32::MAX) {
+            s = format!("{}3.40282346e38", if x < 0.0 { "-" } else { "" });
+        }
+    }
     Ok(if x < 0.0 || (x == 0.0 && x.is_sign_negative()) {
         format!("({s})")
     } else {
@@ -522,6 +556,8 @@ fn render(sx: &Sx, top: bool) -> String {
                 Op::PLog => format!("normfit_plog({})", bare(0)),
                 Op::PInv => format!("normfit_pinv({})", bare(0)),
                 Op::Expm1 => format!("normfit_expm1({})", bare(0)),
+                Op::PExp => format!("normfit_pexp({})", bare(0)),
+                Op::PPow => format!("normfit_ppow({}, {})", bare(0), bare(1)),
             }
         }
     }
@@ -594,6 +630,22 @@ pub fn helper(lang: Lang, h: Helper) -> String {
             "abs(x1) > 0.001",
             "1.0 / x1",
             "0.0",
+        ),
+        Helper::PExp => (
+            "normfit's protected exponential: exp(min(x1, 100)) (in f32 it overflows above 88.7).",
+            "normfit_pexp",
+            1,
+            "x1 < 100.0",
+            "exp(x1)",
+            "exp(100.0)",
+        ),
+        Helper::PPow => (
+            "normfit's protected power: |x1|^x2 where |x1| > 0.001, else 1 (f64 also gives 1 where\n/// the power overflows; f32 overflows to inf).",
+            "normfit_ppow",
+            2,
+            "abs(x1) > 0.001",
+            "pow(abs(x1), x2)",
+            "1.0",
         ),
         Helper::Expm1 => (
             "exp(x1) - 1 without the cancellation near 0 (shading languages have no expm1): its\n/// degree-11 Taylor polynomial where |x1| < 0.5 (truncation below 1.1e-12), else exp(x1) - 1.",
@@ -679,5 +731,12 @@ mod tests {
         assert_eq!(literal32(1e20).unwrap(), "1e20");
         assert!(literal32(1e300).is_err());
         assert!(literal32(f64::NAN).is_err());
+        // At the edge of f32: a decimal not above f32::MAX that still rounds to it.
+        for v in [f64::from(f32::MAX), -f64::from(f32::MAX)] {
+            let s = literal32(v).unwrap();
+            let d: f64 = s.trim_matches(|c| c == '(' || c == ')').parse().unwrap();
+            assert!(d.abs() <= f64::from(f32::MAX), "{s}");
+            assert_eq!(d as f32, v as f32, "{s}");
+        }
     }
 }

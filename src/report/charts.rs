@@ -2,7 +2,7 @@
 //! heat maps per fit, Fig. 9, error against run time, the engines chart.
 
 use super::model::{Curve, Report};
-use super::plots::{Mark, Panel, Series, draw_panels, heat_map};
+use super::plots::{Mark, Panel, Series, draw_panels, grid_for, heat_map};
 use crate::error::Result;
 use std::path::Path;
 
@@ -51,11 +51,12 @@ pub fn draw_all(r: &Report, out: &Path) -> Result<()> {
                 series: series(&p.curves, Mark::Line),
             })
             .collect();
+        let grid = grid_for(panels.len(), 2);
         draw_panels(
             &out.join(format!("residuals_{name}.png")),
             &panels,
-            (3, 2),
-            (1400, 1350),
+            grid,
+            (1400, 450 * grid.0 as u32),
         )?;
         let h = &f.heat_map;
         heat_map(
@@ -162,6 +163,56 @@ pub fn draw_all(r: &Report, out: &Path) -> Result<()> {
         (1, 2),
         (1600, 650),
     )?;
+    if let Some(s) = &r.srbench {
+        // Solution rate against wall time: one curve per engine family through its budgets.
+        let panels: Vec<Panel> = [0.0, 0.01]
+            .iter()
+            .filter(|&&noise| s.summary.iter().any(|g| g.noise == noise))
+            .map(|&noise| {
+                let mut series: Vec<Series> = Vec::new();
+                for g in s.summary.iter().filter(|g| g.noise == noise) {
+                    let Some(wall) = g.median_wall else { continue };
+                    let point = (wall, 100.0 * g.solution_rate);
+                    let label = format!("{} ({})", g.family, g.split);
+                    match series.iter_mut().find(|x| x.label == label) {
+                        Some(x) => x.points.push(point),
+                        None => series.push(Series {
+                            label,
+                            points: vec![point],
+                            mark: Mark::LinePoints,
+                        }),
+                    }
+                }
+                for x in &mut series {
+                    x.points.sort_by(|a, b| a.0.total_cmp(&b.0));
+                }
+                Panel {
+                    title: format!(
+                        "Feynman problems, {}: solved (test R^2 > 0.999) against time",
+                        if noise == 0.0 {
+                            "noise-free"
+                        } else {
+                            "1% noise"
+                        }
+                    ),
+                    x_desc: "median wall time of a run (s)".into(),
+                    y_desc: "runs solved (%)".into(),
+                    log_x: true,
+                    log_y: false,
+                    series,
+                }
+            })
+            .collect();
+        if !panels.is_empty() {
+            let cols = panels.len();
+            draw_panels(
+                &out.join("srbench_solution_rate.png"),
+                &panels,
+                (1, cols),
+                (900 * cols as u32, 650),
+            )?;
+        }
+    }
     if let Some(e) = &r.engines {
         // One curve per engine and thread count, through its budgets' medians by wall time.
         let mut series: Vec<Series> = Vec::new();

@@ -21,6 +21,8 @@ pub struct Options {
     pub engines: Option<PathBuf>,
     /// `fits/furnace_render.json` (scripts/furnace_render.py): the lobe rendered in Mitsuba 3.
     pub renders: Option<PathBuf>,
+    /// `fits/srbench/srbench.json` (scripts/srbench.py): the Feynman problems.
+    pub srbench: Option<PathBuf>,
     /// The training data of every fit, instead of the one its record names.
     pub data: Option<PathBuf>,
     /// Include the paper's own sections: Table 1, the integral's stability table, the engines
@@ -37,6 +39,7 @@ impl Default for Options {
             gplearn_check: Some(PathBuf::from("fits/check_gplearn.json")),
             engines: Some(PathBuf::from("fits/compare_engines.json")),
             renders: Some(PathBuf::from("fits/furnace_render.json")),
+            srbench: Some(PathBuf::from("fits/srbench/srbench.json")),
             data: None,
             paper: false,
             quick: false,
@@ -196,8 +199,76 @@ pub struct Report {
     pub engines: Option<Engines>,
     /// The Mitsuba 3 renders, if their JSON was found.
     pub renders: Option<Renders>,
+    /// The Feynman problems, if their JSON was found.
+    pub srbench: Option<Srbench>,
     /// The stiff and extreme cases of the integral (with `paper`).
     pub stability: Option<Vec<StabilityRow>>,
+}
+
+/// One engine's results on one split and noise level of `scripts/srbench.py`.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+pub struct SrbenchGroup {
+    /// `held-out` or `tuning`.
+    pub split: String,
+    /// Noise on the training target (fraction of its RMS).
+    pub noise: f64,
+    /// The engine and budget.
+    pub engine: String,
+    /// The engine without its budget (one curve of the chart).
+    pub family: String,
+    /// Runs (problems x seeds).
+    pub runs: usize,
+    /// Runs with test R^2 > 0.999.
+    pub solved: usize,
+    /// `solved / runs`.
+    pub solution_rate: f64,
+    /// Median test R^2.
+    pub median_test_r2: Option<f64>,
+    /// Median wall time (s).
+    pub median_wall: Option<f64>,
+    /// Median model length.
+    pub median_length: Option<f64>,
+    /// Runs whose model is the formula up to a constant factor.
+    pub recovered: usize,
+    /// The largest wall time / `max_time` (time-limited engines).
+    pub max_wall_over_budget: Option<f64>,
+    /// Runs over the budget's limit (wall > max(1.05 max_time, max_time + 0.05 s)).
+    pub budget_violations: usize,
+}
+
+/// `scripts/srbench.py`'s JSON.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+pub struct Srbench {
+    /// Where it was read.
+    #[serde(skip)]
+    pub path: PathBuf,
+    /// Which problems (`held-out`, `tuning`, `all`).
+    pub problems: String,
+    /// Seeds per problem.
+    pub seeds: usize,
+    /// Whether `exp` was in the function set.
+    pub exp: bool,
+    /// The per-engine results.
+    pub summary: Vec<SrbenchGroup>,
+}
+
+impl Srbench {
+    /// The Feynman results at `path`, if it exists (a file that does not parse is an error
+    /// naming it).
+    pub fn load(path: &Path) -> Result<Option<Srbench>> {
+        if !path.exists() {
+            return Ok(None);
+        }
+        let text = crate::io::read_text(path, crate::record::MAX_RECORD_BYTES)?;
+        let mut r: Srbench = serde_json::from_str(&text).map_err(|e| {
+            Error::data(
+                path.display(),
+                format!("not a scripts/srbench.py file: {e}"),
+            )
+        })?;
+        r.path = path.to_path_buf();
+        Ok(Some(r))
+    }
 }
 
 /// One white-furnace render of `scripts/furnace_render.py`, as its JSON holds it.
@@ -382,10 +453,25 @@ fn nearest(samples: &[f64], v: f64) -> Option<usize> {
     (0..samples.len()).min_by(|&a, &b| (samples[a] - v).abs().total_cmp(&(samples[b] - v).abs()))
 }
 
-/// Max |relative residual| of the training rows, each binned to its nearest sample `(Q, k)` of
-/// the fit's domain; NaN where no row falls.
+/// The data's own levels of a quantity where it has few (a grid: at most 24 distinct values),
+/// else `samples` (each row then binned to its nearest).
+fn levels(values: impl Iterator<Item = f64>, samples: Vec<f64>) -> Vec<f64> {
+    let mut v: Vec<f64> = values.filter(|x| x.is_finite()).collect();
+    v.sort_by(f64::total_cmp);
+    v.dedup();
+    if v.is_empty() || v.len() > 24 {
+        samples
+    } else {
+        v
+    }
+}
+
+/// Max |relative residual| of the training rows, each binned to its `(Q, k)` level: the data's
+/// own levels where it is a grid, else the nearest sample of the fit's domain; NaN where no row
+/// falls.
 fn heat_map(fit: &Fit, pts: &[(f64, f64, f64)], y: &[f64], pred: &[f64]) -> HeatMap {
-    let (qs, ks) = (fit.q_samples(), fit.k_samples());
+    let qs = levels(pts.iter().map(|p| p.2), fit.q_samples());
+    let ks = levels(pts.iter().map(|p| p.1), fit.k_samples());
     let mut values = vec![vec![f64::NAN; ks.len()]; qs.len()];
     for ((&(_, k, q), &yv), &pv) in pts.iter().zip(y).zip(pred) {
         if let (Some(r), Some(c)) = (nearest(&qs, q), nearest(&ks, k)) {
@@ -780,6 +866,10 @@ pub fn build(fits: Vec<Fit>, opts: &Options, progress: &dyn Fn(&str)) -> Result<
         },
         renders: match (&opts.renders, opts.paper) {
             (Some(p), true) => Renders::load(p)?,
+            _ => None,
+        },
+        srbench: match (&opts.srbench, opts.paper) {
+            (Some(p), true) => Srbench::load(p)?,
             _ => None,
         },
         stability: if opts.paper {

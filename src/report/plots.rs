@@ -94,12 +94,13 @@ fn power_of_ten(e: i64) -> String {
     }
 }
 
-/// A plain number with two significant digits (`20`, `0.35`, `4.5e-5`).
-fn plain(v: f64) -> String {
+/// A plain number with `sig` significant digits (two: `20`, `0.35`, `4.5e-5`), trailing zeros
+/// dropped.
+fn plain(v: f64, sig: usize) -> String {
     if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e5) {
-        return format!("{v:.1e}");
+        return format!("{v:.*e}", sig.saturating_sub(1).max(1));
     }
-    let digits = (1 - v.abs().log10().floor() as i64).max(0) as usize;
+    let digits = (sig as i64 - 1 - v.abs().log10().floor() as i64).max(0) as usize;
     let t = format!("{v:.digits$}");
     if t.contains('.') {
         t.trim_end_matches('0').trim_end_matches('.').to_string()
@@ -108,45 +109,81 @@ fn plain(v: f64) -> String {
     }
 }
 
-/// The label of a tick at `v` (a log10 value on a log axis whose range spans `span` decades):
-/// powers of ten only where the axis spans a decade or more, else plain values.
-fn tick(v: f64, log: bool, span: f64) -> String {
-    if !log && v.abs() < 1e-12 {
-        return "0".into();
+/// The significant digits that tell ticks `rel_step` apart (relative to their value): two at
+/// least, at most twelve.
+fn digits_for(rel_step: f64) -> usize {
+    if !(rel_step > 0.0 && rel_step.is_finite()) {
+        return 2;
     }
+    ((-rel_step.log10()).ceil() as i64 + 1).clamp(2, 12) as usize
+}
+
+/// The label of a tick at `v` (a log10 value on a log axis whose range spans `span` decades, or
+/// a plain value on a linear axis spanning `span`): powers of ten where a log axis spans three
+/// decades or more, else plain values with as many digits as tell the ticks (about 7 per axis)
+/// apart.
+fn tick(v: f64, log: bool, span: f64) -> String {
     if log {
         if (v - v.round()).abs() < 1e-9 {
             power_of_ten(v.round() as i64)
-        } else if span < 1.0 {
-            plain(10f64.powf(v))
+        } else if span < 3.0 {
+            // Under three decades the powers of ten alone are one or two ticks: label the rest.
+            plain(10f64.powf(v), digits_for(10f64.powf(span / 7.0) - 1.0))
         } else {
             String::new()
         }
-    } else if v != 0.0 && (v.abs() < 9.9e-4 || v.abs() >= 1e5) {
-        format!("{v:.1e}")
+    } else if v.abs() < span * 1e-9 {
+        "0".into()
+    } else if v.abs() < 9.9e-4 || v.abs() >= 1e5 {
+        plain(v, digits_for(span / 7.0 / v.abs()))
     } else {
-        format!("{v:.3}")
+        let step = span / 7.0;
+        let decimals = ((-step.log10()).ceil() as i64 + 1).clamp(3, 12) as usize;
+        format!("{v:.decimals$}")
             .trim_end_matches('0')
             .trim_end_matches('.')
             .to_string()
     }
 }
 
-/// Draws `panels` on a `rows x cols` grid into the PNG `path` of `size` pixels.
+/// The `(rows, columns)` of a chart of `count` panels at most `cols` wide: every panel gets a
+/// cell (none is dropped), no row is empty.
+pub fn grid_for(count: usize, cols: usize) -> (usize, usize) {
+    let cols = cols.clamp(1, count.max(1));
+    (count.div_ceil(cols).max(1), cols)
+}
+
+/// Draws `panels` into `path`, `grid` = (rows, columns) at `size` pixels; where the panels
+/// outnumber the grid's cells, rows are added (each as tall as the grid's) so none is dropped.
 pub fn draw_panels(
     path: &Path,
     panels: &[Panel],
     grid: (usize, usize),
     size: (u32, u32),
 ) -> Result<()> {
+    let (rows, cols) = (grid.0.max(1), grid.1.max(1));
+    let need = panels.len().div_ceil(cols).max(1);
+    let (grid, size) = if need > rows {
+        let height = (size.1 as usize / rows * need).min(16_000) as u32;
+        ((need, cols), (size.0, height))
+    } else {
+        ((rows, cols), size)
+    };
     register_font();
     // Drawn into an exclusive temporary file beside the target, then renamed over it.
     crate::io::write_atomic_with(path, ".png", |tmp| {
         let root = BitMapBackend::new(tmp, size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(path, e))?;
         let areas = root.split_evenly(grid);
+        // One colour per label across the panels (an engine keeps its colour in every panel).
+        let mut labels: Vec<&str> = Vec::new();
+        for s in panels.iter().flat_map(|p| &p.series) {
+            if !labels.contains(&s.label.as_str()) {
+                labels.push(&s.label);
+            }
+        }
         for (panel, area) in panels.iter().zip(areas.iter()) {
-            draw_panel(panel, area).map_err(|e| err(path, e))?;
+            draw_panel(panel, area, &labels).map_err(|e| err(path, e))?;
         }
         root.present().map_err(|e| err(path, e))
     })
@@ -155,6 +192,7 @@ pub fn draw_panels(
 fn draw_panel<DB: DrawingBackend>(
     p: &Panel,
     area: &DrawingArea<DB, plotters::coord::Shift>,
+    labels: &[&str],
 ) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let pts: Vec<Vec<(f64, f64)>> = p
         .series
@@ -186,8 +224,10 @@ fn draw_panel<DB: DrawingBackend>(
         .x_labels(7)
         .y_labels(7)
         .draw()?;
+    let pts_all: Vec<(f64, f64)> = pts.iter().flatten().copied().collect();
     for (i, (s, pts)) in p.series.iter().zip(pts).enumerate() {
-        let color = Palette99::pick(i).to_rgba();
+        let slot = labels.iter().position(|l| *l == s.label).unwrap_or(i);
+        let color = Palette99::pick(slot).to_rgba();
         let style = ShapeStyle::from(color).stroke_width(2);
         let anno = match s.mark {
             Mark::Line => chart.draw_series(LineSeries::new(pts, style))?,
@@ -209,10 +249,38 @@ fn draw_panel<DB: DrawingBackend>(
             .label_font(("sans-serif", 14))
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
+            .position(legend_corner(&pts_all, (x0, x1), (y0, y1)))
             .draw()?;
     }
     Ok(())
+}
+
+/// The corner of the plot where the legend hides the fewest points: of the four corner
+/// boxes (40% of the width, 45% of the height), the emptiest; upper right on ties.
+fn legend_corner(
+    pts: &[(f64, f64)],
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+) -> SeriesLabelPosition {
+    let (w, h) = ((x1 - x0).max(1e-300), (y1 - y0).max(1e-300));
+    let count = |right: bool, upper: bool| {
+        pts.iter()
+            .filter(|&&(x, y)| {
+                let (u, v) = ((x - x0) / w, (y - y0) / h);
+                (if right { u >= 0.6 } else { u <= 0.4 })
+                    && (if upper { v >= 0.55 } else { v <= 0.45 })
+            })
+            .count()
+    };
+    [
+        (SeriesLabelPosition::UpperRight, count(true, true)),
+        (SeriesLabelPosition::UpperLeft, count(false, true)),
+        (SeriesLabelPosition::LowerRight, count(true, false)),
+        (SeriesLabelPosition::LowerLeft, count(false, false)),
+    ]
+    .into_iter()
+    .min_by_key(|(_, c)| *c)
+    .map_or(SeriesLabelPosition::UpperRight, |(p, _)| p)
 }
 
 fn heat_colour(t: f64) -> RGBColor {
@@ -337,5 +405,68 @@ fn label_at(v: f64, labels: &[String]) -> String {
         labels[i.round() as usize].clone()
     } else {
         String::new()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::grid_for;
+
+    #[test]
+    fn a_chart_has_a_cell_for_every_panel_and_no_empty_row() {
+        for count in 1..=20 {
+            let (rows, cols) = grid_for(count, 2);
+            assert!(rows * cols >= count, "{count}: {rows} x {cols}");
+            assert!(
+                (rows - 1) * cols < count,
+                "{count}: an empty row in {rows} x {cols}"
+            );
+        }
+        // The paper's five degrees keep their 3 x 2 layout; eight (k = 1..8) get 4 x 2.
+        assert_eq!(grid_for(5, 2), (3, 2));
+        assert_eq!(grid_for(8, 2), (4, 2));
+        assert_eq!(grid_for(0, 2), (1, 1));
+    }
+
+    /// Seven ticks across an axis from `lo` to `hi` (log10 values on a log axis).
+    fn ticks(lo: f64, hi: f64, log: bool) -> Vec<String> {
+        (0..7)
+            .map(|i| super::tick(lo + (hi - lo) * i as f64 / 6.0, log, hi - lo))
+            .collect()
+    }
+
+    fn distinct(v: &[String]) -> bool {
+        let mut w = v.to_vec();
+        w.sort();
+        w.dedup();
+        w.len() == v.len()
+    }
+
+    #[test]
+    fn ticks_on_a_narrow_axis_are_told_apart() {
+        // An error-against-time axis from 34 s to 36 s (log): "34, 35, 35, 35" before.
+        let t = ticks(34f64.log10(), 36f64.log10(), true);
+        assert!(distinct(&t), "{t:?}");
+        let t = ticks(1.0, 1.001, false);
+        assert!(distinct(&t), "{t:?}");
+        let t = ticks(2e-5, 2.4e-5, false);
+        assert!(distinct(&t), "{t:?}");
+        // A wide axis keeps its short labels.
+        assert_eq!(super::tick(0.5, false, 10.0), "0.5");
+        assert_eq!(super::tick(2.0, true, 4.0), "100");
+    }
+
+    #[test]
+    fn the_legend_goes_where_it_hides_no_curve() {
+        use plotters::prelude::SeriesLabelPosition as P;
+        // Curves crowding the upper right (k = 5's, say) push the legend elsewhere.
+        let pts: Vec<(f64, f64)> = (0..50).map(|i| (0.7 + 0.006 * i as f64, 0.9)).collect();
+        let pos = super::legend_corner(&pts, (0.0, 1.0), (0.0, 1.0));
+        assert!(!matches!(pos, P::UpperRight));
+        let low: Vec<(f64, f64)> = (0..50).map(|i| (0.02 * i as f64, 0.1)).collect();
+        assert!(matches!(
+            super::legend_corner(&low, (0.0, 1.0), (0.0, 1.0)),
+            P::UpperRight
+        ));
     }
 }

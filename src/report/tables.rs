@@ -69,18 +69,7 @@ impl Cell {
     pub fn span(q: f64, k: f64, n_lo: f64, n_hi: f64, norm: Normalization) -> Result<Cell> {
         let (lo, hi) = (n_lo.ceil(), n_hi.floor());
         let mut n: Vec<f64> = if lo <= hi {
-            if hi - lo > 1e6 {
-                return Err(Error::param(
-                    "n",
-                    format!(
-                        "[{}, {}]",
-                        crate::io::fmt_f64(n_lo),
-                        crate::io::fmt_f64(n_hi)
-                    ),
-                    "a range of at most 10^6 integers for a table cell",
-                ));
-            }
-            (lo as i64..=hi as i64).map(|v| v as f64).collect()
+            cell_integers(lo, hi)
         } else {
             vec![n_lo, n_hi]
         };
@@ -125,15 +114,44 @@ impl Cell {
     }
 }
 
+/// Every integer of `[lo, hi]` up to [`CELL_INTEGERS`] of them; beyond, the first
+/// `CELL_INTEGERS / 10` and then log-spaced integers up to `hi` (`hi` always included), so a
+/// cell over `n` up to 10^12 stays bounded.
+fn cell_integers(lo: f64, hi: f64) -> Vec<f64> {
+    if hi - lo < CELL_INTEGERS as f64 {
+        return (lo as i64..=hi as i64).map(|v| v as f64).collect();
+    }
+    let head = CELL_INTEGERS / 10;
+    let mut v: Vec<f64> = (0..head).map(|i| lo + i as f64).collect();
+    let from = lo + head as f64;
+    let steps = CELL_INTEGERS - head;
+    let ratio = (hi / from).powf(1.0 / steps as f64);
+    v.extend((0..=steps).map(|i| (from * ratio.powi(i as i32)).round().min(hi)));
+    v.push(hi);
+    v.dedup();
+    v
+}
+
+/// The most integers a Table 2 cell takes in full ([`cell_integers`]).
+pub const CELL_INTEGERS: usize = 20_000;
+
+/// Whether a cell's `n` are every integer of their span (else a log-spaced sample).
+fn every_integer(c: &Cell) -> bool {
+    match (c.n.first(), c.n.last()) {
+        (Some(a), Some(b)) => (b - a + 1.0) as usize == c.n.len(),
+        _ => true,
+    }
+}
+
 /// The Table 2 cells of a fit, inside its domain only: its degrees and levels
-/// ([`Fit::k_samples`], [`Fit::q_samples`]), `n` over the integers of `[k+1, 1000]` (the paper's
-/// definition) within its `n` range, its normalization.
+/// ([`Fit::k_samples`], [`Fit::q_samples`], the range's ends included), `n` over the integers
+/// from `k+1` (the paper's definition) to the top of its own `n` range, its normalization.
 pub fn domain_cells(fit: &Fit) -> Result<Vec<Cell>> {
     let mut specs = Vec::new();
     for q in fit.q_samples() {
         for k in fit.k_samples() {
             if let Some((lo, hi)) = fit.n_span(k) {
-                let (lo, hi) = (lo.max(k + 1.0), hi.min(1000.0));
+                let lo = lo.max(k + 1.0);
                 if lo <= hi {
                     specs.push((q, k, lo, hi));
                 }
@@ -176,8 +194,13 @@ pub fn cells_text(cells: &[Cell]) -> String {
         .iter()
         .filter_map(|c| c.n.last().copied())
         .fold(f64::NEG_INFINITY, f64::max);
+    let sampled = if cells.iter().all(every_integer) {
+        ""
+    } else {
+        " (the first 2000 integers, then log-spaced ones)"
+    };
     format!(
-        "k = {}; Q = {}; integer n in [{n_from}, {}]",
+        "k = {}; Q = {}; integer n in [{n_from}, {}]{sampled}",
         list(cells.iter().map(|c| c.k).collect()),
         list(cells.iter().map(|c| c.q).collect()),
         crate::io::fmt_f64(n_to)

@@ -35,10 +35,27 @@ const TOTAL_PROOF_BUDGET: usize = 200_000;
 /// time in the length of a sum).
 pub const MAX_NODES: usize = 10_000;
 
-/// The domain and what is left of the proof budget.
+/// The normal form may build at most this many units of size ([`Poly::size`]) per node of the
+/// program, plus [`WORK_BASE`]: past it (a product of many distinct sums makes the form
+/// exponential in the program's size), the formula is the program with constants folded.
+pub const WORK_PER_NODE: usize = 256;
+/// See [`WORK_PER_NODE`].
+pub const WORK_BASE: usize = 100_000;
+
+/// The domain, what is left of the proof budget and of the normal form's work budget.
 struct Ctx {
     boxes: Vec<Interval>,
     budget: std::cell::Cell<usize>,
+    work: std::cell::Cell<usize>,
+}
+
+impl Ctx {
+    /// Spends `n` units of work; false once the budget is gone.
+    fn spend(&self, n: usize) -> bool {
+        let left = self.work.get();
+        self.work.set(left.saturating_sub(n));
+        left >= n
+    }
 }
 
 /// A simplified program.
@@ -50,6 +67,9 @@ pub struct Simplified {
     pub ops: usize,
     /// The program's operations (its function nodes).
     pub ops_program: usize,
+    /// Whether the normal form ran out of its work budget (the formula is then the program
+    /// with constants folded).
+    pub gave_up: bool,
 }
 
 /// The program's operations: its function nodes.
@@ -76,10 +96,19 @@ pub fn simplify(program: &Program, domain: &[(f64, f64)]) -> Simplified {
     let ctx = Ctx {
         boxes,
         budget: std::cell::Cell::new(if long { 0 } else { TOTAL_PROOF_BUDGET }),
+        work: std::cell::Cell::new(
+            WORK_BASE.saturating_add(nodes.len().saturating_mul(WORK_PER_NODE)),
+        ),
     };
     let folded = direct(nodes, 0, &ctx).0;
-    let expr = match (long, normal_form(nodes, 0, &ctx)) {
-        (false, Some((p, _))) => {
+    let normal = if long {
+        None
+    } else {
+        normal_form(nodes, 0, &ctx)
+    };
+    let gave_up = !long && ctx.work.get() == 0;
+    let expr = match normal {
+        Some((p, _)) if !gave_up => {
             let e = p.to_expr();
             if e.ops() <= folded.ops() { e } else { folded }
         }
@@ -89,6 +118,7 @@ pub fn simplify(program: &Program, domain: &[(f64, f64)]) -> Simplified {
         ops: expr.ops(),
         expr,
         ops_program,
+        gave_up,
     }
 }
 
@@ -153,6 +183,12 @@ fn normal_form(nodes: &[Node], i: usize, ctx: &Ctx) -> Option<(Poly, usize)> {
     match *nodes.get(i)? {
         Node::Feature(j) => Some((Poly::factor(Factor::Var(j as usize)), i + 1)),
         Node::Const(c) => c.is_finite().then(|| (Poly::constant(c), i + 1)),
+        Node::Weighted(j, w) => w.is_finite().then(|| {
+            (
+                Poly::constant(w).mul(&Poly::factor(Factor::Var(j as usize))),
+                i + 1,
+            )
+        }),
         Node::Func(f) => {
             let (a, next) = normal_form(nodes, i + 1, ctx)?;
             let (b, next) = if f.arity() == 2 {
@@ -160,6 +196,18 @@ fn normal_form(nodes: &[Node], i: usize, ctx: &Ctx) -> Option<(Poly, usize)> {
             } else {
                 (Poly::default(), next)
             };
+            // A product distributes one side over the other's terms: refuse before building
+            // what the budget could not pay for.
+            if matches!(f, Function::Mul | Function::Div | Function::Inv) {
+                let (sa, sb) = (a.size(), b.size());
+                let cost = sa
+                    .saturating_mul(b.0.len().max(1))
+                    .saturating_add(sb.saturating_mul(a.0.len().max(1)));
+                if cost > ctx.work.get() {
+                    ctx.work.set(0);
+                    return None;
+                }
+            }
             let p = match (f, a.as_constant(), b.as_constant()) {
                 (Function::Add, ..) => a.add(&b),
                 (Function::Sub, ..) => a.add(&b.scale(-1.0)),
@@ -179,10 +227,9 @@ fn normal_form(nodes: &[Node], i: usize, ctx: &Ctx) -> Option<(Poly, usize)> {
                     Poly::factor(Factor::Func(g, args))
                 }
             };
-            // Folding can overflow; the algebra stops there.
-            p.0.iter()
-                .all(|(_, c)| c.0.is_finite())
-                .then_some((p, next))
+            // Folding can overflow; the algebra stops there, and where the work budget is gone.
+            let finite = p.0.iter().all(|(_, c)| c.0.is_finite());
+            (finite && ctx.spend(p.size())).then_some((p, next))
         }
     }
 }
@@ -194,6 +241,10 @@ fn direct(nodes: &[Node], i: usize, ctx: &Ctx) -> (Expr, usize) {
         None => (Expr::Const(f64::NAN), i),
         Some(Node::Feature(j)) => (Expr::Var(*j as usize), i + 1),
         Some(Node::Const(c)) => (Expr::Const(*c), i + 1),
+        Some(&Node::Weighted(j, w)) => (
+            Expr::bin(Expr::Mul, Expr::Const(w), Expr::Var(j as usize)),
+            i + 1,
+        ),
         Some(&Node::Func(f)) => {
             let (a, next) = direct(nodes, i + 1, ctx);
             let (b, next) = if f.arity() == 2 {

@@ -45,6 +45,17 @@ pub enum Factor {
     Func(Function, Vec<Poly>),
 }
 
+impl Factor {
+    /// Its size ([`Poly::size`]).
+    pub fn size(&self) -> usize {
+        match self {
+            Factor::Var(_) => 1,
+            Factor::Sum(p) => 1 + p.size(),
+            Factor::Func(_, args) => 1 + args.iter().map(Poly::size).sum::<usize>(),
+        }
+    }
+}
+
 /// A product of factors with nonzero integer exponents, sorted by factor.
 pub type Mono = Vec<(Factor, i32)>;
 
@@ -156,6 +167,15 @@ impl Poly {
         )
     }
 
+    /// Its size: terms, factors and nested polynomials, counted recursively (what building it
+    /// cost, and what comparing or copying it costs).
+    pub fn size(&self) -> usize {
+        self.0
+            .iter()
+            .map(|(m, _)| 1 + m.iter().map(|(f, _)| f.size()).sum::<usize>())
+            .sum()
+    }
+
     /// `self * o`: expanded where one side is a single term, else the product of two sum
     /// factors (expanding two sums would lengthen the formula).
     pub fn mul(&self, o: &Poly) -> Poly {
@@ -218,34 +238,41 @@ impl Poly {
 
     /// The formula: products of factors, sums with common factors pulled out where that saves
     /// operations (Horner's scheme in each variable is the special case).
+    /// The search for common factors shares one budget over the whole formula, nested sums
+    /// included ([`SEARCH_BUDGET`]); past it every sum is written flat, so the conversion stays
+    /// linear in the normal form's size.
     pub fn to_expr(&self) -> Expr {
+        self.expr_with(&mut SEARCH_BUDGET.clone())
+    }
+
+    fn expr_with(&self, budget: &mut usize) -> Expr {
         let terms: Vec<(Mono, f64)> = self.0.iter().map(|(m, c)| (m.clone(), c.0)).collect();
-        sum_expr(&terms, &mut SEARCH_BUDGET.clone())
+        sum_expr(&terms, budget)
     }
 }
 
-fn factor_expr(f: &Factor) -> Expr {
+fn factor_expr(f: &Factor, budget: &mut usize) -> Expr {
     match f {
         Factor::Var(i) => Expr::Var(*i),
-        Factor::Sum(p) => p.to_expr(),
-        Factor::Func(g, args) => Expr::Func(*g, args.iter().map(Poly::to_expr).collect()),
+        Factor::Sum(p) => p.expr_with(budget),
+        Factor::Func(g, args) => Expr::Func(*g, args.iter().map(|a| a.expr_with(budget)).collect()),
     }
 }
 
-fn power(f: &Factor, e: u32) -> Expr {
-    let x = factor_expr(f);
+fn power(f: &Factor, e: u32, budget: &mut usize) -> Expr {
+    let x = factor_expr(f, budget);
     if e == 1 { x } else { Expr::Pow(Box::new(x), e) }
 }
 
-fn product(factors: &[(&Factor, u32)]) -> Option<Expr> {
+fn product(factors: &[(&Factor, u32)], budget: &mut usize) -> Option<Expr> {
     factors
         .iter()
-        .map(|(f, e)| power(f, *e))
+        .map(|(f, e)| power(f, *e, budget))
         .reduce(|a, b| Expr::bin(Expr::Mul, a, b))
 }
 
 /// One term `c * m`, with `|c|` where `positive` (the sum subtracts it).
-fn term_expr(m: &Mono, c: f64) -> Expr {
+fn term_expr(m: &Mono, c: f64, budget: &mut usize) -> Expr {
     let num: Vec<(&Factor, u32)> = m
         .iter()
         .filter(|(_, e)| *e > 0)
@@ -256,20 +283,20 @@ fn term_expr(m: &Mono, c: f64) -> Expr {
         .filter(|(_, e)| *e < 0)
         .map(|(f, e)| (f, e.unsigned_abs()))
         .collect();
-    let top = match (product(&num), c) {
+    let top = match (product(&num, budget), c) {
         (None, c) => Expr::Const(c),
         (Some(p), 1.0) => p,
         (Some(p), -1.0) => Expr::Neg(Box::new(p)),
         (Some(p), c) => Expr::bin(Expr::Mul, Expr::Const(c), p),
     };
-    match product(&den) {
+    match product(&den, budget) {
         None => top,
         Some(d) => Expr::bin(Expr::Div, top, d),
     }
 }
 
 /// A sum of terms, flat: a positive term first, the constant last, negative terms subtracted.
-fn flat_sum(terms: &[(Mono, f64)]) -> Expr {
+fn flat_sum(terms: &[(Mono, f64)], budget: &mut usize) -> Expr {
     let first = terms
         .iter()
         .position(|t| t.1 > 0.0 && !t.0.is_empty())
@@ -293,9 +320,9 @@ fn flat_sum(terms: &[(Mono, f64)]) -> Expr {
     let mut acc: Option<Expr> = None;
     for (m, c) in order {
         acc = Some(match acc {
-            None => term_expr(m, *c),
-            Some(a) if *c < 0.0 => Expr::bin(Expr::Sub, a, term_expr(m, -*c)),
-            Some(a) => Expr::bin(Expr::Add, a, term_expr(m, *c)),
+            None => term_expr(m, *c, budget),
+            Some(a) if *c < 0.0 => Expr::bin(Expr::Sub, a, term_expr(m, -*c, budget)),
+            Some(a) => Expr::bin(Expr::Add, a, term_expr(m, *c, budget)),
         });
     }
     acc.unwrap_or(Expr::Const(0.0))
@@ -305,15 +332,15 @@ fn flat_sum(terms: &[(Mono, f64)]) -> Expr {
 fn join(a: Expr, rest: &[(Mono, f64)], budget: &mut usize) -> Expr {
     match rest {
         [] => a,
-        [(m, c)] if *c < 0.0 => Expr::bin(Expr::Sub, a, term_expr(m, -*c)),
+        [(m, c)] if *c < 0.0 => Expr::bin(Expr::Sub, a, term_expr(m, -*c, budget)),
         _ => Expr::bin(Expr::Add, a, sum_expr(rest, budget)),
     }
 }
 
 /// Common factors tried at each level of [`sum_expr`] (those shared by the most terms).
 const TRIES: usize = 3;
-/// Sums [`sum_expr`] may write while searching one formula; past it, only the factor shared by
-/// the most terms is tried.
+/// Sums [`sum_expr`] may write while searching one formula (nested sums included); past it,
+/// sums are written flat.
 pub const SEARCH_BUDGET: usize = 20_000;
 
 /// A sum of terms, with a common factor pulled out wherever that is shorter than the flat
@@ -321,8 +348,8 @@ pub const SEARCH_BUDGET: usize = 20_000;
 /// tried and the shortest result kept.
 pub fn sum_expr(terms: &[(Mono, f64)], budget: &mut usize) -> Expr {
     *budget = budget.saturating_sub(1);
-    let flat = flat_sum(terms);
-    if terms.len() < 2 {
+    let flat = flat_sum(terms, budget);
+    if terms.len() < 2 || *budget == 0 {
         return flat;
     }
     let mut cands: Vec<(&Factor, bool, usize)> = Vec::new();
@@ -342,9 +369,8 @@ pub fn sum_expr(terms: &[(Mono, f64)], budget: &mut usize) -> Expr {
         }
     }
     cands.sort_by_key(|c| std::cmp::Reverse(c.2));
-    let tries = if *budget > 0 { TRIES } else { 1 };
     let mut best = flat;
-    for &(f, up, _) in cands.iter().take(tries) {
+    for &(f, up, _) in cands.iter().take(TRIES) {
         let (mut with, mut without) = (Vec::new(), Vec::new());
         for (m, c) in terms {
             match m.iter().position(|(g, d)| g == f && (*d > 0) == up) {
@@ -360,7 +386,7 @@ pub fn sum_expr(terms: &[(Mono, f64)], budget: &mut usize) -> Expr {
             }
         }
         let inner = sum_expr(&with, budget);
-        let fx = factor_expr(f);
+        let fx = factor_expr(f, budget);
         let pulled = if up {
             Expr::bin(Expr::Mul, fx, inner)
         } else {

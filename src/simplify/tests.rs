@@ -104,6 +104,7 @@ fn magnitude(nodes: &[Node], i: usize, row: &[f64]) -> (f64, f64, usize) {
     match nodes[i] {
         Node::Feature(j) => (row[j as usize], row[j as usize].abs(), i + 1),
         Node::Const(c) => (c, c.abs(), i + 1),
+        Node::Weighted(j, w) => (w * row[j as usize], (w * row[j as usize]).abs(), i + 1),
         Node::Func(f) => {
             let (a, ma, next) = magnitude(nodes, i + 1, row);
             let (b, mb, next) = if f.arity() == 2 {
@@ -129,6 +130,7 @@ fn random_programs_keep_their_values_and_never_grow() {
         functions: vec![Function::Add, Function::Sub, Function::Mul, Function::Div],
         n_features: 3,
         const_range: Some((-1.0, 1.0)),
+        weighted: false,
     };
     let mut shorter = 0;
     let mut checked = 0usize;

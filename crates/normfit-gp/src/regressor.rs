@@ -1,0 +1,631 @@
+//! gplearn's `SymbolicRegressor`: the evolutionary loop.
+//!
+//! One generation, as in gplearn's `_parallel_evolve`: for every program slot `i`, a child from
+//! [`GplearnVariation`] (tournaments, crossover and mutations), then the optional
+//! [`OffspringStep`](super::variation::OffspringStep)s. The child is scored on its in-bag rows (`max_samples < 1`: a random
+//! subset of `floor(max_samples * n)` rows, the rest give the out-of-bag fitness). Then the
+//! parsimony coefficient (fixed, or `auto`: `cov(length, fitness) / var(length)` of the new
+//! generation), the penalized fitness `raw - c * length * sign` used by the next tournaments,
+//! and the generation's log. The run stops early once the best raw fitness reaches
+//! `stopping_criteria`; the result is the program with the best raw fitness of the last
+//! generation (with the optional [`Polish`](super::polish::Polish) step after the last
+//! generation: the polished program with the smallest largest residual).
+//!
+//! Beyond gplearn, without changing its semantics: slots are made in parallel (rayon), each
+//! from its own random stream derived from `(random_state, generation, i)`, so the result is
+//! identical for any thread count; children identical to their parent on the same rows
+//! (reproduction, or a point mutation that drew no node, with `max_samples = 1`) keep the
+//! parent's fitness instead of being evaluated again.
+
+use super::archive::{FrontEntry, ParetoArchive};
+use super::budget::{Stop, TimeSpent, deadlines};
+use super::console;
+use super::eval::{Columns, Evaluator};
+use super::fitness::{self, Metric, Scratch, np_sum};
+pub use super::individual::{GenLog, Individual, StopReason};
+use super::init::{Primitives, build_program};
+use super::params::{Params, Parsimony};
+use super::polish::Polished;
+use super::problem::{Batch, Problem};
+use super::program::Program;
+use super::random::{Rng, program_rng};
+use super::variation::{GplearnVariation, offspring_steps};
+use crate::error::{Error, Result};
+use rayon::prelude::*;
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+/// Hooks into a running fit.
+#[derive(Default, Clone, Copy)]
+pub struct Hooks<'a> {
+    /// Checked after every generation; when set, the fit stops there (the result is the best
+    /// program of the last completed generation).
+    pub stop: Option<&'a AtomicBool>,
+    /// Called after every generation.
+    pub on_generation: Option<&'a (dyn Fn(&GenLog) + Sync)>,
+}
+
+/// The regressor: parameters, and after `fit` the evolved state.
+#[derive(Debug, Clone)]
+pub struct SymbolicRegressor {
+    /// The parameters (may be changed between fits, e.g. more generations for a warm start).
+    pub params: Params,
+    state: Option<State>,
+}
+
+#[derive(Debug, Clone)]
+struct State {
+    seed: u64,
+    population: Vec<Individual>,
+    next_gen: usize,
+    log: Vec<GenLog>,
+    best: usize,
+    elapsed: f64,
+    stopped_early: bool,
+    stopped_by: StopReason,
+    threads: usize,
+    /// The Pareto archive (with `pareto`).
+    archive: Option<ParetoArchive>,
+    front: Vec<FrontEntry>,
+    /// The polish of the last fit (with `polish`).
+    polished: Option<Polished>,
+    /// How the last fit's time was spent (with `max_time`).
+    time: Option<TimeSpent>,
+}
+
+/// Per-thread working memory.
+struct Worker {
+    eval: Evaluator,
+    pred: Vec<f64>,
+    scratch: Scratch,
+    w_in: Vec<f64>,
+    w_oob: Vec<f64>,
+}
+
+impl SymbolicRegressor {
+    /// A regressor with `params` (validated at `fit`).
+    pub fn new(params: Params) -> SymbolicRegressor {
+        SymbolicRegressor {
+            params,
+            state: None,
+        }
+    }
+
+    /// Evolves programs for `y` from the features `x` (optionally with sample weights). With
+    /// `warm_start` and a previous fit, continues from its last generation up to
+    /// `params.generations`.
+    pub fn fit(&mut self, x: Columns<'_>, y: &[f64], sample_weight: Option<&[f64]>) -> Result<()> {
+        self.fit_problem(&Problem::new(x, y, sample_weight)?, Hooks::default())
+    }
+
+    /// [`fit`](Self::fit) with hooks (stop flag, per-generation callback).
+    pub fn fit_with(
+        &mut self,
+        x: Columns<'_>,
+        y: &[f64],
+        sample_weight: Option<&[f64]>,
+        hooks: Hooks<'_>,
+    ) -> Result<()> {
+        self.fit_problem(&Problem::new(x, y, sample_weight)?, hooks)
+    }
+
+    /// [`fit`](Self::fit) on a checked [`Problem`], with hooks.
+    pub fn fit_problem(&mut self, problem: &Problem<'_>, hooks: Hooks<'_>) -> Result<()> {
+        let p = &self.params;
+        p.validate()?;
+        let (n, n_cols) = (problem.n_rows(), problem.x().n_cols());
+        if let Some(names) = &p.feature_names
+            && names.len() != n_cols
+        {
+            return Err(Error::param(
+                "feature_names",
+                names.len(),
+                &format!("exactly {n_cols} names, one per feature"),
+            ));
+        }
+        if ((p.max_samples * n as f64) as usize) < 1 {
+            return Err(Error::param(
+                "max_samples",
+                crate::text::fmt_f64(p.max_samples),
+                &format!("at least 1 row of {n}: max_samples >= {}", 1.0 / n as f64),
+            ));
+        }
+        let pool = match p.n_jobs {
+            None => None,
+            Some(j) => {
+                let threads = if j == -1 { 0 } else { j as usize };
+                Some(
+                    rayon::ThreadPoolBuilder::new()
+                        .num_threads(threads)
+                        .build()
+                        .map_err(|e| Error::param("n_jobs", j, &format!("a usable count ({e})")))?,
+                )
+            }
+        };
+        match pool {
+            Some(pool) => pool.install(|| self.evolve(problem, hooks)),
+            None => self.evolve(problem, hooks),
+        }
+    }
+
+    fn evolve(&mut self, full: &Problem<'_>, hooks: Hooks<'_>) -> Result<()> {
+        let p = self.params.clone();
+        if let Some(polish) = p.polish {
+            polish.check(full)?;
+        }
+        // With `batch_rows`, the generations see evenly spaced rows; the end sees them all.
+        let batch = p
+            .batch_rows
+            .filter(|&b| b < full.n_rows())
+            .map(|b| Batch::of(full.x(), full.y(), full.w(), b));
+        let batch_cols = batch.as_ref().and_then(Batch::columns);
+        let sub = match (&batch, batch_cols) {
+            (Some(b), Some(cols)) => Some(Problem::new(cols, &b.y, b.w.as_deref())?),
+            _ => None,
+        };
+        let problem = sub.as_ref().unwrap_or(full);
+        let (x, y, sample_weight) = (problem.x(), problem.y(), problem.w());
+        let start = Instant::now();
+        let mut state = match self.state.take() {
+            Some(s) if p.warm_start => {
+                if p.generations < s.next_gen {
+                    let n = s.next_gen;
+                    self.state = Some(s);
+                    return Err(Error::param(
+                        "generations",
+                        p.generations,
+                        &format!(">= the {n} generations already fitted (warm_start)"),
+                    ));
+                }
+                s
+            }
+            _ => State {
+                seed: p.random_state.unwrap_or_else(clock_seed),
+                population: Vec::new(),
+                next_gen: 0,
+                log: Vec::new(),
+                best: 0,
+                elapsed: 0.0,
+                stopped_early: false,
+                stopped_by: StopReason::Generations,
+                threads: 1,
+                archive: p.pareto.then(ParetoArchive::new),
+                front: Vec::new(),
+                polished: None,
+                time: None,
+            },
+        };
+        state.threads = rayon::current_num_threads();
+        let prims = Primitives {
+            functions: p.function_set.clone(),
+            n_features: x.n_cols(),
+            const_range: p.const_range,
+            weighted: p.weighted_variables,
+        };
+        let variation = GplearnVariation::new(&p, &prims);
+        let scaler = p.linear_scaling.then_some(LinearScaling);
+        let steps = offspring_steps(&p);
+        let n = x.n_rows();
+        let n_in = (p.max_samples * n as f64) as usize;
+        let metric = p.metric;
+        if p.verbose > 0 && state.next_gen == 0 {
+            crate::text::stderr_text(&console::verbose_header());
+        }
+        let elapsed0 = state.elapsed;
+        let polish_estimate = p
+            .polish
+            .map(|pl| pl.estimate(full.n_rows(), p.max_length.unwrap_or(64) + 8, state.threads));
+        let (search_deadline, final_deadline) =
+            deadlines(start, elapsed0, p.max_time, polish_estimate);
+        let search_stop = Stop::new(hooks.stop, search_deadline);
+        let final_stop = Stop::new(hooks.stop, final_deadline);
+        let mut generation = state.next_gen;
+        while generation < p.generations && !state.stopped_early {
+            let t0 = Instant::now();
+            let parents = &state.population;
+            let pen: Vec<f64> = parents.iter().map(|i| i.fitness).collect();
+            // The first generation keeps what it made when stopped (at least its first
+            // programs); a later one is dropped whole (the last complete one is the result).
+            let first = parents.is_empty();
+            let make = |w: &mut Worker, i: usize| -> Option<Individual> {
+                if search_stop.now() && !(first && i < MIN_FIRST) {
+                    return None;
+                }
+                let mut rng = program_rng(state.seed, generation, i);
+                let (mut program, mut reuse, lineage) = if parents.is_empty() {
+                    (
+                        build_program(&prims, p.init_depth, p.init_method, &mut rng),
+                        None,
+                        None,
+                    )
+                } else {
+                    let c = variation.breed(parents, &pen, &mut rng);
+                    (c.program, c.reuse, Some(c.lineage))
+                };
+                for step in &steps {
+                    if step.apply(&mut program, problem, &mut rng) {
+                        reuse = None;
+                    }
+                }
+                let mut child = match reuse {
+                    Some(parent) if n_in == n => Individual {
+                        program,
+                        raw_fitness: parent.raw_fitness,
+                        oob_fitness: None,
+                        fitness: 0.0,
+                        scale: parent.scale,
+                        lineage: None,
+                    },
+                    _ => score(
+                        w,
+                        &program,
+                        metric,
+                        (x, y, sample_weight),
+                        n_in,
+                        scaler,
+                        &mut rng,
+                    )
+                    .into_individual(program),
+                };
+                child.lineage = lineage;
+                Some(child)
+            };
+            let made: Vec<Option<Individual>> = (0..p.population_size)
+                .into_par_iter()
+                .map_init(
+                    || Worker {
+                        eval: Evaluator::new(),
+                        pred: vec![0.0; n],
+                        scratch: Scratch::default(),
+                        w_in: Vec::new(),
+                        w_oob: Vec::new(),
+                    },
+                    make,
+                )
+                .collect();
+            let cut = made.iter().any(Option::is_none);
+            if cut && !first {
+                state.stopped_by = stop_reason(&search_stop);
+                break;
+            }
+            let mut pop: Vec<Individual> = made.into_iter().flatten().collect();
+            let c = match p.parsimony_coefficient {
+                Parsimony::Fixed(c) => c,
+                Parsimony::Auto => auto_parsimony(&pop),
+            };
+            for ind in &mut pop {
+                ind.fitness = metric.penalized(ind.raw_fitness, c, ind.program.len());
+            }
+            let best = best_index(&pop, metric);
+            let lengths: Vec<f64> = pop.iter().map(|i| i.program.len() as f64).collect();
+            let finite: Vec<f64> = pop
+                .iter()
+                .map(|i| i.raw_fitness)
+                .filter(|v| v.is_finite())
+                .collect();
+            let generation_time = t0.elapsed().as_secs_f64();
+            let elapsed_s = elapsed0 + start.elapsed().as_secs_f64();
+            let log = GenLog {
+                generation,
+                avg_length: np_sum(&lengths) / lengths.len() as f64,
+                avg_fitness: if finite.is_empty() {
+                    f64::NAN
+                } else {
+                    np_sum(&finite) / finite.len() as f64
+                },
+                best_length: pop[best].length(),
+                best_fitness: pop[best].raw_fitness,
+                best_oob_fitness: pop[best].oob_fitness,
+                best_program: pop[best]
+                    .scaled_program()
+                    .to_gplearn(p.feature_names.as_deref()),
+                parsimony_coefficient: c,
+                generation_time,
+                elapsed_s,
+            };
+            if p.verbose > 0 {
+                let by_generations =
+                    (p.generations.saturating_sub(generation + 1)) as f64 * generation_time;
+                let left = p.max_time.map_or(by_generations, |t| {
+                    by_generations.min((t - elapsed_s).max(0.0))
+                });
+                crate::text::stderr_text(&console::verbose_line(&log, left, p.max_samples < 1.0));
+            }
+            if let Some(cb) = hooks.on_generation {
+                cb(&log);
+            }
+            let bf = log.best_fitness;
+            if let Some(archive) = state.archive.as_mut() {
+                archive.observe(&pop, metric);
+            }
+            state.log.push(log);
+            state.population = pop;
+            state.best = best;
+            generation += 1;
+            state.next_gen = generation;
+            let reached = if metric.greater_is_better() {
+                bf >= p.stopping_criteria
+            } else {
+                bf <= p.stopping_criteria
+            };
+            if reached {
+                state.stopped_early = true;
+                state.stopped_by = StopReason::StoppingCriteria;
+            }
+            if cut || (search_stop.now() && generation < p.generations && !state.stopped_early) {
+                state.stopped_by = stop_reason(&search_stop);
+                break;
+            }
+        }
+        if sub.is_some() {
+            rescore_best(&mut state, full, metric, scaler);
+        }
+        let search = start.elapsed().as_secs_f64();
+        if let Some(archive) = &state.archive {
+            state.front = archive.front(
+                full,
+                metric,
+                p.optimize_constants,
+                p.linear_scaling,
+                &final_stop,
+            );
+        }
+        let front = start.elapsed().as_secs_f64() - search;
+        state.polished = match p.polish {
+            Some(polish) => {
+                let c = state.log.last().map_or(0.0, |l| l.parsimony_coefficient);
+                polish.run(&state.population, state.best, full, metric, c, &final_stop)
+            }
+            None => None,
+        };
+        let total = start.elapsed().as_secs_f64();
+        state.time = p.max_time.map(|budget| TimeSpent {
+            budget,
+            search,
+            front,
+            polish: total - search - front,
+            total,
+        });
+        if final_stop.interrupted() {
+            state.stopped_by = StopReason::Interrupted;
+        }
+        state.elapsed = elapsed0 + total;
+        self.state = Some(state);
+        Ok(())
+    }
+
+    /// The Pareto front of error against length (with `pareto`), shortest first.
+    pub fn front(&self) -> &[FrontEntry] {
+        self.state.as_ref().map_or(&[], |s| &s.front)
+    }
+
+    fn state(&self) -> Result<&State> {
+        self.state
+            .as_ref()
+            .ok_or_else(|| Error::data("regressor", "not fitted yet"))
+    }
+
+    /// The final program: best raw fitness of the last generation, or with `polish` the
+    /// polished program.
+    pub fn program(&self) -> Result<&Individual> {
+        let s = self.state()?;
+        Ok(s.polished
+            .as_ref()
+            .map_or(&s.population[s.best], |p| &p.individual))
+    }
+
+    /// How the last fit's time was spent (with `max_time`).
+    pub fn time_spent(&self) -> Option<TimeSpent> {
+        self.state.as_ref().and_then(|s| s.time)
+    }
+
+    /// What the polish of the last fit did (with `polish`).
+    pub fn polished(&self) -> Option<&Polished> {
+        self.state.as_ref().and_then(|s| s.polished.as_ref())
+    }
+
+    /// The per-generation log.
+    pub fn log(&self) -> &[GenLog] {
+        self.state.as_ref().map_or(&[], |s| &s.log)
+    }
+
+    /// The last population.
+    pub fn population(&self) -> &[Individual] {
+        self.state.as_ref().map_or(&[], |s| &s.population)
+    }
+
+    /// The seed the run used (the given `random_state`, or the one drawn from the clock).
+    pub fn seed(&self) -> Option<u64> {
+        self.state.as_ref().map(|s| s.seed)
+    }
+
+    /// Seconds spent fitting (all warm starts together).
+    pub fn wall_s(&self) -> f64 {
+        self.state.as_ref().map_or(0.0, |s| s.elapsed)
+    }
+
+    /// Why the last fit stopped.
+    pub fn stopped_by(&self) -> StopReason {
+        self.state
+            .as_ref()
+            .map_or_else(StopReason::default, |s| s.stopped_by)
+    }
+
+    /// Threads used by the last fit.
+    pub fn threads(&self) -> usize {
+        self.state.as_ref().map_or(0, |s| s.threads)
+    }
+
+    /// Predictions of the final program.
+    pub fn predict(&self, x: Columns<'_>) -> Result<Vec<f64>> {
+        let prog = self.program()?.scaled_program();
+        check_features(&prog, x.n_cols())?;
+        Ok(Evaluator::new().eval(&prog, x))
+    }
+
+    /// R^2 of the final program on `(x, y)` (scikit-learn's `score`).
+    pub fn score(&self, x: Columns<'_>, y: &[f64]) -> Result<f64> {
+        Ok(fitness::r2_score(y, &self.predict(x)?, None))
+    }
+}
+
+/// A typed error if `program` reads a feature beyond `n_features` columns.
+pub fn check_features(program: &Program, n_features: usize) -> Result<()> {
+    match program.max_feature() {
+        Some(j) if j as usize >= n_features => Err(Error::data(
+            "program",
+            format!("uses X{j} but the data has {n_features} feature columns"),
+        )),
+        _ => Ok(()),
+    }
+}
+
+struct Scored {
+    raw: f64,
+    oob: Option<f64>,
+    scale: Option<(f64, f64)>,
+}
+
+impl Scored {
+    fn into_individual(self, program: Program) -> Individual {
+        Individual {
+            program,
+            raw_fitness: self.raw,
+            oob_fitness: self.oob,
+            fitness: 0.0,
+            scale: self.scale,
+            lineage: None,
+        }
+    }
+}
+
+/// The linear-scaling step of scoring (beyond gplearn): present only when asked for.
+#[derive(Debug, Clone, Copy)]
+struct LinearScaling;
+
+impl LinearScaling {
+    /// Scales `pred` in place by the least-squares `(alpha, beta)` on the weights `w`.
+    fn apply(self, pred: &mut [f64], y: &[f64], w: Option<&[f64]>) -> Option<(f64, f64)> {
+        let s = super::scaling::fit(pred, y, w)?;
+        super::scaling::apply(pred, s);
+        Some(s)
+    }
+}
+
+/// Raw (and out-of-bag) fitness of one program. With `n_in < n`, the out-of-bag rows are a
+/// uniform random subset of `n - n_in` rows (gplearn's `sample_without_replacement`), given
+/// weight 0 in the in-bag fitness and the only weight in the out-of-bag one.
+fn score(
+    w: &mut Worker,
+    program: &Program,
+    metric: Metric,
+    (x, y, sample_weight): (Columns<'_>, &[f64], Option<&[f64]>),
+    n_in: usize,
+    scaler: Option<LinearScaling>,
+    rng: &mut Rng,
+) -> Scored {
+    let n = x.n_rows();
+    w.eval.eval_into(program, x, &mut w.pred);
+    if n_in == n {
+        let scale = scaler.and_then(|s| s.apply(&mut w.pred, y, sample_weight));
+        let raw = metric.raw(y, &w.pred, sample_weight, &mut w.scratch);
+        return Scored {
+            raw,
+            oob: None,
+            scale,
+        };
+    }
+    let base = |i: usize| sample_weight.map_or(1.0, |s| s[i]);
+    w.w_in.clear();
+    w.w_in.extend((0..n).map(base));
+    w.w_oob.clear();
+    w.w_oob.resize(n, 0.0);
+    for i in rand::seq::index::sample(rng, n, n - n_in) {
+        w.w_oob[i] = w.w_in[i];
+        w.w_in[i] = 0.0;
+    }
+    // Scaled on the in-bag rows only; the out-of-bag rows see the same alpha, beta.
+    let scale = scaler.and_then(|s| s.apply(&mut w.pred, y, Some(&w.w_in)));
+    let raw = metric.raw(y, &w.pred, Some(&w.w_in), &mut w.scratch);
+    let oob = metric.raw(y, &w.pred, Some(&w.w_oob), &mut w.scratch);
+    Scored {
+        raw,
+        oob: Some(oob),
+        scale,
+    }
+}
+
+/// gplearn's `auto` parsimony over the programs with finite fitness
+/// ([`fitness::covariant_parsimony`]).
+fn auto_parsimony(pop: &[Individual]) -> f64 {
+    let (len, fit): (Vec<f64>, Vec<f64>) = pop
+        .iter()
+        .filter(|i| i.raw_fitness.is_finite())
+        .map(|i| (i.program.len() as f64, i.raw_fitness))
+        .unzip();
+    fitness::covariant_parsimony(&len, &fit)
+}
+
+/// Index of the best raw fitness (first on ties, as numpy's argmin / argmax).
+fn best_index(pop: &[Individual], metric: Metric) -> usize {
+    let mut best = 0;
+    for (i, ind) in pop.iter().enumerate().skip(1) {
+        if metric.better(ind.raw_fitness, pop[best].raw_fitness) {
+            best = i;
+        }
+    }
+    best
+}
+
+/// The best program of the last generation scored afresh on every row of `full` (after a search
+/// on a batch of rows): its raw fitness, and with linear scaling its scale, as the result.
+fn rescore_best(
+    state: &mut State,
+    full: &Problem<'_>,
+    metric: Metric,
+    scaler: Option<LinearScaling>,
+) {
+    let Some(ind) = state.population.get_mut(state.best) else {
+        return;
+    };
+    let n = full.n_rows();
+    let mut w = Worker {
+        eval: Evaluator::new(),
+        pred: vec![0.0; n],
+        scratch: Scratch::default(),
+        w_in: Vec::new(),
+        w_oob: Vec::new(),
+    };
+    let mut rng = program_rng(state.seed, usize::MAX, 0);
+    let s = score(
+        &mut w,
+        &ind.program,
+        metric,
+        (full.x(), full.y(), full.w()),
+        n,
+        scaler,
+        &mut rng,
+    );
+    ind.raw_fitness = s.raw;
+    ind.scale = s.scale;
+}
+
+/// Programs of the first generation made even when the fit is stopped during it (so that a fit
+/// always has a result).
+const MIN_FIRST: usize = 16;
+
+/// Why `stop` stopped the search: the flag, else the time.
+fn stop_reason(stop: &Stop<'_>) -> StopReason {
+    if stop.interrupted() {
+        StopReason::Interrupted
+    } else {
+        StopReason::MaxTime
+    }
+}
+
+fn clock_seed() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_nanos() as u64 & 0x7FFF_FFFF)
+        .unwrap_or(0)
+}

@@ -1,0 +1,105 @@
+//! The Python package's words for the engine's errors: gplearn's own `ValueError` text where
+//! gplearn has one, and parameters read from the estimator's keywords with errors that name the
+//! keyword and what it takes (serde alone names a line and column).
+
+use normfit::error::{Error, Result};
+use normfit::gp::Params;
+use normfit::io::short;
+
+/// gplearn's own `ValueError` text for a parameter error where gplearn has one (the Python
+/// package raises it; the checks are [`Params::validate`] and the names' parsers, once).
+pub fn gplearn_wording(e: &Error) -> Option<String> {
+    let Error::Param {
+        name,
+        value,
+        allowed,
+    } = e
+    else {
+        return None;
+    };
+    let value = value.trim_matches('\'');
+    Some(match name.as_str() {
+        "function_set" if value == "(empty)" => "No valid functions found in `function_set`.".into(),
+        "function_set" => format!("invalid function name {value} found in `function_set`."),
+        "metric" => format!("Unsupported metric: {value}"),
+        "init_method" => format!(
+            "Valid program initializations methods include \"grow\", \"full\" and \"half and half\". Given {value}."
+        ),
+        "p_crossover + p_subtree_mutation + p_hoist_mutation + p_point_mutation" => {
+            "The sum of p_crossover, p_subtree_mutation, p_hoist_mutation and p_point_mutation should total to 1.0 or less.".into()
+        }
+        "init_depth" if allowed.contains("increasing") => {
+            "init_depth should be in increasing numerical order: (min_depth, max_depth).".into()
+        }
+        "const_range" => format!(
+            "const_range should be a tuple with length two, or None: two finite numbers lo <= hi whose difference is finite, got {value}."
+        ),
+        "generations" if allowed.contains("warm_start") => {
+            let done = allowed
+                .split_whitespace()
+                .find_map(|w| w.parse::<usize>().ok())
+                .unwrap_or(0);
+            format!(
+                "generations={value} must be larger or equal to len(_programs)={done} when warm_start==True"
+            )
+        }
+        _ => return None,
+    })
+}
+
+/// Parameters from their JSON (a fit record's `settings`, the Python estimator's keywords),
+/// validated; a value of the wrong type is reported under its parameter's name with what the
+/// parameter takes (serde alone names a line and column).
+pub fn from_json(text: &str) -> Result<Params> {
+    let v: serde_json::Value = serde_json::from_str(text).map_err(|e| {
+        Error::param(
+            "settings",
+            short(&e.to_string()),
+            "a JSON object of parameters with finite numbers",
+        )
+    })?;
+    let p: Params = serde_json::from_value(v.clone()).map_err(|e| locate(&v, &e))?;
+    p.validate()?;
+    Ok(p)
+}
+
+/// The parameter of `v` whose value serde refuses, alone on the defaults, with what it takes.
+fn locate(v: &serde_json::Value, whole: &serde_json::Error) -> Error {
+    if let Some(map) = v.as_object() {
+        for (key, value) in map {
+            let mut one = serde_json::Map::new();
+            one.insert(key.clone(), value.clone());
+            if let Err(e) = serde_json::from_value::<Params>(serde_json::Value::Object(one)) {
+                if e.to_string().starts_with("unknown field") {
+                    return Error::param(
+                        key,
+                        "(unknown)",
+                        "one of gplearn's or normfit's parameters",
+                    );
+                }
+                return Error::param(key, short(&value.to_string()), &takes(&e.to_string()));
+            }
+        }
+    }
+    Error::param(
+        "settings",
+        short(&whole.to_string()),
+        "gplearn's parameters",
+    )
+}
+
+/// What serde's message `e` says a value must be, in words.
+fn takes(e: &str) -> String {
+    let expected = e.split("expected ").nth(1).unwrap_or(e).trim();
+    match expected {
+        "usize" | "u64" | "u32" | "u16" => "a whole number >= 0".into(),
+        "f64" | "f32" => "a number".into(),
+        "a boolean" => "True or False".into(),
+        "i64" | "i32" => "a whole number".into(),
+        "a sequence" => "a list".into(),
+        "a string" => "a string".into(),
+        s if s.starts_with("struct ") => "a dict of its settings, or None".into(),
+        s if s.starts_with("a tuple of size 2") => "a pair (tuple of two)".into(),
+        other => other.to_string(),
+    }
+}

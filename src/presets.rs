@@ -1,0 +1,98 @@
+//! The presets of `fit --preset` and Python's `preset=`: named sets of the engine's steps beyond
+//! gplearn, with the settings chosen for normfit's users (how, and on which problems:
+//! `docs/EXPERIMENTS.md`). They live with the application, not in the engine: the engine offers
+//! the steps, the application decides what a good default mix is.
+
+use crate::error::{Error, Result};
+use crate::gp::params::MAX_GENERATIONS;
+use crate::gp::{ConstOpt, Metric, Params, Parsimony, Polish};
+
+/// `fit --preset accurate`: `base` with everything beyond gplearn switched on: linear scaling,
+/// weighted variables, constant optimization of every offspring with 3 Levenberg-Marquardt
+/// iterations, programs of at most 40 nodes, initial depths (2, 4), tournaments of 5, crossover
+/// 0.7, subtree mutation 0.1, hoist 0.05, point 0.1 (replacing 0.1 of the nodes), the mean
+/// squared error, a small parsimony coefficient, and the minimax polish of 4 final programs
+/// ([`Polish::default`]). Developed on the tuning half of the Feynman problems and checked on the
+/// home task (`docs/EXPERIMENTS.md`).
+pub fn accurate(base: Params) -> Params {
+    Params {
+        polish: Some(Polish::default()),
+        linear_scaling: true,
+        weighted_variables: true,
+        optimize_constants: Some(ConstOpt {
+            probability: 1.0,
+            iterations: 3,
+        }),
+        max_length: Some(40),
+        tournament_size: 5,
+        init_depth: (2, 4),
+        p_crossover: 0.7,
+        p_subtree_mutation: 0.1,
+        p_hoist_mutation: 0.05,
+        p_point_mutation: 0.1,
+        p_point_replace: 0.1,
+        metric: Metric::Mse,
+        parsimony_coefficient: Parsimony::Fixed(1e-9),
+        ..base
+    }
+}
+
+/// `fit --preset fast`: `base` with the steps beyond gplearn that cost almost nothing per program:
+/// linear scaling, programs of at most 40 nodes, initial depths (2, 4), the search on 256 rows,
+/// the mean squared error, a small parsimony coefficient; no constant optimization during the
+/// search, and a short minimax polish of the best final program (10 rounds of 20 steps).
+pub fn fast(base: Params) -> Params {
+    Params {
+        polish: Some(Polish {
+            candidates: 1,
+            rounds: 10,
+            iterations: 20,
+            relative: false,
+        }),
+        linear_scaling: true,
+        max_length: Some(40),
+        init_depth: (2, 4),
+        batch_rows: Some(256),
+        metric: Metric::Mse,
+        parsimony_coefficient: Parsimony::Fixed(1e-9),
+        ..base
+    }
+}
+
+/// A named set of the steps beyond gplearn (`fit --preset`, Python's `preset=`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Preset {
+    /// [`fast`].
+    Fast,
+    /// [`accurate`].
+    Accurate,
+}
+
+impl Preset {
+    /// `fast` or `accurate`.
+    pub fn from_name(name: &str) -> Result<Preset> {
+        match name {
+            "fast" => Ok(Preset::Fast),
+            "accurate" => Ok(Preset::Accurate),
+            other => Err(Error::param(
+                "preset",
+                crate::io::short(other),
+                "fast or accurate",
+            )),
+        }
+    }
+
+    /// `base` with the preset's settings; `generations_given`: whether the caller set the number
+    /// of generations explicitly. A preset with a time limit (`base.max_time`) and no explicit
+    /// generation count searches until the time is spent.
+    pub fn apply(self, base: Params, generations_given: bool) -> Params {
+        let mut p = match self {
+            Preset::Fast => fast(base),
+            Preset::Accurate => accurate(base),
+        };
+        if p.max_time.is_some() && !generations_given {
+            p.generations = MAX_GENERATIONS;
+        }
+        p
+    }
+}

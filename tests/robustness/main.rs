@@ -1,0 +1,7 @@
+//! Hostile input and seeded fuzzing: no panic, no clobbered file, one-line errors.
+
+#[path = "../common/mod.rs"]
+mod common;
+
+mod fuzz;
+mod hostile;
