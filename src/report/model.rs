@@ -7,7 +7,7 @@ use crate::error::{Error, Result};
 use crate::gp::Program;
 use crate::record::Fit;
 use crate::{integral, paper};
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
 /// Report options.
@@ -619,32 +619,48 @@ fn furnace(fits: &[Fit]) -> Result<Vec<FurnacePanel>> {
 
 /// gplearn's and normfit's search runs from the check script's JSON: (engine, grid, wall_s, r2,
 /// program).
+/// `scripts/check_gplearn.py`'s JSON, as far as the report reads it: the search comparison's
+/// runs per grid and engine.
+#[derive(Debug, Clone, Default, serde::Deserialize)]
+struct CheckFile {
+    #[serde(default)]
+    search: CheckSearch,
+}
+
+#[derive(Debug, Clone, Default, serde::Deserialize)]
+struct CheckSearch {
+    #[serde(default)]
+    grids: BTreeMap<String, CheckGrid>,
+}
+
+#[derive(Debug, Clone, Default, serde::Deserialize)]
+struct CheckGrid {
+    #[serde(default)]
+    runs: BTreeMap<String, Vec<CheckRun>>,
+}
+
+#[derive(Debug, Clone, serde::Deserialize)]
+struct CheckRun {
+    wall_s: Option<f64>,
+    r2: Option<f64>,
+    program: Option<String>,
+}
+
 fn check_runs(path: &Path) -> Vec<(String, String, f64, f64, String)> {
     let Ok(text) = std::fs::read_to_string(path) else {
         return Vec::new();
     };
-    let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else {
+    let Ok(file) = serde_json::from_str::<CheckFile>(&text) else {
         return Vec::new();
     };
     let mut out = Vec::new();
-    if let Some(grids) = v.pointer("/search/grids").and_then(|g| g.as_object()) {
-        for (grid, g) in grids {
-            for engine in ["gplearn", "normfit"] {
-                for r in g
-                    .pointer(&format!("/runs/{engine}"))
-                    .and_then(|r| r.as_array())
-                    .into_iter()
-                    .flatten()
-                {
-                    let (Some(w), Some(r2), Some(p)) = (
-                        r["wall_s"].as_f64(),
-                        r["r2"].as_f64(),
-                        r["program"].as_str(),
-                    ) else {
-                        continue;
-                    };
-                    out.push((engine.to_string(), grid.clone(), w, r2, p.to_string()));
-                }
+    for (grid, g) in &file.search.grids {
+        for engine in ["gplearn", "normfit"] {
+            for r in g.runs.get(engine).into_iter().flatten() {
+                let (Some(w), Some(r2), Some(p)) = (r.wall_s, r.r2, r.program.as_ref()) else {
+                    continue;
+                };
+                out.push((engine.to_string(), grid.clone(), w, r2, p.clone()));
             }
         }
     }
@@ -690,33 +706,63 @@ fn check_points(path: &Path, host: Option<&Fit>) -> Result<Vec<RunPoint>> {
     Ok(out)
 }
 
+/// `scripts/compare_engines.py`'s JSON, as far as the report reads it.
+#[derive(Debug, Clone, serde::Deserialize)]
+struct EnginesFile {
+    #[serde(default)]
+    task: String,
+    #[serde(default)]
+    runs: Vec<EngineRun>,
+}
+
+/// One run of `scripts/compare_engines.py` (keys the report does not read are ignored).
+#[derive(Debug, Clone, serde::Deserialize)]
+struct EngineRun {
+    engine: String,
+    /// 1 in files from before the budget sweep.
+    #[serde(default = "one_thread")]
+    threads: u64,
+    population_size: u64,
+    generations: u64,
+    max_time: Option<f64>,
+    wall_s: Option<f64>,
+    val_r2: Option<f64>,
+    val_max_energy_error: Option<f64>,
+}
+
+fn one_thread() -> u64 {
+    1
+}
+
+impl EngineRun {
+    /// Its group: engine, threads and budget.
+    fn key(&self) -> (String, u64, String) {
+        let budget = match self.max_time {
+            Some(t) => format!(
+                "{}, --max-time {}",
+                self.population_size,
+                crate::io::fmt_f64(t)
+            ),
+            None => format!("{} x {}", self.population_size, self.generations),
+        };
+        (self.engine.clone(), self.threads, budget)
+    }
+}
+
 fn engines(path: &Path) -> Result<Option<Engines>> {
     let Ok(text) = std::fs::read_to_string(path) else {
         return Ok(None);
     };
-    let v: serde_json::Value = serde_json::from_str(&text)
-        .map_err(|e| Error::data(path.display(), format!("not valid JSON: {e}")))?;
-    let runs = v["runs"].as_array().cloned().unwrap_or_default();
-    // A run's group: engine, threads (1 in files from before the sweep) and budget.
-    let threads = |r: &serde_json::Value| r["threads"].as_u64().unwrap_or(1);
-    let budget = |r: &serde_json::Value| match r["max_time"].as_f64() {
-        Some(t) => format!(
-            "{}, --max-time {}",
-            r["population_size"],
-            crate::io::fmt_f64(t)
-        ),
-        None => format!("{} x {}", r["population_size"], r["generations"]),
-    };
-    let key = |r: &serde_json::Value| {
-        (
-            r["engine"].as_str().unwrap_or("?").to_string(),
-            threads(r),
-            budget(r),
+    let file: EnginesFile = serde_json::from_str(&text).map_err(|e| {
+        Error::data(
+            path.display(),
+            format!("not a scripts/compare_engines.py file: {e}"),
         )
-    };
+    })?;
+    let runs = file.runs;
     let mut keys: Vec<(String, u64, String)> = Vec::new();
     for r in &runs {
-        let k = key(r);
+        let k = r.key();
         if !keys.contains(&k) {
             keys.push(k);
         }
@@ -732,21 +778,21 @@ fn engines(path: &Path) -> Result<Option<Engines>> {
     let groups = keys
         .into_iter()
         .map(|k| {
-            let rs: Vec<&serde_json::Value> = runs.iter().filter(|r| key(r) == k).collect();
-            let get = |f: &str| -> Vec<f64> { rs.iter().filter_map(|r| r[f].as_f64()).collect() };
-            let errs = get("val_max_energy_error");
+            let rs: Vec<&EngineRun> = runs.iter().filter(|r| r.key() == k).collect();
+            let get = |f: fn(&EngineRun) -> Option<f64>| -> Vec<f64> {
+                rs.iter().filter_map(|r| f(r)).collect()
+            };
+            let errs = get(|r| r.val_max_energy_error);
             let (engine, threads, budget) = k;
             EngineGroup {
                 runs: rs.len(),
-                wall_s: median(get("wall_s")),
-                val_r2: median(get("val_r2")),
+                wall_s: median(get(|r| r.wall_s)),
+                val_r2: median(get(|r| r.val_r2)),
                 val_err: median(errs.clone()),
                 best_err: errs.iter().copied().fold(f64::INFINITY, f64::min),
                 points: rs
                     .iter()
-                    .filter_map(|r| {
-                        Some((r["wall_s"].as_f64()?, r["val_max_energy_error"].as_f64()?))
-                    })
+                    .filter_map(|r| Some((r.wall_s?, r.val_max_energy_error?)))
                     .collect(),
                 engine,
                 threads,
@@ -756,7 +802,7 @@ fn engines(path: &Path) -> Result<Option<Engines>> {
         .collect();
     Ok(Some(Engines {
         path: path.display().to_string(),
-        task: v["task"].as_str().unwrap_or("").to_string(),
+        task: file.task,
         groups,
     }))
 }
