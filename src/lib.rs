@@ -76,6 +76,7 @@ pub mod presets;
 pub mod quadrature;
 pub mod record;
 pub mod report;
+pub mod reproduce;
 pub mod sampling;
 pub mod simplify;
 
