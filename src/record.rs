@@ -231,26 +231,30 @@ fn input_columns(table: &Table, sel: &Selection) -> Vec<usize> {
 /// The most distinct values a column may hold to be recorded as levels ([`FitRecord::levels`]).
 pub const MAX_LEVELS: usize = 24;
 
-/// The distinct training values of each input column that has at most [`MAX_LEVELS`] of them.
-fn data_levels(table: &Table, sel: &Selection) -> BTreeMap<String, Vec<f64>> {
-    let mut out = BTreeMap::new();
-    for j in input_columns(table, sel) {
-        let mut v: Vec<f64> = Vec::new();
-        for &x in &table.columns[j] {
-            if !v.contains(&x) {
-                if v.len() == MAX_LEVELS {
-                    v.clear();
-                    break;
-                }
-                v.push(x);
+/// The distinct finite values of `values`, sorted, where there are at most [`MAX_LEVELS`] of
+/// them (a grid's levels); `None` otherwise (stops reading at the first value too many).
+pub fn distinct_levels(values: impl IntoIterator<Item = f64>) -> Option<Vec<f64>> {
+    let mut v: Vec<f64> = Vec::new();
+    for x in values.into_iter().filter(|x| x.is_finite()) {
+        if !v.contains(&x) {
+            if v.len() == MAX_LEVELS {
+                return None;
             }
-        }
-        if !v.is_empty() {
-            v.sort_by(f64::total_cmp);
-            out.insert(table.names[j].clone(), v);
+            v.push(x);
         }
     }
-    out
+    v.sort_by(f64::total_cmp);
+    (!v.is_empty()).then_some(v)
+}
+
+/// The levels of each input column that has at most [`MAX_LEVELS`] of them.
+fn data_levels(table: &Table, sel: &Selection) -> BTreeMap<String, Vec<f64>> {
+    input_columns(table, sel)
+        .into_iter()
+        .filter_map(|j| {
+            distinct_levels(table.columns[j].iter().copied()).map(|v| (table.names[j].clone(), v))
+        })
+        .collect()
 }
 
 fn data_domain(

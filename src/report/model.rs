@@ -453,17 +453,10 @@ fn nearest(samples: &[f64], v: f64) -> Option<usize> {
     (0..samples.len()).min_by(|&a, &b| (samples[a] - v).abs().total_cmp(&(samples[b] - v).abs()))
 }
 
-/// The data's own levels of a quantity where it has few (a grid: at most 24 distinct values),
+/// The data's own levels of a quantity where it has few ([`crate::record::distinct_levels`]),
 /// else `samples` (each row then binned to its nearest).
 fn levels(values: impl Iterator<Item = f64>, samples: Vec<f64>) -> Vec<f64> {
-    let mut v: Vec<f64> = values.filter(|x| x.is_finite()).collect();
-    v.sort_by(f64::total_cmp);
-    v.dedup();
-    if v.is_empty() || v.len() > 24 {
-        samples
-    } else {
-        v
-    }
+    crate::record::distinct_levels(values).unwrap_or(samples)
 }
 
 /// Max |relative residual| of the training rows, each binned to its `(Q, k)` level: the data's

@@ -195,9 +195,12 @@ pub fn cells_text(cells: &[Cell]) -> String {
         .filter_map(|c| c.n.last().copied())
         .fold(f64::NEG_INFINITY, f64::max);
     let sampled = if cells.iter().all(every_integer) {
-        ""
+        String::new()
     } else {
-        " (the first 2000 integers, then log-spaced ones)"
+        format!(
+            " (the first {} integers, then log-spaced ones)",
+            CELL_INTEGERS / 10
+        )
     };
     format!(
         "k = {}; Q = {}; integer n in [{n_from}, {}]{sampled}",
