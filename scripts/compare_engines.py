@@ -16,8 +16,9 @@ Engines:
   normfit-ls        --linear-scaling (parsimony 1e-9)
   normfit-fast      --preset fast (linear scaling, at most 40 nodes, a short minimax polish of
                     the best final program)
-  normfit-accurate  --preset accurate (linear scaling, LM on every offspring, at most 60 nodes,
-                    the minimax polish of 4 final programs)
+  normfit-accurate  --preset accurate (its population of 400, linear scaling, weighted
+                    variables, LM on every offspring, at most 40 nodes, the minimax polish of 4
+                    final programs)
   Both add --polish-relative: the error measured is relative (|coef_fit / coef - 1| =
   |t_fit / t - 1|), so the polish minimizes the largest relative residual; the search itself
   sees the same data and target as pyoperon's.
@@ -70,16 +71,16 @@ ENGINES = list(NORMFIT) + ["gplearn"] + list(PYOPERON) + ["best_full"]
 TABLE_ENGINES = ["normfit-gplearn", "normfit-lm-front", "normfit-lm-all5", "normfit-ls",
                  "pyoperon", "pyoperon-lm5", "best_full"]
 
-# The sweep, by thread count: normfit engines with a population and time limits (seconds);
-# pyoperon engines with budgets (population, generations).
+# The sweep, by thread count: normfit engines with a population (None: the preset's) and time
+# limits (seconds); pyoperon engines with budgets (population, generations).
 BIG = 1_000_000  # generations of a time-limited run: the time limit ends it
 SWEEP = {
     1: {"normfit-fast": (500, [0.01, 0.02, 0.05, 0.1, 0.2, 0.4]),
-        "normfit-accurate": (1000, [0.5, 1, 1.5, 2, 3, 5, 10]),
+        "normfit-accurate": (None, [0.5, 1, 1.5, 2, 3, 5, 10]),
         "pyoperon": [(250, 20), (500, 30), (1000, 40), (1000, 100)],
         "pyoperon-lm5": [(1000, 5), (1000, 10), (1000, 20), (1000, 40)]},
     2: {"normfit-fast": (500, [0.1, 0.2]),
-        "normfit-accurate": (1000, [3, 7, 14, 27]),
+        "normfit-accurate": (None, [3, 7, 14, 27]),
         "pyoperon": [(1000, 40)],
         "pyoperon-lm5": [(1000, 40)]},
 }
@@ -122,13 +123,16 @@ class Runner:
         self.train_csv, self.val_csv = train_csv, val_csv
 
     def run(self, engine, threads, pop, gens, max_time, seed):
-        """(wall_s, t predicted on the validation rows, program, length, generations run)."""
+        """(wall_s, t predicted on the validation rows, program, length, generations run,
+        population)."""
         if engine in NORMFIT:
             out = os.path.join(self.tmp, f"nf_{engine}_{threads}_{pop}_{gens}_{max_time}_{seed}.json")
             args = [self.binary, "fit", "--data", self.train_csv, "--features", "k,a2,s",
-                    "--target", "t", "--metric", "mse", "--population-size", str(pop),
-                    "--generations", str(gens), "--random-state", str(seed), "--verbose", "0",
-                    "--n-jobs", str(threads), "--out", out] + NORMFIT[engine] + self.extra
+                    "--target", "t", "--metric", "mse", "--generations", str(gens),
+                    "--random-state", str(seed), "--verbose", "0", "--n-jobs", str(threads),
+                    "--out", out] + NORMFIT[engine] + self.extra
+            if pop is not None:
+                args += ["--population-size", str(pop)]
             if max_time is not None:
                 args += ["--max-time", repr(float(max_time))]
             t0 = time.perf_counter()
@@ -136,13 +140,14 @@ class Runner:
             wall = time.perf_counter() - t0
             d = json.load(open(out))
             return (wall, predict_record(self.binary, out, self.val_csv), d["program"],
-                    d["length"], d["generations_run"])
+                    d["length"], d["generations_run"], d["settings"]["population_size"])
         if engine == "best_full":
             path = os.path.join(ROOT, "fits", "best_full.json")
             d = json.load(open(path))
             # Its target is coef itself: the validation file has that column.
             coef = predict_record(self.binary, path, self.val_source)
-            return d["wall_s"], coef * self.Xva[:, 2], d["program"], d["length"], d["generations_run"]
+            return (d["wall_s"], coef * self.Xva[:, 2], d["program"], d["length"],
+                    d["generations_run"], d["settings"]["population_size"])
         if engine == "gplearn":
             from gplearn.genetic import SymbolicRegressor
             est = SymbolicRegressor(population_size=pop, generations=gens, metric="mse",
@@ -153,7 +158,7 @@ class Runner:
             wall = time.perf_counter() - t0
             with np.errstate(all="ignore"):
                 tp = est.predict(self.Xva)
-            return wall, tp, str(est._program), int(est._program.length_), gens
+            return wall, tp, str(est._program), int(est._program.length_), gens, pop
         from pyoperon.sklearn import SymbolicRegressor
         est = SymbolicRegressor(allowed_symbols="add,sub,mul,div,constant,variable",
                                 population_size=pop, generations=gens, random_state=seed,
@@ -162,7 +167,7 @@ class Runner:
         est.fit(self.Xtr, self.ttr)
         wall = time.perf_counter() - t0
         return (wall, est.predict(self.Xva), est.get_model_string(est.model_, 6),
-                int(est.model_.Length), gens)
+                int(est.model_.Length), gens, pop)
 
 
 def budget_text(g):
@@ -345,8 +350,8 @@ def main():
             for i, (part, engine, threads, pop, gens, max_time) in enumerate(specs):
                 if engine == "best_full" and seed > 0:
                     continue
-                wall, tp, prog, length, gens_run = runner.run(engine, threads, pop, gens,
-                                                              max_time, seed)
+                wall, tp, prog, length, gens_run, pop = runner.run(engine, threads, pop, gens,
+                                                                   max_time, seed)
                 r2, err = scores(tp, cva, a2va)
                 if engine == "best_full":
                     # The committed record's own settings, not the spec's placeholders.

@@ -34,7 +34,8 @@ generations), normfit-fast-quarter (--max-time W/4), pyoperon-lm-5 and normfit-a
 
 Jobs run on Dask: by default an in-process local cluster of --workers single-threaded worker
 processes (one job per worker, so timings stay fair); --scheduler ADDRESS uses a running cluster.
-Results are appended to <out-dir>/results.jsonl as they finish, and a run resumes from the jobs
+Results are appended to <out-dir>/results.jsonl as they finish (their symbolic recovery added
+when it has been computed), and a run resumes from the jobs
 already there (delete the file to start over); progress goes to stderr. Then the summary:
 <out-dir>/srbench.json and srbench.md (solution rate, median test R^2, median wall time, median
 model length, symbolic recovery, the budget check wall / --max-time), which `normfit report
@@ -505,6 +506,14 @@ def main():
         if (i + 1) % 50 == 0 or i + 1 == len(todo):
             print(f"srbench: symbolic recovery {i + 1}/{len(todo)}, {time.time() - t0:.0f} s",
                   file=sys.stderr, flush=True)
+    if todo:
+        # The recovery is kept with the results, so that a resumed run or a new summary does
+        # not repeat it (rewritten through a temporary file in the same directory).
+        fd, tmp = tempfile.mkstemp(dir=args.out_dir, prefix=".results-", suffix=".jsonl")
+        with os.fdopen(fd, "w") as fh:
+            for r in done:
+                fh.write(json.dumps(r) + "\n")
+        os.replace(tmp, path)
     summary, per_problem, _ = summarize(rows, problems)
     out = {"problems": args.problems, "seeds": args.seeds, "exp": args.exp,
            "solved_threshold": SOLVED, "summary": summary,

@@ -1,4 +1,8 @@
-//! Per-material quantities that a fit may take as extra input columns (`normfit grid --derived`).
+//! Per-material quantities that a fit may take as extra input columns (`normfit grid --derived`),
+//! each defined once, in [`QUANTITIES`], as a small expression over n, k, Q and the quantities
+//! before it. Everything else is derived from that one definition: the value ([`Table::value`]),
+//! the operation count ([`Table::ops`]), the order a function computes them in
+//! ([`Table::schedule`]), and, in codegen, the Rust and the shader statements.
 //!
 //! With `theta(m) = arccos(Q^(1/m)) = 2 asin(sqrt(-expm1(ln Q / m) / 2))` (see [`crate::lobe`]):
 //!
@@ -9,67 +13,360 @@
 //! | `s` | `1 / a^2` | the expansion variable of `coef / a^2 = A(k) + B(k) s + ...` |
 //! | `lnq` | `ln Q` | |
 //! | `acos_k` | `theta(k)` | |
-//! | `w_rel` | `1 / coef^2` | a sample weight that makes squared error relative |
+//! | `w_rel` | `1 / coef^2` | a sample weight that makes squared error relative (not a quantity of the material: it needs `coef`) |
+//!
+//! `hk` and `hn`, the half-angles `theta(k) / 2` and `theta(n) / 2`, are steps of the others,
+//! not columns.
 //!
 //! The large-n behaviour: in the lobe's angle `u = a t`, `Int = J / (2a)` with
 //! `J = integral_0^(pi/2) cos^k(u) sin(2u/a) du = (2/a) M1(k) + O(a^-3)`, `M1(k) = integral u cos^k u`,
 //! so `coef = a / (pi J) = a^2 / (2 pi M1(k)) + O(1)`, and since `theta(n)^2 ~ -2 ln Q / n`, `coef` is
 //! linear in `n` with slope `theta(k)^2 / (-4 pi M1(k) ln Q)`.
-//!
-//! Each quantity's operation count (for "operations" of a formula that uses it) is in
-//! [`OPS`]; they are computed here with exactly the operations codegen emits, so both agree bit for
-//! bit.
 
 use crate::Result;
 use crate::lobe::{check_k, check_n, check_q};
 
-/// Names of the derived columns, in file order.
-pub const NAMES: [&str; 6] = ["a", "a2", "s", "lnq", "acos_k", "w_rel"];
-
-/// Operations to compute each derived quantity from `n, k, Q` (shared parts counted once in a
-/// formula that uses several: `a2` includes `a`, `s` includes `a2`).
-pub const OPS: [(&str, usize); 5] = [("lnq", 1), ("acos_k", 6), ("a", 12), ("a2", 13), ("s", 14)];
-
-/// `asin(sqrt(-expm1(ln Q / m) / 2))`: half of `arccos(Q^(1/m))` (the factor 2 cancels in `a`).
-/// Five operations; codegen emits exactly these.
-#[inline]
-pub fn half_theta(lnq: f64, m: f64) -> f64 {
-    ((lnq / m).exp_m1() * -0.5).sqrt().asin()
+/// A parameter of the material.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Param {
+    /// The Blinn-Phong exponent `n`.
+    N,
+    /// The lobe's degree `k`.
+    K,
+    /// The level `Q`.
+    Q,
 }
 
-/// The derived quantities of `(n, k, Q)` by name (without `w_rel`, which needs `coef`).
-pub fn quantity(name: &str, n: f64, k: f64, q: f64) -> Option<f64> {
-    let lnq = q.ln();
-    let a = || half_theta(lnq, k) / half_theta(lnq, n);
-    Some(match name {
-        "lnq" => lnq,
-        "acos_k" => 2.0 * half_theta(lnq, k),
-        "a" => a(),
-        "a2" => {
-            let a = a();
-            a * a
+impl Param {
+    /// The three, in the order generated functions take them.
+    pub const ALL: [Param; 3] = [Param::N, Param::K, Param::Q];
+
+    /// Its position in [`Param::ALL`].
+    pub fn index(self) -> usize {
+        match self {
+            Param::N => 0,
+            Param::K => 1,
+            Param::Q => 2,
         }
-        "s" => {
-            let a = a();
-            1.0 / (a * a)
-        }
-        _ => return None,
-    })
+    }
+
+    /// Its name in generated code: `n`, `k`, `q`.
+    pub fn name(self) -> &'static str {
+        ["n", "k", "q"][self.index()]
+    }
 }
 
-/// Every derived column for one row (`coef` for `w_rel`), validated.
-pub fn row(n: f64, k: f64, q: f64, coef: f64) -> Result<[f64; 6]> {
+/// The expression defining a quantity: operations of the parameters, literals and the
+/// quantities defined before it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Expr {
+    /// A parameter of the material.
+    Param(Param),
+    /// A literal.
+    Lit(f64),
+    /// Another quantity of the table, by name.
+    Ref(&'static str),
+    /// `ln x`.
+    Ln(&'static Expr),
+    /// `exp(x) - 1` without cancellation.
+    Expm1(&'static Expr),
+    /// `sqrt x`.
+    Sqrt(&'static Expr),
+    /// `asin x`.
+    Asin(&'static Expr),
+    /// `x + y`.
+    Add(&'static Expr, &'static Expr),
+    /// `x - y`.
+    Sub(&'static Expr, &'static Expr),
+    /// `x * y`.
+    Mul(&'static Expr, &'static Expr),
+    /// `x / y`.
+    Quot(&'static Expr, &'static Expr),
+}
+
+impl Expr {
+    /// Operations in it (parameters, literals and references are free).
+    pub fn ops(&self) -> usize {
+        match self {
+            Expr::Param(_) | Expr::Lit(_) | Expr::Ref(_) => 0,
+            Expr::Ln(x) | Expr::Expm1(x) | Expr::Sqrt(x) | Expr::Asin(x) => 1 + x.ops(),
+            Expr::Add(x, y) | Expr::Sub(x, y) | Expr::Mul(x, y) | Expr::Quot(x, y) => {
+                1 + x.ops() + y.ops()
+            }
+        }
+    }
+
+    /// Calls `f` on every quantity it references, left to right.
+    pub fn refs(&self, f: &mut impl FnMut(&'static str)) {
+        match self {
+            Expr::Param(_) | Expr::Lit(_) => {}
+            Expr::Ref(r) => f(r),
+            Expr::Ln(x) | Expr::Expm1(x) | Expr::Sqrt(x) | Expr::Asin(x) => x.refs(f),
+            Expr::Add(x, y) | Expr::Sub(x, y) | Expr::Mul(x, y) | Expr::Quot(x, y) => {
+                x.refs(f);
+                y.refs(f);
+            }
+        }
+    }
+
+    /// Calls `f` on every parameter it reads, left to right.
+    pub fn params(&self, f: &mut impl FnMut(Param)) {
+        match self {
+            Expr::Param(p) => f(*p),
+            Expr::Lit(_) | Expr::Ref(_) => {}
+            Expr::Ln(x) | Expr::Expm1(x) | Expr::Sqrt(x) | Expr::Asin(x) => x.params(f),
+            Expr::Add(x, y) | Expr::Sub(x, y) | Expr::Mul(x, y) | Expr::Quot(x, y) => {
+                x.params(f);
+                y.params(f);
+            }
+        }
+    }
+
+    /// Its f64 value, with `param` and `quantity` giving the values it reads.
+    pub fn eval(&self, param: &impl Fn(Param) -> f64, quantity: &impl Fn(&str) -> f64) -> f64 {
+        let e = |x: &Expr| x.eval(param, quantity);
+        match self {
+            Expr::Param(p) => param(*p),
+            Expr::Lit(v) => *v,
+            Expr::Ref(r) => quantity(r),
+            Expr::Ln(x) => e(x).ln(),
+            Expr::Expm1(x) => e(x).exp_m1(),
+            Expr::Sqrt(x) => e(x).sqrt(),
+            Expr::Asin(x) => e(x).asin(),
+            Expr::Add(x, y) => e(x) + e(y),
+            Expr::Sub(x, y) => e(x) - e(y),
+            Expr::Mul(x, y) => e(x) * e(y),
+            Expr::Quot(x, y) => e(x) / e(y),
+        }
+    }
+}
+
+/// One derived quantity.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Quantity {
+    /// Its name (a column of `grid --derived`, a variable of generated code).
+    pub name: &'static str,
+    /// Whether it is an input column a fit may use (`false`: a step of the others).
+    pub column: bool,
+    /// Its definition.
+    pub def: Expr,
+}
+
+/// `asin(sqrt(-expm1(ln Q / m) / 2))`, half of `arccos(Q^(1/m))` (the factor 2 cancels in `a`).
+macro_rules! half_angle {
+    ($m:expr) => {
+        Expr::Asin(&Expr::Sqrt(&Expr::Mul(
+            &Expr::Expm1(&Expr::Quot(&Expr::Ref("lnq"), &Expr::Param($m))),
+            &Expr::Lit(-0.5),
+        )))
+    };
+}
+
+/// The derived quantities: the columns in file order, then the steps. This table is their
+/// only definition.
+pub const QUANTITIES: &[Quantity] = &[
+    Quantity {
+        name: "a",
+        column: true,
+        def: Expr::Quot(&Expr::Ref("hk"), &Expr::Ref("hn")),
+    },
+    Quantity {
+        name: "a2",
+        column: true,
+        def: Expr::Mul(&Expr::Ref("a"), &Expr::Ref("a")),
+    },
+    Quantity {
+        name: "s",
+        column: true,
+        def: Expr::Quot(&Expr::Lit(1.0), &Expr::Ref("a2")),
+    },
+    Quantity {
+        name: "lnq",
+        column: true,
+        def: Expr::Ln(&Expr::Param(Param::Q)),
+    },
+    Quantity {
+        name: "acos_k",
+        column: true,
+        def: Expr::Mul(&Expr::Lit(2.0), &Expr::Ref("hk")),
+    },
+    Quantity {
+        name: "hk",
+        column: false,
+        def: half_angle!(Param::K),
+    },
+    Quantity {
+        name: "hn",
+        column: false,
+        def: half_angle!(Param::N),
+    },
+];
+
+/// normfit's table of derived quantities.
+pub const TABLE: Table<'static> = Table::new(QUANTITIES);
+
+/// The sample-weight column of `grid --derived`, after the quantities.
+pub const W_REL: &str = "w_rel";
+
+/// A table of derived quantities ([`TABLE`], or a longer one in a test) and what follows from it.
+#[derive(Debug, Clone, Copy)]
+pub struct Table<'a> {
+    quantities: &'a [Quantity],
+}
+
+impl<'a> Table<'a> {
+    /// The table of `quantities` (a reference names one of them; see [`Table::check`]).
+    pub const fn new(quantities: &'a [Quantity]) -> Table<'a> {
+        Table { quantities }
+    }
+
+    /// Its quantities, in table order.
+    pub fn quantities(&self) -> &'a [Quantity] {
+        self.quantities
+    }
+
+    /// The position of `name` in the table.
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.quantities.iter().position(|q| q.name == name)
+    }
+
+    /// The position of `name` if it is a column.
+    pub fn column_index(&self, name: &str) -> Option<usize> {
+        self.index(name).filter(|&i| self.quantities[i].column)
+    }
+
+    /// The columns' names, in file order.
+    pub fn columns(&self) -> Vec<&'a str> {
+        self.quantities
+            .iter()
+            .filter(|q| q.column)
+            .map(|q| q.name)
+            .collect()
+    }
+
+    /// A description of the first broken reference: one naming no quantity, or a cycle.
+    pub fn check(&self) -> std::result::Result<(), String> {
+        for (i, q) in self.quantities.iter().enumerate() {
+            let mut bad = None;
+            q.def.refs(&mut |r| match self.index(r) {
+                None => bad = Some(format!("{}: no quantity '{r}'", q.name)),
+                Some(j) if self.depends_on(j, i) => {
+                    bad = Some(format!("{}: '{r}' depends on it (a cycle)", q.name))
+                }
+                _ => {}
+            });
+            if let Some(b) = bad {
+                return Err(b);
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether quantity `i` needs quantity `j` (directly or not).
+    fn depends_on(&self, i: usize, j: usize) -> bool {
+        let mut seen = vec![false; self.quantities.len()];
+        let mut stack = vec![i];
+        while let Some(x) = stack.pop() {
+            self.quantities[x].def.refs(&mut |r| {
+                if let Some(y) = self.index(r)
+                    && !seen[y]
+                {
+                    seen[y] = true;
+                    stack.push(y);
+                }
+            });
+        }
+        seen[j]
+    }
+
+    /// The quantities `wanted` (positions) and those they need, in the order to compute them:
+    /// each after what it reads (the wanted in table order, each preceded by what it needs in the
+    /// order its definition reads them). A reference to no quantity, or into a cycle, is left out.
+    pub fn schedule(&self, wanted: impl IntoIterator<Item = usize>) -> Vec<usize> {
+        // 0: not visited, 1: being visited, 2: scheduled.
+        let mut state = vec![0u8; self.quantities.len()];
+        let mut out = Vec::new();
+        let mut wanted: Vec<usize> = wanted
+            .into_iter()
+            .filter(|&i| i < self.quantities.len())
+            .collect();
+        wanted.sort_unstable();
+        wanted.dedup();
+        for w in wanted {
+            self.visit(w, &mut state, &mut out);
+        }
+        out
+    }
+
+    fn visit(&self, i: usize, state: &mut [u8], out: &mut Vec<usize>) {
+        if state[i] != 0 {
+            return;
+        }
+        state[i] = 1;
+        let mut refs = Vec::new();
+        self.quantities[i].def.refs(&mut |r| refs.push(r));
+        for r in refs {
+            if let Some(j) = self.index(r) {
+                self.visit(j, state, out);
+            }
+        }
+        state[i] = 2;
+        out.push(i);
+    }
+
+    /// Operations to compute the quantities named in `names` (other names ignored), the steps
+    /// they share counted once.
+    pub fn ops<S: AsRef<str>>(&self, names: &[S]) -> usize {
+        let wanted = names.iter().filter_map(|n| self.index(n.as_ref()));
+        self.schedule(wanted)
+            .into_iter()
+            .map(|i| self.quantities[i].def.ops())
+            .sum()
+    }
+
+    /// The f64 values of the scheduled quantities `order` at `(n, k, q)`, by position (NaN where
+    /// not computed).
+    pub fn values(&self, order: &[usize], n: f64, k: f64, q: f64) -> Vec<f64> {
+        let mut v = vec![f64::NAN; self.quantities.len()];
+        let param = |p: Param| [n, k, q][p.index()];
+        for &i in order {
+            let x = {
+                let quantity = |r: &str| self.index(r).map_or(f64::NAN, |j| v[j]);
+                self.quantities[i].def.eval(&param, &quantity)
+            };
+            v[i] = x;
+        }
+        v
+    }
+
+    /// The column `name` at `(n, k, q)`; `None` for a name that is no column.
+    pub fn value(&self, name: &str, n: f64, k: f64, q: f64) -> Option<f64> {
+        let i = self.column_index(name)?;
+        Some(self.values(&self.schedule([i]), n, k, q)[i])
+    }
+}
+
+/// The names of `grid --derived`'s columns, in file order: the quantities' columns, then
+/// [`W_REL`].
+pub fn column_names() -> Vec<&'static str> {
+    let mut v = TABLE.columns();
+    v.push(W_REL);
+    v
+}
+
+/// Every derived column for one row (`coef` for `w_rel`), validated, in [`column_names`] order.
+pub fn row(n: f64, k: f64, q: f64, coef: f64) -> Result<Vec<f64>> {
     let (n, k, q) = (check_n(n)?, check_k(k)?, check_q(q)?);
-    // The names below are the known ones, so every quantity exists.
-    let g = |s: &str| quantity(s, n, k, q).unwrap_or(f64::NAN);
-    Ok([
-        g("a"),
-        g("a2"),
-        g("s"),
-        g("lnq"),
-        g("acos_k"),
-        1.0 / (coef * coef),
-    ])
+    let all: Vec<usize> = (0..QUANTITIES.len()).collect();
+    let v = TABLE.values(&TABLE.schedule(all), n, k, q);
+    let mut out: Vec<f64> = QUANTITIES
+        .iter()
+        .zip(v)
+        .filter(|(q, _)| q.column)
+        .map(|(_, v)| v)
+        .collect();
+    out.push(1.0 / (coef * coef));
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -84,5 +381,56 @@ mod tests {
         assert!((r[1] * r[2] - 1.0).abs() < 1e-15);
         assert!((r[4] - l.acos_k).abs() < 1e-15);
         assert_eq!(r[5], 0.25);
+        assert_eq!(column_names(), ["a", "a2", "s", "lnq", "acos_k", "w_rel"]);
+    }
+
+    #[test]
+    fn the_table_is_well_formed_and_broken_tables_are_named() {
+        assert_eq!(TABLE.check(), Ok(()));
+        let cyclic = [
+            Quantity {
+                name: "x",
+                column: true,
+                def: Expr::Ref("y"),
+            },
+            Quantity {
+                name: "y",
+                column: true,
+                def: Expr::Add(&Expr::Ref("x"), &Expr::Lit(1.0)),
+            },
+        ];
+        let t = Table::new(&cyclic);
+        assert!(t.check().unwrap_err().contains("cycle"));
+        // A cycle does not recurse for ever: the value is NaN, not a stack overflow.
+        assert!(t.value("x", 1.0, 1.0, 0.5).unwrap().is_nan());
+        let dangling = [Quantity {
+            name: "x",
+            column: true,
+            def: Expr::Ref("nothing"),
+        }];
+        assert!(
+            Table::new(&dangling)
+                .check()
+                .unwrap_err()
+                .contains("no quantity")
+        );
+    }
+
+    #[test]
+    fn the_schedule_computes_each_step_once_after_what_it_reads() {
+        let names =
+            |v: Vec<usize>| -> Vec<&str> { v.into_iter().map(|i| QUANTITIES[i].name).collect() };
+        let all = TABLE.schedule(0..QUANTITIES.len());
+        assert_eq!(names(all), ["lnq", "hk", "hn", "a", "a2", "s", "acos_k"]);
+        let acos = TABLE.schedule([TABLE.index("acos_k").unwrap()]);
+        assert_eq!(names(acos), ["lnq", "hk", "acos_k"]);
+        // Operations: ln 1, each half-angle 5, a's quotient 1, a2 1, s 1, acos_k 1.
+        assert_eq!(TABLE.ops(&["lnq"]), 1);
+        assert_eq!(TABLE.ops(&["a"]), 12);
+        assert_eq!(TABLE.ops(&["k", "a2", "s"]), 14);
+        assert_eq!(TABLE.ops(&["acos_k"]), 7);
+        assert_eq!(TABLE.ops(&["a", "acos_k"]), 13);
+        // Steps are not columns.
+        assert_eq!(TABLE.value("hk", 50.0, 3.0, 0.5), None);
     }
 }

@@ -177,7 +177,7 @@ pub fn save(path: &std::path::Path, rows: &[Row], detail: bool) -> Result<()> {
     crate::io::write_atomic(path, to_csv(rows, detail)?.as_bytes())
 }
 
-/// [`to_csv`] with, if `derived`, the columns of [`crate::derived::NAMES`] before `coef` (so
+/// [`to_csv`] with, if `derived`, the columns of [`crate::derived::column_names`] before `coef` (so
 /// `coef` stays the last column, the default target).
 pub fn to_csv_with(rows: &[Row], detail: bool, derived: bool) -> Result<String> {
     // Without derived columns: n,k,Q,coef[,int,int_err] (the committed grids' layout); with
@@ -197,7 +197,7 @@ pub fn to_csv_with(rows: &[Row], detail: bool, derived: bool) -> Result<String> 
     }
     let mut names: Vec<&str> = vec!["n", "k", "Q"];
     if derived {
-        names.extend(crate::derived::NAMES);
+        names.extend(crate::derived::column_names());
     } else {
         names.push(target);
     }

@@ -10,7 +10,8 @@
 //!   [`grid`], [`derived`]; the lobe's exact importance sampler, [`sampling`];
 //! * the engine, which knows nothing of BRDFs: [`gp`] (with [`gp::params`], the one parameter
 //!   list) over [`dataset`] tables;
-//! * its uses: [`record`] (the fit record every command reads), [`report`], [`codegen`] (Rust,
+//! * its uses: [`record`] (the fit record every command reads), [`accuracy`] (the energy error
+//!   over a fit's domain, which [`report`] and [`codegen`] quote), [`report`], [`codegen`] (Rust,
 //!   WGSL, GLSL), [`simplify`] and [`formula`] (readable formulas), [`bench`];
 //! * plumbing: [`error`], [`io`].
 //!
@@ -60,6 +61,7 @@
     deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
 )]
 
+pub mod accuracy;
 pub mod bench;
 pub mod codegen;
 pub mod dataset;

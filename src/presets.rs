@@ -7,15 +7,23 @@ use crate::error::{Error, Result};
 use crate::gp::params::MAX_GENERATIONS;
 use crate::gp::{ConstOpt, Metric, Params, Parsimony, Polish};
 
-/// `fit --preset accurate`: `base` with everything beyond gplearn switched on: linear scaling,
-/// weighted variables, constant optimization of every offspring with 3 Levenberg-Marquardt
-/// iterations, programs of at most 40 nodes, initial depths (2, 4), tournaments of 5, crossover
+/// The population of `--preset accurate` (an explicit `--population-size` wins): with
+/// constant optimization of every offspring, a smaller population runs more generations in the
+/// same time, and this did better than gplearn's 1000 at budgets of 1 to 10 s per thread, on the
+/// tuning half of the Feynman problems and on a fresh sample of the home task
+/// (`docs/EXPERIMENTS.md`).
+pub const ACCURATE_POPULATION: usize = 400;
+
+/// `fit --preset accurate`: `base` with a population of [`ACCURATE_POPULATION`] and everything
+/// beyond gplearn switched on: linear scaling, weighted variables, constant optimization of every
+/// offspring with 3 Levenberg-Marquardt iterations, programs of at most 40 nodes, initial depths (2, 4), tournaments of 5, crossover
 /// 0.7, subtree mutation 0.1, hoist 0.05, point 0.1 (replacing 0.1 of the nodes), the mean
 /// squared error, a small parsimony coefficient, and the minimax polish of 4 final programs
 /// ([`Polish::default`]). Developed on the tuning half of the Feynman problems and checked on the
 /// home task (`docs/EXPERIMENTS.md`).
 pub fn accurate(base: Params) -> Params {
     Params {
+        population_size: ACCURATE_POPULATION,
         polish: Some(Polish::default()),
         linear_scaling: true,
         weighted_variables: true,
@@ -94,5 +102,23 @@ impl Preset {
             p.generations = MAX_GENERATIONS;
         }
         p
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn accurate_sets_its_population_and_fast_keeps_the_callers() {
+        let base = Params {
+            population_size: 123,
+            ..Params::default()
+        };
+        assert_eq!(
+            Preset::Accurate.apply(base.clone(), false).population_size,
+            ACCURATE_POPULATION
+        );
+        assert_eq!(Preset::Fast.apply(base, false).population_size, 123);
     }
 }

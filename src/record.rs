@@ -722,7 +722,7 @@ fn material_quantity(name: &str, n: f64, k: f64, q: f64) -> Option<f64> {
         "n" => Some(n),
         "k" => Some(k),
         "Q" => Some(q),
-        other => crate::derived::quantity(other, n, k, q),
+        other => crate::derived::TABLE.value(other, n, k, q),
     }
 }
 
@@ -967,7 +967,7 @@ impl Fit {
                         self.path.display(),
                         format!(
                             "column '{c}': expected n, k, Q or a derived quantity ({})",
-                            crate::derived::NAMES[..5].join(", ")
+                            crate::derived::TABLE.columns().join(", ")
                         ),
                     ));
                 }

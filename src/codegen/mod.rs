@@ -15,14 +15,15 @@
 pub mod dag;
 pub mod emit;
 pub mod kernel;
+pub mod quantities;
 pub mod sampling;
 pub mod scene;
 pub mod shader;
 
+use crate::accuracy;
 use crate::error::{Error, Result};
 use crate::integral::Normalization;
 use crate::record::Fit;
-use crate::report::tables;
 use dag::{Dag, Input};
 use emit::{Helper, body, wrap};
 pub use scene::{FixedValue, Material, Param, Scene};
@@ -55,15 +56,11 @@ impl FitInfo {
             ));
         }
         input_map(&fit)?;
-        let cells = tables::domain_cells(&fit)?;
-        let mut e = if cells.is_empty() { f64::NAN } else { 0.0f64 };
-        for c in &cells {
-            e = e.max(c.max_energy_error(&fit.eval(&c.points())?));
-        }
+        let cells = accuracy::domain_cells(&fit)?;
         Ok(FitInfo {
+            max_energy_error: accuracy::max_energy_error(&fit, &cells)?,
+            cells_text: accuracy::cells_text(&cells),
             fit,
-            max_energy_error: e,
-            cells_text: tables::cells_text(&cells),
         })
     }
 }
@@ -76,116 +73,37 @@ pub fn load_fits(paths: &[PathBuf]) -> Result<Vec<FitInfo>> {
     paths.iter().map(|p| FitInfo::new(Fit::load(p)?)).collect()
 }
 
-/// The generated function's variables: its parameters n, k, q, then the derived quantities.
-const VARS: [&str; 8] = ["n", "k", "q", "a", "a2", "s", "lnq", "acos_k"];
+/// The generated function's variables: its parameters n, k, q, then the derived quantities
+/// ([`crate::derived::QUANTITIES`]), variable `3 + i` being quantity `i`.
+fn var_names() -> Vec<&'static str> {
+    let params = crate::derived::Param::ALL.iter().map(|p| p.name());
+    params
+        .chain(crate::derived::QUANTITIES.iter().map(|q| q.name))
+        .collect()
+}
 
-/// Index into [`VARS`] of each of the fit's features (by the data column behind it).
+/// The variable of each of the fit's features (by the data column behind it): a parameter, or
+/// a derived quantity that is a column.
 fn input_map(fit: &Fit) -> Result<Vec<usize>> {
+    use crate::derived::{Param, TABLE};
     fit.quantities()
         .into_iter()
         .map(|c| {
             let name = if c == "Q" { "q" } else { c };
-            VARS.iter().position(|v| *v == name).ok_or_else(|| {
-                Error::data(
-                    fit.path.display(),
-                    format!("column '{c}': codegen supports n, k, Q and a, a2, s, lnq, acos_k"),
-                )
-            })
+            let param = Param::ALL.iter().position(|p| p.name() == name);
+            param
+                .or_else(|| TABLE.column_index(name).map(|i| 3 + i))
+                .ok_or_else(|| {
+                    Error::data(
+                        fit.path.display(),
+                        format!(
+                            "column '{c}': codegen supports n, k, Q and {}",
+                            TABLE.columns().join(", ")
+                        ),
+                    )
+                })
         })
         .collect()
-}
-
-/// Which derived quantities a function computes, given those its formula reads (indices into
-/// [`VARS`]): each with what it is computed from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Needs {
-    /// `lnq = ln Q`.
-    pub lnq: bool,
-    /// The half-angle of `k`.
-    pub hk: bool,
-    /// `a` (and the half-angle of `n`).
-    pub a: bool,
-    /// `a2 = a * a`.
-    pub a2: bool,
-    /// `s = 1 / a2`.
-    pub s: bool,
-    /// `acos_k = 2 hk`.
-    pub acos_k: bool,
-}
-
-impl Needs {
-    /// What computing the derived variables `used` takes.
-    pub fn of(used: &BTreeSet<usize>) -> Needs {
-        let need = |v: &str| {
-            VARS.iter()
-                .position(|x| *x == v)
-                .is_some_and(|i| used.contains(&i))
-        };
-        let (s, a2, acos_k) = (need("s"), need("a2") || need("s"), need("acos_k"));
-        let a = need("a") || a2;
-        let hk = a || acos_k;
-        Needs {
-            lnq: hk || need("lnq"),
-            hk,
-            a,
-            a2,
-            s,
-            acos_k,
-        }
-    }
-}
-
-/// The statements computing the derived variables `used` (indices into [`VARS`]), exactly as
-/// [`crate::derived`] computes them, with fixed parameters as literals; returns the text, the
-/// parameters it reads and its operation count.
-fn preamble(used: &BTreeSet<usize>, fixed: [Option<f64>; 3]) -> (String, BTreeSet<usize>, usize) {
-    let need = Needs::of(used);
-    let mut reads = BTreeSet::new();
-    let mut arg = |i: usize| match fixed[i] {
-        Some(v) => emit::literal(v),
-        None => {
-            reads.insert(i);
-            VARS[i].to_string()
-        }
-    };
-    let (mut text, mut ops) = (String::new(), 0);
-    if need.lnq {
-        let q = arg(2);
-        text += &if fixed[2].is_some() {
-            format!("    let lnq = f64::ln({q});\n")
-        } else {
-            "    let lnq = q.ln();\n".to_string()
-        };
-        ops += 1;
-    }
-    if need.hk {
-        text += &format!(
-            "    let hk = ((lnq / {}).exp_m1() * -0.5).sqrt().asin();\n",
-            arg(1)
-        );
-        ops += 5;
-    }
-    if need.a {
-        text += &format!(
-            "    let hn = ((lnq / {}).exp_m1() * -0.5).sqrt().asin();\n",
-            arg(0)
-        );
-        text += "    let a = hk / hn;\n";
-        ops += 6;
-    }
-    if need.a2 {
-        text += "    let a2 = a * a;\n";
-        ops += 1;
-    }
-    if need.s {
-        text += "    let s = 1.0 / a2;\n";
-        ops += 1;
-    }
-    if need.acos_k {
-        text += "    let acos_k = 2.0 * hk;\n";
-        ops += 1;
-    }
-    (text, reads, ops)
 }
 
 /// A Rust identifier from a name: lowercase letters, digits and underscores, not starting with
@@ -431,7 +349,8 @@ fn function(
             }
             if let [Some(n), Some(k), Some(q)] = inputs {
                 // `input_map` accepted the name, so the quantity exists.
-                return Input::Fixed(crate::derived::quantity(f, n, k, q).unwrap_or(f64::NAN));
+                let v = crate::derived::TABLE.value(f, n, k, q);
+                return Input::Fixed(v.unwrap_or(f64::NAN));
             }
             Input::Param(v)
         })
@@ -477,15 +396,21 @@ fn function(
             inputs,
         ));
     }
-    let b = body(&dag, root, &VARS);
+    let vars = var_names();
+    let b = body(&dag, root, &vars);
     helpers.extend(b.helpers.iter().copied());
-    let derived: BTreeSet<usize> = b.used_params.iter().copied().filter(|&v| v >= 3).collect();
-    let (pre, reads, derived_ops) = preamble(&derived, inputs);
+    let derived: BTreeSet<usize> = b
+        .used_params
+        .iter()
+        .filter(|&&v| v >= 3)
+        .map(|v| v - 3)
+        .collect();
+    let (pre, reads, derived_ops) = quantities::rust(&crate::derived::TABLE, &derived, inputs);
     let params: Vec<String> = (0..3)
         .filter(|&i| inputs[i].is_none())
         .map(|i| {
             let used = b.used_params.contains(&i) || reads.contains(&i);
-            format!("{}{}: f64", if used { "" } else { "_" }, VARS[i])
+            format!("{}{}: f64", if used { "" } else { "_" }, vars[i])
         })
         .collect();
     let mut allow = vec!["clippy::approx_constant"];

@@ -129,20 +129,13 @@ pub enum Sx {
     Op(Op, Vec<Sx>),
 }
 
-/// Slots 0..8 are [`super::VARS`] (n, k, q, a, a2, s, lnq, acos_k), 8 and 9 the half-angles
-/// `hk`, `hn`, then the temporaries `t0`, `t1`, ...
-const HK: usize = 8;
-const HN: usize = 9;
-const TEMPS: usize = 10;
+/// Slots 0..3 are the parameters n, k, q, then one per derived quantity
+/// ([`crate::derived::QUANTITIES`]), then the temporaries `t0`, `t1`, ...
+const TEMPS: usize = 3 + crate::derived::QUANTITIES.len();
 
 /// The name of slot `i`.
 pub fn slot_name(i: usize) -> String {
-    match i {
-        HK => "hk".into(),
-        HN => "hn".into(),
-        i if i < HK => super::VARS[i].into(),
-        i => format!("t{}", i - TEMPS),
-    }
+    super::quantities::slot_name(&crate::derived::TABLE, i)
 }
 
 /// A function body lowered for f32: statements, each defining a slot, and the returned value.
@@ -163,23 +156,6 @@ fn var(i: usize, fixed: [Option<f64>; 3]) -> Sx {
 
 fn op(o: Op, args: Vec<Sx>) -> Sx {
     Sx::Op(o, args)
-}
-
-/// The half-angle `asin(sqrt(-expm1(lnq / x) / 2))` of [`crate::derived`].
-fn half_angle(x: Sx) -> Sx {
-    op(
-        Op::Asin,
-        vec![op(
-            Op::Sqrt,
-            vec![op(
-                Op::Mul,
-                vec![
-                    op(Op::Expm1, vec![op(Op::Quot, vec![Sx::Slot(6), x])]),
-                    Sx::Lit(-0.5),
-                ],
-            )],
-        )],
-    )
 }
 
 /// Lowers the DAG from `root`, with the derived quantities it reads computed first (`fixed`:
@@ -244,28 +220,9 @@ pub fn lower(dag: &Dag, root: Id, fixed: [Option<f64>; 3]) -> Lowered {
         Some((s, _)) if result == Sx::Slot(*s) => body.pop().map_or(result, |(_, sx)| sx),
         _ => result,
     };
-    let derived: BTreeSet<usize> = used.iter().copied().filter(|&v| v >= 3).collect();
-    let need = super::Needs::of(&derived);
-    let mut stmts = Vec::new();
-    if need.lnq {
-        stmts.push((6, op(Op::Ln, vec![var(2, fixed)])));
-    }
-    if need.hk {
-        stmts.push((HK, half_angle(var(1, fixed))));
-    }
-    if need.a {
-        stmts.push((HN, half_angle(var(0, fixed))));
-        stmts.push((3, op(Op::Quot, vec![Sx::Slot(HK), Sx::Slot(HN)])));
-    }
-    if need.a2 {
-        stmts.push((4, op(Op::Mul, vec![Sx::Slot(3), Sx::Slot(3)])));
-    }
-    if need.s {
-        stmts.push((5, op(Op::Quot, vec![Sx::Lit(1.0), Sx::Slot(4)])));
-    }
-    if need.acos_k {
-        stmts.push((7, op(Op::Mul, vec![Sx::Lit(2.0), Sx::Slot(HK)])));
-    }
+    // The derived quantities the body reads (slot 3 + i is quantity i).
+    let derived: BTreeSet<usize> = used.iter().filter(|&&v| v >= 3).map(|v| v - 3).collect();
+    let mut stmts = super::quantities::lowered(&crate::derived::TABLE, &derived, fixed);
     stmts.extend(body);
     Lowered { stmts, result }
 }
@@ -524,14 +481,20 @@ pub fn literal32(v: f64) -> Result<String> {
     })
 }
 
-fn render(sx: &Sx, top: bool) -> String {
+fn render(sx: &Sx, top: bool, name: &dyn Fn(usize) -> String) -> String {
     match sx {
-        Sx::Slot(i) => slot_name(*i),
+        Sx::Slot(i) => name(*i),
         // Literals were checked by `check_literals`.
         Sx::Lit(v) => literal32(*v).unwrap_or_else(|_| "0.0".into()),
         Sx::Op(o, args) => {
-            let a = |i: usize| args.get(i).map_or_else(String::new, |x| render(x, false));
-            let bare = |i: usize| args.get(i).map_or_else(String::new, |x| render(x, true));
+            let a = |i: usize| {
+                args.get(i)
+                    .map_or_else(String::new, |x| render(x, false, name))
+            };
+            let bare = |i: usize| {
+                args.get(i)
+                    .map_or_else(String::new, |x| render(x, true, name))
+            };
             let infix = |sym: &str| {
                 let s = format!("{} {sym} {}", a(0), a(1));
                 if top { s } else { format!("({s})") }
@@ -572,11 +535,12 @@ pub fn check_literals(l: &Lowered) -> Result<()> {
 
 /// The function `name(params)` in `lang` (WGSL or GLSL), `doc` before it.
 pub fn function(lang: Lang, name: &str, doc: &str, l: &Lowered, fixed: [Option<f64>; 3]) -> String {
-    let params: Vec<String> = (0..3)
-        .filter(|&i| fixed[i].is_none())
-        .map(|i| match lang {
-            Lang::Glsl => format!("float {}", super::VARS[i]),
-            _ => format!("{}: f32", super::VARS[i]),
+    let params: Vec<String> = crate::derived::Param::ALL
+        .iter()
+        .filter(|p| fixed[p.index()].is_none())
+        .map(|p| match lang {
+            Lang::Glsl => format!("float {}", p.name()),
+            _ => format!("{}: f32", p.name()),
         })
         .collect();
     let mut s = String::from(doc);
@@ -584,14 +548,21 @@ pub fn function(lang: Lang, name: &str, doc: &str, l: &Lowered, fixed: [Option<f
         Lang::Glsl => format!("float {name}({}) {{\n", params.join(", ")),
         _ => format!("fn {name}({}) -> f32 {{\n", params.join(", ")),
     };
-    for (slot, sx) in &l.stmts {
-        let v = render(sx, true);
+    s += &statements(lang, &l.stmts, &slot_name);
+    s += &format!("    return {};\n}}\n", render(&l.result, true, &slot_name));
+    s
+}
+
+/// `stmts` as `lang`'s local definitions, slots named by `name`.
+pub fn statements(lang: Lang, stmts: &[(usize, Sx)], name: &dyn Fn(usize) -> String) -> String {
+    let mut s = String::new();
+    for (slot, sx) in stmts {
+        let v = render(sx, true, name);
         s += &match lang {
-            Lang::Glsl => format!("    float {} = {v};\n", slot_name(*slot)),
-            _ => format!("    let {} = {v};\n", slot_name(*slot)),
+            Lang::Glsl => format!("    float {} = {v};\n", name(*slot)),
+            _ => format!("    let {} = {v};\n", name(*slot)),
         };
     }
-    s += &format!("    return {};\n}}\n", render(&l.result, true));
     s
 }
 

@@ -2,7 +2,8 @@
 //! and the library. The renderers ([`super::markdown`], [`super::csv_out`] and, with the
 //! `plots` feature, [`super::charts`]) only lay it out.
 
-use super::tables::{self, Cell, Edge, Residuals, StabilityRow, Table1Row, Table2Row};
+use super::tables::{self, Edge, Residuals, StabilityRow, Table1Row, Table2Row};
+use crate::accuracy::{self, Cell};
 use crate::error::{Error, Result};
 use crate::gp::Program;
 use crate::record::Fit;
@@ -675,7 +676,7 @@ fn check_points(path: &Path, host: Option<&Fit>) -> Result<Vec<RunPoint>> {
     }
     let cells = |lo: f64, hi: f64| -> Result<Vec<Cell>> {
         let mut v = Vec::new();
-        for q in tables::q_levels(lo, hi) {
+        for q in accuracy::q_levels(lo, hi) {
             for k in 1..=5 {
                 v.push(Cell::new(q, k as f64, k as f64 + 1.0)?);
             }
@@ -850,10 +851,10 @@ pub fn build(fits: Vec<Fit>, opts: &Options, progress: &dyn Fn(&str)) -> Result<
         ));
         let (pts, y) = fit.training_data()?;
         let pred = fit.eval(&pts)?;
-        let cells = tables::domain_cells(fit)?;
+        let cells = accuracy::domain_cells(fit)?;
         let table2 = tables::table2(fit, &cells)?;
         reports.push(FitReport {
-            cells_text: tables::cells_text(&cells),
+            cells_text: accuracy::cells_text(&cells),
             residuals: tables::residuals(&y, &pred),
             // NaN (shown as "-") when the domain holds no Table 2 cell: never a 0 that reads as
             // a perfect fit.

@@ -4,5 +4,6 @@
 mod common;
 
 mod formula;
+mod quantities;
 mod rust;
 mod shaders;

@@ -41,7 +41,7 @@ fn generated_functions_equal_the_engine_bit_for_bit() {
         let mut pts: Vec<(f64, f64, f64)> = normfit::grid::Spec {
             n: normfit::grid::PAPER_N.to_vec(),
             k: normfit::grid::PAPER_K.to_vec(),
-            q: normfit::report::tables::q_levels(q_range.0, q_range.1),
+            q: normfit::accuracy::q_levels(q_range.0, q_range.1),
         }
         .points();
         for _ in 0..100_000 {

@@ -207,6 +207,8 @@ fn a_preset_sets_its_fields_and_explicit_flags_override_it() {
     );
     let p = &acc.settings;
     assert!(p.linear_scaling);
+    // The preset's population gives way to an explicit --population-size.
+    assert_eq!(p.population_size, 200);
     assert_eq!(p.optimize_constants.map(|c| c.iterations), Some(3));
     assert_eq!(p.max_length, Some(30));
     assert_eq!(p.metric, normfit::gp::fitness::Metric::Rmse);

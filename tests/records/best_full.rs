@@ -74,17 +74,7 @@ fn at_most_about_30_operations_with_its_derived_inputs() {
         .iter()
         .filter(|n| matches!(n, normfit::gp::Node::Func(_)))
         .count();
-    let derived = fit
-        .features()
-        .iter()
-        .filter_map(|f| {
-            normfit::derived::OPS
-                .iter()
-                .find(|(n, _)| n == f)
-                .map(|o| o.1)
-        })
-        .max()
-        .unwrap_or(0);
+    let derived = normfit::derived::TABLE.ops(fit.features());
     assert!(ops + derived <= 30, "{ops} + {derived}");
     assert_eq!(fit.range("Q"), Some((0.1, 0.9)));
     assert!(fit.needs_n_above_k());

@@ -4,12 +4,12 @@
 //! length); at the end its non-dominated members, optionally with their constants optimized,
 //! are rescored on all rows: no shorter program of the front has a better raw fitness.
 
-use super::eval::Evaluator;
-use super::fitness::{self, Metric, Scratch};
+use super::fitness::{self, Metric};
 use super::individual::Individual;
 use super::optimize::{ConstOpt, optimize};
 use super::problem::Problem;
 use super::program::Program;
+use super::score::{Buffers, Scorer};
 use std::collections::BTreeMap;
 
 /// One member of the Pareto front: no shorter program has a better raw fitness.
@@ -59,8 +59,11 @@ impl ParetoArchive {
         stop: &super::budget::Stop<'_>,
     ) -> Vec<FrontEntry> {
         let (x, y, w) = (problem.x(), problem.y(), problem.w());
-        let mut scratch = Scratch::default();
-        let mut eval = Evaluator::new();
+        let scorer = Scorer {
+            metric,
+            linear_scaling,
+        };
+        let mut b = Buffers::default();
         let mut scored: Vec<FrontEntry> = self
             .best
             .values()
@@ -70,22 +73,15 @@ impl ParetoArchive {
                     Some(o) if !stop.now() => optimize(&ind.program, x, y, w, 5 * o.iterations),
                     _ => ind.program.clone(),
                 };
-                let mut pred = eval.eval(&program, x);
                 // With linear scaling, rescaled on all rows and the scaling kept as nodes.
-                let program = match linear_scaling
-                    .then(|| super::scaling::fit(&pred, y, w))
-                    .flatten()
-                {
-                    Some(s) => {
-                        super::scaling::apply(&mut pred, s);
-                        super::scaling::wrap(&program, s)
-                    }
-                    None => program,
-                };
+                let s = scorer.score(&mut b, &program, (x, y, w));
                 FrontEntry {
-                    raw_fitness: metric.raw(y, &pred, w, &mut scratch),
-                    r2: fitness::r2_score(y, &pred, None),
-                    program,
+                    raw_fitness: s.raw,
+                    r2: fitness::r2_score(y, &b.pred, None),
+                    program: match s.scale {
+                        Some(sc) => super::scaling::wrap(&program, sc),
+                        None => program,
+                    },
                 }
             })
             .collect();

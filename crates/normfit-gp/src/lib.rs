@@ -40,6 +40,7 @@ pub mod program;
 pub mod random;
 pub mod regressor;
 pub mod scaling;
+pub mod score;
 pub mod selection;
 pub mod text;
 pub mod variation;

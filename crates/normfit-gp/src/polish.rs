@@ -17,7 +17,7 @@
 
 use super::budget::Stop;
 use super::eval::{Columns, Evaluator};
-use super::fitness::{Metric, Scratch};
+use super::fitness::Metric;
 use super::individual::Individual;
 use super::optimize::{on_rows, optimize_on};
 use super::problem::{Batch, Problem};
@@ -171,8 +171,13 @@ impl Polish {
             .into_iter()
             .enumerate()
             .reduce(|a, b| if b.1.1 < a.1.1 { b } else { a })?;
-        let pred = Evaluator::new().eval(&program, problem.x());
-        let raw = metric.raw(problem.y(), &pred, problem.w(), &mut Scratch::default());
+        // The scaling is part of the program by now.
+        let scorer = super::score::Scorer {
+            metric,
+            linear_scaling: false,
+        };
+        let all = (problem.x(), problem.y(), problem.w());
+        let raw = scorer.score(&mut Default::default(), &program, all).raw;
         let fitness = metric.penalized(raw, c, program.len());
         Some(Polished {
             individual: Individual {

@@ -21,14 +21,15 @@ use super::archive::{FrontEntry, ParetoArchive};
 use super::budget::{Stop, TimeSpent, deadlines};
 use super::console;
 use super::eval::{Columns, Evaluator};
-use super::fitness::{self, Metric, Scratch, np_sum};
+use super::fitness::{self, Metric, np_sum};
 pub use super::individual::{GenLog, Individual, StopReason};
 use super::init::{Primitives, build_program};
 use super::params::{Params, Parsimony};
 use super::polish::Polished;
 use super::problem::{Batch, Problem};
 use super::program::Program;
-use super::random::{Rng, program_rng};
+use super::random::program_rng;
+use super::score::{Buffers, Scorer};
 use super::variation::{GplearnVariation, offspring_steps};
 use crate::error::{Error, Result};
 use rayon::prelude::*;
@@ -74,13 +75,6 @@ struct State {
 }
 
 /// Per-thread working memory.
-struct Worker {
-    eval: Evaluator,
-    pred: Vec<f64>,
-    scratch: Scratch,
-    w_in: Vec<f64>,
-    w_oob: Vec<f64>,
-}
 
 impl SymbolicRegressor {
     /// A regressor with `params` (validated at `fit`).
@@ -203,7 +197,10 @@ impl SymbolicRegressor {
             weighted: p.weighted_variables,
         };
         let variation = GplearnVariation::new(&p, &prims);
-        let scaler = p.linear_scaling.then_some(LinearScaling);
+        let scorer = Scorer {
+            metric: p.metric,
+            linear_scaling: p.linear_scaling,
+        };
         let steps = offspring_steps(&p);
         let n = x.n_rows();
         let n_in = (p.max_samples * n as f64) as usize;
@@ -227,7 +224,7 @@ impl SymbolicRegressor {
             // The first generation keeps what it made when stopped (at least its first
             // programs); a later one is dropped whole (the last complete one is the result).
             let first = parents.is_empty();
-            let make = |w: &mut Worker, i: usize| -> Option<Individual> {
+            let make = |b: &mut Buffers, i: usize| -> Option<Individual> {
                 if search_stop.now() && !(first && i < MIN_FIRST) {
                     return None;
                 }
@@ -256,32 +253,25 @@ impl SymbolicRegressor {
                         scale: parent.scale,
                         lineage: None,
                     },
-                    _ => score(
-                        w,
-                        &program,
-                        metric,
-                        (x, y, sample_weight),
-                        n_in,
-                        scaler,
-                        &mut rng,
-                    )
-                    .into_individual(program),
+                    _ => {
+                        let s =
+                            scorer.score_bagged(b, &program, (x, y, sample_weight), n_in, &mut rng);
+                        Individual {
+                            program,
+                            raw_fitness: s.raw,
+                            oob_fitness: s.oob,
+                            fitness: 0.0,
+                            scale: s.scale,
+                            lineage: None,
+                        }
+                    }
                 };
                 child.lineage = lineage;
                 Some(child)
             };
             let made: Vec<Option<Individual>> = (0..p.population_size)
                 .into_par_iter()
-                .map_init(
-                    || Worker {
-                        eval: Evaluator::new(),
-                        pred: vec![0.0; n],
-                        scratch: Scratch::default(),
-                        w_in: Vec::new(),
-                        w_oob: Vec::new(),
-                    },
-                    make,
-                )
+                .map_init(Buffers::default, make)
                 .collect();
             let cut = made.iter().any(Option::is_none);
             if cut && !first {
@@ -358,7 +348,7 @@ impl SymbolicRegressor {
             }
         }
         if sub.is_some() {
-            rescore_best(&mut state, full, metric, scaler);
+            rescore_best(&mut state, full, scorer);
         }
         let search = start.elapsed().as_secs_f64();
         if let Some(archive) = &state.archive {
@@ -480,81 +470,6 @@ pub fn check_features(program: &Program, n_features: usize) -> Result<()> {
     }
 }
 
-struct Scored {
-    raw: f64,
-    oob: Option<f64>,
-    scale: Option<(f64, f64)>,
-}
-
-impl Scored {
-    fn into_individual(self, program: Program) -> Individual {
-        Individual {
-            program,
-            raw_fitness: self.raw,
-            oob_fitness: self.oob,
-            fitness: 0.0,
-            scale: self.scale,
-            lineage: None,
-        }
-    }
-}
-
-/// The linear-scaling step of scoring (beyond gplearn): present only when asked for.
-#[derive(Debug, Clone, Copy)]
-struct LinearScaling;
-
-impl LinearScaling {
-    /// Scales `pred` in place by the least-squares `(alpha, beta)` on the weights `w`.
-    fn apply(self, pred: &mut [f64], y: &[f64], w: Option<&[f64]>) -> Option<(f64, f64)> {
-        let s = super::scaling::fit(pred, y, w)?;
-        super::scaling::apply(pred, s);
-        Some(s)
-    }
-}
-
-/// Raw (and out-of-bag) fitness of one program. With `n_in < n`, the out-of-bag rows are a
-/// uniform random subset of `n - n_in` rows (gplearn's `sample_without_replacement`), given
-/// weight 0 in the in-bag fitness and the only weight in the out-of-bag one.
-fn score(
-    w: &mut Worker,
-    program: &Program,
-    metric: Metric,
-    (x, y, sample_weight): (Columns<'_>, &[f64], Option<&[f64]>),
-    n_in: usize,
-    scaler: Option<LinearScaling>,
-    rng: &mut Rng,
-) -> Scored {
-    let n = x.n_rows();
-    w.eval.eval_into(program, x, &mut w.pred);
-    if n_in == n {
-        let scale = scaler.and_then(|s| s.apply(&mut w.pred, y, sample_weight));
-        let raw = metric.raw(y, &w.pred, sample_weight, &mut w.scratch);
-        return Scored {
-            raw,
-            oob: None,
-            scale,
-        };
-    }
-    let base = |i: usize| sample_weight.map_or(1.0, |s| s[i]);
-    w.w_in.clear();
-    w.w_in.extend((0..n).map(base));
-    w.w_oob.clear();
-    w.w_oob.resize(n, 0.0);
-    for i in rand::seq::index::sample(rng, n, n - n_in) {
-        w.w_oob[i] = w.w_in[i];
-        w.w_in[i] = 0.0;
-    }
-    // Scaled on the in-bag rows only; the out-of-bag rows see the same alpha, beta.
-    let scale = scaler.and_then(|s| s.apply(&mut w.pred, y, Some(&w.w_in)));
-    let raw = metric.raw(y, &w.pred, Some(&w.w_in), &mut w.scratch);
-    let oob = metric.raw(y, &w.pred, Some(&w.w_oob), &mut w.scratch);
-    Scored {
-        raw,
-        oob: Some(oob),
-        scale,
-    }
-}
-
 /// gplearn's `auto` parsimony over the programs with finite fitness
 /// ([`fitness::covariant_parsimony`]).
 fn auto_parsimony(pop: &[Individual]) -> f64 {
@@ -579,32 +494,14 @@ fn best_index(pop: &[Individual], metric: Metric) -> usize {
 
 /// The best program of the last generation scored afresh on every row of `full` (after a search
 /// on a batch of rows): its raw fitness, and with linear scaling its scale, as the result.
-fn rescore_best(
-    state: &mut State,
-    full: &Problem<'_>,
-    metric: Metric,
-    scaler: Option<LinearScaling>,
-) {
+fn rescore_best(state: &mut State, full: &Problem<'_>, scorer: Scorer) {
     let Some(ind) = state.population.get_mut(state.best) else {
         return;
     };
-    let n = full.n_rows();
-    let mut w = Worker {
-        eval: Evaluator::new(),
-        pred: vec![0.0; n],
-        scratch: Scratch::default(),
-        w_in: Vec::new(),
-        w_oob: Vec::new(),
-    };
-    let mut rng = program_rng(state.seed, usize::MAX, 0);
-    let s = score(
-        &mut w,
+    let s = scorer.score(
+        &mut Buffers::default(),
         &ind.program,
-        metric,
         (full.x(), full.y(), full.w()),
-        n,
-        scaler,
-        &mut rng,
     );
     ind.raw_fitness = s.raw;
     ind.scale = s.scale;

@@ -1,0 +1,216 @@
+//! How accurate a fit is where it claims to be: the energy error `|coef * 2 pi Int - 1|` over
+//! Table 2's cells inside the fit's own domain (its degrees, its levels with the range's ends,
+//! `n` from `k+1` to the top of its own `n` range). The report's Table 2 and the doc comments of
+//! generated code both read their figures here.
+
+use crate::error::Result;
+use crate::integral::{self, Normalization};
+use crate::record::Fit;
+use rayon::prelude::*;
+
+/// The paper's published Table 2 (`Q,k,max_abs_energy_error`).
+pub const TABLE2_PAPER: &str = include_str!("../data/table2_paper.csv");
+/// Parses a small numeric CSV with a header into rows of fields.
+pub fn parse_rows(text: &str) -> Vec<Vec<String>> {
+    text.lines()
+        .skip(1)
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| l.split(',').map(|s| s.trim().to_string()).collect())
+        .collect()
+}
+
+/// A published value looked up by `(Q, k)`.
+pub fn published(table: &str, q: f64, k: f64) -> Option<f64> {
+    parse_rows(table).into_iter().find_map(|r| {
+        let (rq, rk): (f64, f64) = (r[0].parse().ok()?, r[1].parse().ok()?);
+        ((rq - q).abs() < 1e-9 && rk == k)
+            .then(|| r[2].parse().ok())
+            .flatten()
+    })
+}
+
+/// The paper's `Q` levels 0.1 ..= 0.9 inside `[lo, hi]`.
+pub fn q_levels(lo: f64, hi: f64) -> Vec<f64> {
+    (1..=9)
+        .map(|i| i as f64 / 10.0)
+        .filter(|q| *q >= lo - 1e-12 && *q <= hi + 1e-12)
+        .collect()
+}
+
+/// The energy-error set of one `(Q, k)` cell: exponents `n` with the integral of the
+/// normalization there.
+#[derive(Debug, Clone)]
+pub struct Cell {
+    /// Level.
+    pub q: f64,
+    /// Degree.
+    pub k: f64,
+    /// Exponents.
+    pub n: Vec<f64>,
+    /// The normalization's integral for each (`coef * 2 pi * int = 1` exactly).
+    pub int: Vec<f64>,
+    /// Which normalization.
+    pub normalization: Normalization,
+}
+
+impl Cell {
+    /// The paper's cell for `(q, k)`: the integers `n` from `n_lo` to 1000.
+    pub fn new(q: f64, k: f64, n_lo: f64) -> Result<Cell> {
+        Cell::span(q, k, n_lo, 1000.0, Normalization::Paper)
+    }
+
+    /// The cell for `(q, k)` over the integers `n` in `[n_lo, n_hi]` (the two ends when there
+    /// is no integer between them), for `norm`.
+    pub fn span(q: f64, k: f64, n_lo: f64, n_hi: f64, norm: Normalization) -> Result<Cell> {
+        let (lo, hi) = (n_lo.ceil(), n_hi.floor());
+        let mut n: Vec<f64> = if lo <= hi {
+            cell_integers(lo, hi)
+        } else {
+            vec![n_lo, n_hi]
+        };
+        n.dedup();
+        let int = n
+            .iter()
+            .map(|&n| integral::int_for(n, k, q, norm).map(|i| i.value))
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Cell {
+            q,
+            k,
+            n,
+            int,
+            normalization: norm,
+        })
+    }
+
+    /// The points `(n, k, Q)`.
+    pub fn points(&self) -> Vec<(f64, f64, f64)> {
+        self.n.iter().map(|&n| (n, self.k, self.q)).collect()
+    }
+
+    /// Whether this is the paper's Table 2 cell: its normalization, `n` over every integer in
+    /// `[k+1, 1000]`, `k` and `Q` of the paper's table.
+    pub fn is_papers(&self) -> bool {
+        self.normalization == Normalization::Paper
+            && self.n.first() == Some(&(self.k + 1.0))
+            && self.n.last() == Some(&1000.0)
+            && published(TABLE2_PAPER, self.q, self.k).is_some()
+    }
+
+    /// `max_n |coef_n * 2 pi Int_n - 1|` for the coefficients `coef` (one per `n`); infinite if any
+    /// is not finite.
+    pub fn max_energy_error(&self, coef: &[f64]) -> f64 {
+        coef.iter()
+            .zip(&self.int)
+            .map(|(c, i)| {
+                let e = (c * 2.0 * std::f64::consts::PI * i - 1.0).abs();
+                if e.is_finite() { e } else { f64::INFINITY }
+            })
+            .fold(0.0, f64::max)
+    }
+}
+
+/// Every integer of `[lo, hi]` up to [`CELL_INTEGERS`] of them; beyond, the first
+/// `CELL_INTEGERS / 10` and then log-spaced integers up to `hi` (`hi` always included), so a
+/// cell over `n` up to 10^12 stays bounded.
+fn cell_integers(lo: f64, hi: f64) -> Vec<f64> {
+    if hi - lo < CELL_INTEGERS as f64 {
+        return (lo as i64..=hi as i64).map(|v| v as f64).collect();
+    }
+    let head = CELL_INTEGERS / 10;
+    let mut v: Vec<f64> = (0..head).map(|i| lo + i as f64).collect();
+    let from = lo + head as f64;
+    let steps = CELL_INTEGERS - head;
+    let ratio = (hi / from).powf(1.0 / steps as f64);
+    v.extend((0..=steps).map(|i| (from * ratio.powi(i as i32)).round().min(hi)));
+    v.push(hi);
+    v.dedup();
+    v
+}
+
+/// The most integers a Table 2 cell takes in full ([`cell_integers`]).
+pub const CELL_INTEGERS: usize = 20_000;
+
+/// Whether a cell's `n` are every integer of their span (else a log-spaced sample).
+fn every_integer(c: &Cell) -> bool {
+    match (c.n.first(), c.n.last()) {
+        (Some(a), Some(b)) => (b - a + 1.0) as usize == c.n.len(),
+        _ => true,
+    }
+}
+
+/// The Table 2 cells of a fit, inside its domain only: its degrees and levels
+/// ([`Fit::k_samples`], [`Fit::q_samples`], the range's ends included), `n` over the integers
+/// from `k+1` (the paper's definition) to the top of its own `n` range, its normalization.
+pub fn domain_cells(fit: &Fit) -> Result<Vec<Cell>> {
+    let mut specs = Vec::new();
+    for q in fit.q_samples() {
+        for k in fit.k_samples() {
+            if let Some((lo, hi)) = fit.n_span(k) {
+                let lo = lo.max(k + 1.0);
+                if lo <= hi {
+                    specs.push((q, k, lo, hi));
+                }
+            }
+        }
+    }
+    let norm = fit.record.normalization;
+    specs
+        .par_iter()
+        .map(|&(q, k, lo, hi)| Cell::span(q, k, lo, hi, norm))
+        .collect()
+}
+
+/// The domain of `cells` in words: `k = 1..5, Q = 0.1..0.4, integer n in [k+1, 1000]`.
+pub fn cells_text(cells: &[Cell]) -> String {
+    let list = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v.iter()
+            .map(|x| crate::io::fmt_f64(*x))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let n_lo: Vec<String> = cells
+        .iter()
+        .filter_map(|c| c.n.first().map(|n| n - c.k))
+        .map(|d| d.to_string())
+        .collect();
+    let n_from = if !n_lo.is_empty() && n_lo.iter().all(|d| d == "1") {
+        "k+1".to_string()
+    } else {
+        crate::io::fmt_f64(
+            cells
+                .iter()
+                .filter_map(|c| c.n.first().copied())
+                .fold(f64::INFINITY, f64::min),
+        )
+    };
+    let n_to = cells
+        .iter()
+        .filter_map(|c| c.n.last().copied())
+        .fold(f64::NEG_INFINITY, f64::max);
+    let sampled = if cells.iter().all(every_integer) {
+        String::new()
+    } else {
+        format!(
+            " (the first {} integers, then log-spaced ones)",
+            CELL_INTEGERS / 10
+        )
+    };
+    format!(
+        "k = {}; Q = {}; integer n in [{n_from}, {}]{sampled}",
+        list(cells.iter().map(|c| c.k).collect()),
+        list(cells.iter().map(|c| c.q).collect()),
+        crate::io::fmt_f64(n_to)
+    )
+}
+
+/// The largest energy error of `fit` over `cells` (infinite where one is not finite; NaN, shown
+/// as "-", when there is no cell: never a 0 that reads as a perfect fit).
+pub fn max_energy_error(fit: &Fit, cells: &[Cell]) -> Result<f64> {
+    let mut e = if cells.is_empty() { f64::NAN } else { 0.0f64 };
+    for c in cells {
+        e = e.max(c.max_energy_error(&fit.eval(&c.points())?));
+    }
+    Ok(e)
+}
