@@ -16,9 +16,9 @@ Engines:
   normfit-ls        --linear-scaling (parsimony 1e-9)
   normfit-fast      --preset fast (linear scaling, at most 40 nodes, a short minimax polish of
                     the best final program)
-  normfit-accurate  --preset accurate (its population of 400, linear scaling, weighted
-                    variables, LM on every offspring, at most 40 nodes, the minimax polish of 4
-                    final programs)
+  normfit-accurate  --preset accurate (its own population: 400 under an 8 s budget, else 1000;
+                    linear scaling, weighted variables, LM on every offspring, at most 40 nodes,
+                    the minimax polish of 4 final programs)
   Both add --polish-relative: the error measured is relative (|coef_fit / coef - 1| =
   |t_fit / t - 1|), so the polish minimizes the largest relative residual; the search itself
   sees the same data and target as pyoperon's.
@@ -35,7 +35,7 @@ budgets, with and without its local search, on 1 and on 2 threads (normfit `--n-
 search reaches pyoperon's median error in at most half its median wall time, with the thread count
 the same. Writes compare_engines.json and compare_engines.md into --out-dir (default fits/);
 `normfit report --paper` draws error against wall time with one curve per engine and thread count.
-Takes about 8 minutes on a 2-core machine; run it on an otherwise idle machine.
+Takes about 10 minutes on a 2-core machine; run it on an otherwise idle machine.
 
 Usage: python3 scripts/compare_engines.py [--seeds 3] [--no-table] [--no-sweep]
   [--budgets 1000x40] [--engines LIST] [--out-dir DIR]

@@ -5,6 +5,7 @@
 
 use crate::error::Result;
 use crate::integral::{self, Normalization};
+use crate::material::Material;
 use crate::record::Fit;
 use rayon::prelude::*;
 
@@ -83,8 +84,9 @@ impl Cell {
     }
 
     /// The points `(n, k, Q)`.
-    pub fn points(&self) -> Vec<(f64, f64, f64)> {
-        self.n.iter().map(|&n| (n, self.k, self.q)).collect()
+    pub fn points(&self) -> Vec<Material> {
+        let (k, q) = (self.k, self.q);
+        self.n.iter().map(|&n| Material { n, k, q }).collect()
     }
 
     /// Whether this is the paper's Table 2 cell: its normalization, `n` over every integer in

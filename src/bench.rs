@@ -353,7 +353,7 @@ pub fn run(opts: Options, progress: &dyn Fn(&str)) -> Result<Report> {
         .into_iter()
         .collect();
     // 4. Integrals.
-    let pts: Vec<(f64, f64, f64)> = Spec::paper(Range::Low)
+    let pts: Vec<crate::material::Material> = Spec::paper(Range::Low)
         .points()
         .into_iter()
         .chain(Spec::paper(Range::High).points())

@@ -8,6 +8,7 @@
 use crate::error::{Error, Result};
 use crate::integral::{self, Coef, Normalization};
 use crate::io::fmt_f64;
+use crate::material::Material;
 use rayon::prelude::*;
 
 /// The paper's exponents `n`.
@@ -70,12 +71,12 @@ impl Spec {
     }
 
     /// The points `(n, k, Q)` in file order.
-    pub fn points(&self) -> Vec<(f64, f64, f64)> {
+    pub fn points(&self) -> Vec<Material> {
         let mut pts = Vec::with_capacity(self.n.len() * self.k.len() * self.q.len());
         for &n in &self.n {
             for &k in &self.k {
                 for &q in &self.q {
-                    pts.push((n, k, q));
+                    pts.push(Material { n, k, q });
                 }
             }
         }
@@ -142,15 +143,15 @@ pub fn normalization_of(column: &str) -> Normalization {
 
 /// Computes every point of `points` (in parallel; the order is kept). The first invalid point
 /// is reported.
-pub fn compute(points: &[(f64, f64, f64)]) -> Result<Vec<Row>> {
+pub fn compute(points: &[Material]) -> Result<Vec<Row>> {
     compute_for(points, Normalization::Paper)
 }
 
 /// [`compute`] for either normalization.
-pub fn compute_for(points: &[(f64, f64, f64)], norm: Normalization) -> Result<Vec<Row>> {
+pub fn compute_for(points: &[Material], norm: Normalization) -> Result<Vec<Row>> {
     points
         .par_iter()
-        .map(|&(n, k, q)| {
+        .map(|&Material { n, k, q }| {
             integral::coef_for(n, k, q, norm).map(|coef| Row {
                 n,
                 k,
@@ -228,7 +229,7 @@ pub fn to_csv_with(rows: &[Row], detail: bool, derived: bool) -> Result<String> 
 
 /// `count` random points of the fits' full domain, reproducible from `seed`: `k` uniform in
 /// [1, 5], `Q` uniform in [0.1, 0.9], `n` log-uniform in [k + 1, 1000].
-pub fn random_points(count: usize, seed: u64) -> Vec<(f64, f64, f64)> {
+pub fn random_points(count: usize, seed: u64) -> Vec<Material> {
     use rand::{Rng, SeedableRng};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     (0..count)
@@ -240,7 +241,7 @@ pub fn random_points(count: usize, seed: u64) -> Vec<(f64, f64, f64)> {
                 .random_range(lo..=1000f64.ln())
                 .exp()
                 .clamp(k + 1.0, 1000.0);
-            (n, k, q)
+            Material { n, k, q }
         })
         .collect()
 }
@@ -270,7 +271,8 @@ mod tests {
 
     #[test]
     fn csv_round_trips() {
-        let rows = compute(&[(50.0, 5.0, 0.5), (1.0, 3.0, 0.2)]).unwrap();
+        let pts = [(50.0, 5.0, 0.5), (1.0, 3.0, 0.2)].map(Material::from);
+        let rows = compute(&pts).unwrap();
         let text = to_csv(&rows, true).unwrap();
         let mut lines = text.lines();
         assert_eq!(lines.next(), Some("n,k,Q,coef,int,int_err"));

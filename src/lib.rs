@@ -6,8 +6,8 @@
 //!
 //! The crate is layered; dependencies point one way:
 //!
-//! * the paper's math and the training data: [`lobe`], [`quadrature`], [`integral`], [`paper`],
-//!   [`grid`], [`derived`]; the lobe's exact importance sampler, [`sampling`];
+//! * the paper's math and the training data: [`material`] (the point `(n, k, Q)`), [`lobe`],
+//!   [`quadrature`], [`integral`], [`paper`], [`grid`], [`derived`]; the lobe's exact importance sampler, [`sampling`];
 //! * the engine, which knows nothing of BRDFs: [`gp`] (with [`gp::params`], the one parameter
 //!   list) over [`dataset`] tables;
 //! * its uses: [`record`] (the fit record every command reads), [`accuracy`] (the energy error
@@ -73,6 +73,7 @@ pub mod grid;
 pub mod integral;
 pub mod io;
 pub mod lobe;
+pub mod material;
 pub mod paper;
 pub mod presets;
 pub mod quadrature;
@@ -83,6 +84,7 @@ pub mod sampling;
 pub mod simplify;
 
 pub use error::{Error, Result};
+pub use material::Material;
 /// The engine, its own crate (`normfit-gp`): gplearn's `SymbolicRegressor` and the steps beyond it.
 pub use normfit_gp as gp;
 pub use normfit_gp::say_err;
@@ -98,6 +100,7 @@ pub mod prelude {
     };
     pub use crate::grid::{Range, Spec, compute, save as save_grid, to_csv};
     pub use crate::integral::coef;
+    pub use crate::material::Material;
     pub use crate::record::{DomainSpec, Fit, FitRecord, RecordOptions};
     pub use crate::sampling::{Sample, Sampler};
 }

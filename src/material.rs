@@ -69,7 +69,12 @@ mod tests {
         assert!(name(Material::new(50.0, 3.0, 1.0)).contains("Q"));
         let m = Material::new(3.5, 3.0, 0.5).unwrap();
         assert!(!m.n_above_k());
-        assert!(m.check_n_above_k().unwrap_err().to_string().contains("k + 1"));
+        assert!(
+            m.check_n_above_k()
+                .unwrap_err()
+                .to_string()
+                .contains("k + 1")
+        );
         assert!(Material::new(4.0, 3.0, 0.5).unwrap().n_above_k());
     }
 }

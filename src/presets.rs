@@ -7,23 +7,34 @@ use crate::error::{Error, Result};
 use crate::gp::params::MAX_GENERATIONS;
 use crate::gp::{ConstOpt, Metric, Params, Parsimony, Polish};
 
-/// The population of `--preset accurate` (an explicit `--population-size` wins): with
-/// constant optimization of every offspring, a smaller population runs more generations in the
-/// same time, and this did better than gplearn's 1000 at budgets of 1 to 10 s per thread, on the
-/// tuning half of the Feynman problems and on a fresh sample of the home task
-/// (`docs/EXPERIMENTS.md`).
-pub const ACCURATE_POPULATION: usize = 400;
+/// The population of `--preset accurate` under a short time budget (below
+/// [`SHORT_BUDGET_S`]); an explicit `--population-size` wins. With constant optimization of
+/// every offspring, a smaller population runs more generations in the same time: at 1 to 7 s it
+/// did better than gplearn's 1000 (the home task, on 1 and 2 threads, and its fresh sample; the
+/// tuning Feynman problems at 5 s), at 10 s on one thread and 27 s on two it did worse (the home
+/// task), so longer budgets keep the caller's population (`docs/EXPERIMENTS.md`).
+pub const SHORT_BUDGET_POPULATION: usize = 400;
 
-/// `fit --preset accurate`: `base` with a population of [`ACCURATE_POPULATION`] and everything
-/// beyond gplearn switched on: linear scaling, weighted variables, constant optimization of every
-/// offspring with 3 Levenberg-Marquardt iterations, programs of at most 40 nodes, initial depths (2, 4), tournaments of 5, crossover
+/// A `--max-time` below this many seconds is a short budget ([`SHORT_BUDGET_POPULATION`]).
+pub const SHORT_BUDGET_S: f64 = 8.0;
+
+/// `fit --preset accurate`: `base` with everything beyond gplearn switched on: linear scaling,
+/// weighted variables, constant optimization of every offspring with 3 Levenberg-Marquardt
+/// iterations, programs of at most 40 nodes, initial depths (2, 4), tournaments of 5, crossover
 /// 0.7, subtree mutation 0.1, hoist 0.05, point 0.1 (replacing 0.1 of the nodes), the mean
 /// squared error, a small parsimony coefficient, and the minimax polish of 4 final programs
-/// ([`Polish::default`]). Developed on the tuning half of the Feynman problems and checked on the
-/// home task (`docs/EXPERIMENTS.md`).
+/// ([`Polish::default`]); under a `max_time` below [`SHORT_BUDGET_S`], a population of
+/// [`SHORT_BUDGET_POPULATION`]. Developed on the tuning half of the Feynman problems and the
+/// home task, checked on the held-out half and a fresh sample of the home task
+/// (`docs/EXPERIMENTS.md`).
 pub fn accurate(base: Params) -> Params {
+    let short = base.max_time.is_some_and(|t| t < SHORT_BUDGET_S);
     Params {
-        population_size: ACCURATE_POPULATION,
+        population_size: if short {
+            SHORT_BUDGET_POPULATION
+        } else {
+            base.population_size
+        },
         polish: Some(Polish::default()),
         linear_scaling: true,
         weighted_variables: true,
@@ -110,15 +121,16 @@ mod tests {
     use super::*;
 
     #[test]
-    fn accurate_sets_its_population_and_fast_keeps_the_callers() {
-        let base = Params {
+    fn accurate_takes_a_smaller_population_under_a_short_budget_only() {
+        let with = |t: Option<f64>| Params {
             population_size: 123,
+            max_time: t,
             ..Params::default()
         };
-        assert_eq!(
-            Preset::Accurate.apply(base.clone(), false).population_size,
-            ACCURATE_POPULATION
-        );
-        assert_eq!(Preset::Fast.apply(base, false).population_size, 123);
+        let pop = |p: Preset, t| p.apply(with(t), false).population_size;
+        assert_eq!(pop(Preset::Accurate, Some(2.0)), SHORT_BUDGET_POPULATION);
+        assert_eq!(pop(Preset::Accurate, Some(SHORT_BUDGET_S)), 123);
+        assert_eq!(pop(Preset::Accurate, None), 123);
+        assert_eq!(pop(Preset::Fast, Some(2.0)), 123);
     }
 }

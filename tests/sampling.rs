@@ -43,7 +43,7 @@ fn the_inverse_cdf_agrees_with_an_independent_inversion_to_1e_9_in_theta() {
 
 use common::chi2;
 use normfit::codegen::sampling::MaterialSampler;
-use normfit::codegen::{Material, Scene, scene};
+use normfit::codegen::{Scene, SceneMaterial, scene};
 use normfit::lobe::Lobe;
 use rand::{Rng as _, SeedableRng as _};
 use std::path::Path;
@@ -104,7 +104,7 @@ fn scene() -> Scene {
 }
 
 /// A material, a point of it, and its ranges' values there (the generated function's arguments).
-type Case = (Material, (f64, f64, f64), Vec<f64>);
+type Case = (SceneMaterial, (f64, f64, f64), Vec<f64>);
 
 /// The material points tested: each fixed material, and two random points of each textured one.
 fn cases(scene: &Scene) -> Vec<Case> {
@@ -115,12 +115,12 @@ fn cases(scene: &Scene) -> Vec<Case> {
     }
     for m in &scene.textured {
         for p in scene::random_points(m, 2, 7) {
-            let args: Vec<f64> = [(m.n, p.0), (m.k, p.1), (m.q, p.2)]
+            let args: Vec<f64> = [(m.n, p.n), (m.k, p.k), (m.q, p.q)]
                 .iter()
                 .filter(|(r, _)| r.fixed().is_none())
                 .map(|&(_, v)| v)
                 .collect();
-            out.push((m.clone(), p, args));
+            out.push((m.clone(), (p.n, p.k, p.q), args));
         }
     }
     out

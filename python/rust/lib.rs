@@ -551,7 +551,9 @@ impl PySampler {
 fn fit_coef(path: &str, n: f64, k: f64, q: f64) -> PyResult<f64> {
     let fit = Fit::load(Path::new(path)).map_err(value_error)?;
     fit.check_domain(n, k, q).map_err(value_error)?;
-    let v = fit.eval(&[(n, k, q)]).map_err(value_error)?;
+    let v = fit
+        .eval(&[normfit::Material { n, k, q }])
+        .map_err(value_error)?;
     v.first()
         .copied()
         .ok_or_else(|| PyValueError::new_err("no value"))

@@ -28,8 +28,10 @@ def test_a_preset_is_a_keyword_that_explicit_keywords_override():
     assert s["linear_scaling"] is True and s["max_length"] == 40 and s["generations"] == 5
     s = SymbolicRegressor(preset="accurate", max_length=25)._settings(2)
     assert s["max_length"] == 25 and s["optimize_constants"] is not None
-    assert s["population_size"] == 400
-    assert SymbolicRegressor(preset="accurate", population_size=300)._settings(2)[
+    # Under a short budget, accurate's smaller population; an explicit one wins.
+    assert s["population_size"] == 1000
+    assert SymbolicRegressor(preset="accurate", max_time=2)._settings(2)["population_size"] == 400
+    assert SymbolicRegressor(preset="accurate", max_time=2, population_size=300)._settings(2)[
         "population_size"] == 300
     # With max_time and no explicit generations a preset searches until the time is spent.
     s = SymbolicRegressor(preset="fast", max_time=0.5)._settings(2)

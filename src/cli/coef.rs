@@ -21,9 +21,20 @@ pub struct Point {
     pub q: f64,
 }
 
+impl Point {
+    /// The material (each field was checked when parsed).
+    pub fn material(&self) -> normfit::Material {
+        normfit::Material {
+            n: self.n,
+            k: self.k,
+            q: self.q,
+        }
+    }
+}
+
 /// The material and where its coefficient comes from (shared with `furnace`).
 #[derive(Debug, Clone, clap::Args)]
-pub struct Material {
+pub struct Source {
     #[command(flatten)]
     pub at: Point,
     /// exact: the integral (closed form or quadrature); paper: the paper's fitted formulas;
@@ -39,7 +50,7 @@ pub struct Material {
 #[derive(Debug, clap::Args)]
 pub struct Args {
     #[command(flatten)]
-    material: Material,
+    material: Source,
     /// The use the coefficient is for: phong and microfacet take the paper's coefficient (the
     /// default), blinn-brdf the plain BRDF c F(theta_h)'s.
     #[arg(long = "use")]
@@ -73,7 +84,7 @@ pub struct Value {
 }
 
 /// A fit's value at the material, its domain and normalization enforced.
-fn fit_value(fit: &Fit, m: &Material, norm: Normalization) -> Result<f64> {
+fn fit_value(fit: &Fit, m: &Source, norm: Normalization) -> Result<f64> {
     if fit.record.normalization != norm {
         return Err(Error::param(
             "use",
@@ -86,10 +97,10 @@ fn fit_value(fit: &Fit, m: &Material, norm: Normalization) -> Result<f64> {
         ));
     }
     fit.check_domain(m.at.n, m.at.k, m.at.q)?;
-    Ok(fit.eval(&[(m.at.n, m.at.k, m.at.q)])?[0])
+    Ok(fit.eval(&[m.at.material()])?[0])
 }
 
-impl Material {
+impl Source {
     /// The coefficient of `norm` for the material, by the method asked for.
     pub fn coefficient(&self, norm: Normalization) -> Result<Value> {
         if let Some(path) = &self.fit {

@@ -1,7 +1,7 @@
 //! `normfit furnace --n N --k K --Q Q --use phong|microfacet|blinn-brdf [--angles 0,30,60,80]
 //! [--method exact|paper|fit | --fit FILE] [--json]`: the white-furnace test.
 
-use super::coef::Material;
+use super::coef::Source;
 use normfit::Result;
 use normfit::furnace::{self, Use};
 use normfit::io::fmt_f64;
@@ -10,7 +10,7 @@ use std::path::Path;
 #[derive(Debug, clap::Args)]
 pub struct Args {
     #[command(flatten)]
-    material: Material,
+    material: Source,
     /// How the normalized lobe is used: phong (f = coef F(angle(r, l)), r the mirror direction),
     /// microfacet (the NDF D = coef F(theta_h) of f = D / (4 cos_i cos_o), G = F = 1) or
     /// blinn-brdf (f = c F(theta_h), c from `coef --use blinn-brdf`).

@@ -115,7 +115,7 @@ pub fn run(a: Args) -> normfit::Result<()> {
     Ok(())
 }
 
-fn write_points(points: &[(f64, f64, f64)], a: &Args, out: PathBuf) -> normfit::Result<()> {
+fn write_points(points: &[normfit::Material], a: &Args, out: PathBuf) -> normfit::Result<()> {
     let norm = a.use_.map_or(normfit::integral::Normalization::Paper, |u| {
         u.normalization()
     });

@@ -26,7 +26,7 @@ use crate::integral::Normalization;
 use crate::record::Fit;
 use dag::{Dag, Input};
 use emit::{Helper, body, wrap};
-pub use scene::{FixedValue, Material, Param, Scene};
+pub use scene::{FixedValue, Param, Scene, SceneMaterial};
 pub use shader::Lang;
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
@@ -332,7 +332,7 @@ fn function(
     doc: &dyn Fn(&Figures) -> String,
     fit: &Fit,
     inputs: [Option<f64>; 3],
-    over: Option<(&Material, String)>,
+    over: Option<(&SceneMaterial, String)>,
     helpers: &mut BTreeSet<Helper>,
     shader_helpers: &mut BTreeSet<shader::Helper>,
 ) -> Result<String> {
@@ -375,7 +375,7 @@ fn function(
             ),
         };
         let want = fit.eval(&pts)?;
-        let got = pts.iter().map(|&(n, k, q)| low.eval_f32([n, k, q]));
+        let got = pts.iter().map(|m| low.eval_f32([m.n, m.k, m.q]));
         let worst = crate::formula::max_rel_diff(got, &want);
         shader_helpers.extend(low.helpers());
         let fig = Figures {
@@ -603,7 +603,8 @@ pub fn generate_for(
                 )?);
             }
             if target.sampling {
-                let all: Vec<&Material> = scene.materials.iter().chain(&scene.textured).collect();
+                let all: Vec<&SceneMaterial> =
+                    scene.materials.iter().chain(&scene.textured).collect();
                 for m in &all {
                     let s = sampling::MaterialSampler::new(m)?;
                     if s.sample.uses_expm1() {

@@ -25,12 +25,13 @@
 //! run here in f32 and f64 for the measured figures and the chi-square tests.
 
 use super::kernel::{Cmp, E, Kernel, Ret, Table, Ty, Un, b::*};
-use super::scene::{Material, Param};
+use super::scene::{Param, SceneMaterial};
 use super::shader::Lang;
 use crate::error::{Error, Result};
 use crate::furnace::Use;
 use crate::io::fmt_f64;
 use crate::lobe::Lobe;
+use crate::material::Material;
 use crate::sampling::Sampler;
 use std::f64::consts::{FRAC_PI_2, PI};
 use std::fmt::Write as _;
@@ -206,7 +207,7 @@ pub struct F32Error {
 /// The kernels' shared steps.
 struct Build<'a> {
     k: &'a mut Kernel,
-    m: &'a Material,
+    m: &'a SceneMaterial,
     layout: Layout,
 }
 
@@ -424,7 +425,7 @@ fn pick(k: &mut Kernel, u: &E, t: &E, tag: &str) -> E {
 }
 
 /// The params of a material's kernels: its ranges (n, k, q in order), then `extra`.
-fn params(m: &Material, extra: &[&'static str]) -> (Vec<&'static str>, [Option<usize>; 3]) {
+fn params(m: &SceneMaterial, extra: &[&'static str]) -> (Vec<&'static str>, [Option<usize>; 3]) {
     let mut names = Vec::new();
     let mut args = [None; 3];
     for (i, (p, name)) in [(m.n, "n"), (m.k, "k"), (m.q, "q")].into_iter().enumerate() {
@@ -437,7 +438,7 @@ fn params(m: &Material, extra: &[&'static str]) -> (Vec<&'static str>, [Option<u
     (names, args)
 }
 
-fn sample_kernel(m: &Material, layout: Layout) -> Kernel {
+fn sample_kernel(m: &SceneMaterial, layout: Layout) -> Kernel {
     let (names, args) = params(m, &["u1", "u2"]);
     let mut k = Kernel::new(&format!("{}_sample", m.ident), &names, Ret::Sample);
     let (u1, u2) = (k.param(names.len() - 2), k.param(names.len() - 1));
@@ -545,7 +546,7 @@ fn sample_kernel(m: &Material, layout: Layout) -> Kernel {
     k
 }
 
-fn pdf_kernel(m: &Material, layout: Layout) -> Kernel {
+fn pdf_kernel(m: &SceneMaterial, layout: Layout) -> Kernel {
     let (names, args) = params(m, &["cos_theta"]);
     let mut k = Kernel::new(&format!("{}_pdf", m.ident), &names, Ret::Scalar);
     let cos_theta = k.param(names.len() - 1);
@@ -599,15 +600,15 @@ fn distance(pdf: &Kernel, tables: &[Table], args: &[f64], exact: &Sampler) -> (f
 }
 
 /// The material's arguments at a point (its ranges, in order).
-fn point_args(m: &Material, (n, k, q): (f64, f64, f64)) -> Vec<f64> {
-    [(m.n, n), (m.k, k), (m.q, q)]
+fn point_args(m: &SceneMaterial, p: Material) -> Vec<f64> {
+    [(m.n, p.n), (m.k, p.k), (m.q, p.q)]
         .into_iter()
         .filter(|(p, _)| p.fixed().is_none())
         .map(|(_, v)| v)
         .collect()
 }
 
-fn tables_for(m: &Material, layout: Layout) -> Result<Vec<Table>> {
+fn tables_for(m: &SceneMaterial, layout: Layout) -> Result<Vec<Table>> {
     let (k_axis, s_axis) = (layout.k_axis, layout.s_axis);
     let mut cdf = Vec::new();
     let mut pdf = Vec::new();
@@ -647,15 +648,15 @@ fn tables_for(m: &Material, layout: Layout) -> Result<Vec<Table>> {
 
 /// Measures a layout over the material's points: (largest TV, largest relative difference).
 fn measure(
-    m: &Material,
+    m: &SceneMaterial,
     layout: Layout,
-    points: &[(f64, f64, f64)],
+    points: &[Material],
 ) -> Result<(f64, f64, Vec<Table>, Kernel)> {
     let tables = tables_for(m, layout)?;
     let pdf = pdf_kernel(m, layout);
     let (mut tv, mut rel) = (0.0f64, 0.0f64);
     for &p in points {
-        let exact = Sampler::new(p.0, p.1, p.2, m.use_)?;
+        let exact = Sampler::new(p.n, p.k, p.q, m.use_)?;
         let (t, r) = distance(&pdf, &tables, &point_args(m, p), &exact);
         tv = tv.max(t);
         rel = rel.max(r);
@@ -665,12 +666,16 @@ fn measure(
 
 impl MaterialSampler {
     /// The sampler of a scene material (a typed error where its lobe has no mass to sample).
-    pub fn new(m: &Material) -> Result<MaterialSampler> {
+    pub fn new(m: &SceneMaterial) -> Result<MaterialSampler> {
         let textured = m.textured();
-        let points: Vec<(f64, f64, f64)> = if textured {
+        let points: Vec<Material> = if textured {
             super::scene::random_points(m, MATERIAL_POINTS, 21)
         } else {
-            vec![(m.n.bounds().0, m.k.bounds().0, m.q.bounds().0)]
+            vec![Material {
+                n: m.n.bounds().0,
+                k: m.k.bounds().0,
+                q: m.q.bounds().0,
+            }]
         };
         // The s range over the material's corners and points.
         let (mut s_lo, mut s_hi) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -685,8 +690,8 @@ impl MaterialSampler {
             s_lo = s_lo.min(s);
             s_hi = s_hi.max(s);
         }
-        for &(n, k, q) in &points {
-            let s = s_of(n, k, q)?;
+        for p in &points {
+            let s = s_of(p.n, p.k, p.q)?;
             s_lo = s_lo.min(s);
             s_hi = s_hi.max(s);
         }
@@ -801,7 +806,7 @@ impl MaterialSampler {
     /// 1% of its peak) and of the largest direction component difference. (Of a textured
     /// material, a sample within rounding of a row pick's boundary picks the other row in f32:
     /// another direction from the same distribution, so the largest differences say nothing.)
-    pub fn f32_error(&self, m: &Material) -> F32Error {
+    pub fn f32_error(&self, m: &SceneMaterial) -> F32Error {
         use rand::{Rng as _, SeedableRng as _};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(33);
         let points = super::scene::random_points(m, F32_SAMPLES, 34);
@@ -828,7 +833,13 @@ impl MaterialSampler {
     }
 
     /// The doc comment of the sample or pdf function in `lang`.
-    fn doc(&self, lang: Lang, m: &Material, sample: bool, f32_err: Option<F32Error>) -> String {
+    fn doc(
+        &self,
+        lang: Lang,
+        m: &SceneMaterial,
+        sample: bool,
+        f32_err: Option<F32Error>,
+    ) -> String {
         let what = if self.use_ == Use::Phong {
             "the outgoing direction around the mirror direction r of the incoming one (phong use: \
              f = coef F(angle(r, o)))"
@@ -921,7 +932,7 @@ impl MaterialSampler {
     }
 
     /// The tables and functions in `lang`.
-    pub fn source(&self, lang: Lang, m: &Material) -> Result<String> {
+    pub fn source(&self, lang: Lang, m: &SceneMaterial) -> Result<String> {
         let f32_err = (lang != Lang::Rust).then(|| self.f32_error(m));
         if lang != Lang::Rust {
             for v in self
@@ -1033,8 +1044,8 @@ pub fn reflected_pdf(lang: Lang) -> String {
 mod tests {
     use super::*;
 
-    fn fixed(n: f64, k: f64, q: f64) -> Material {
-        Material {
+    fn fixed(n: f64, k: f64, q: f64) -> SceneMaterial {
+        SceneMaterial {
             name: "m".into(),
             ident: "m".into(),
             n: Param::Fixed(n),
@@ -1100,7 +1111,7 @@ mod tests {
                 2e-3,
             ),
         ] {
-            let m = Material {
+            let m = SceneMaterial {
                 name: "t".into(),
                 ident: "t".into(),
                 n,

@@ -18,6 +18,7 @@ use super::FitInfo;
 use crate::error::{Error, Result};
 use crate::furnace::Use;
 use crate::io::fmt_f64;
+use crate::material::Material;
 use serde_json::Value;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -59,7 +60,7 @@ impl Param {
 
 /// One material of a scene.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Material {
+pub struct SceneMaterial {
     /// Name as given.
     pub name: String,
     /// Its identifier (lowercase).
@@ -88,9 +89,9 @@ pub enum FixedValue {
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Scene {
     /// Fixed materials: a constant each.
-    pub materials: Vec<Material>,
+    pub materials: Vec<SceneMaterial>,
     /// Textured materials: a specialized function each.
-    pub textured: Vec<Material>,
+    pub textured: Vec<SceneMaterial>,
     /// What the fixed materials' constants hold.
     pub fixed: FixedValue,
 }
@@ -120,7 +121,7 @@ impl Scene {
                 format!("unknown field '{k}' (allowed: materials, textured)"),
             ));
         }
-        let list = |key: &str, ranges: bool| -> Result<Vec<Material>> {
+        let list = |key: &str, ranges: bool| -> Result<Vec<SceneMaterial>> {
             match obj.get(key) {
                 None => Ok(Vec::new()),
                 Some(Value::Array(a)) => a
@@ -158,7 +159,7 @@ impl Scene {
 /// The fields a material may have.
 const FIELDS: [&str; 5] = ["name", "n", "k", "Q", "use"];
 
-fn material(v: &Value, origin: &str, list: &str, ranges: bool) -> Result<Material> {
+fn material(v: &Value, origin: &str, list: &str, ranges: bool) -> Result<SceneMaterial> {
     let obj = v
         .as_object()
         .ok_or_else(|| Error::data(origin, format!("a '{list}' entry is not an object")))?;
@@ -239,7 +240,7 @@ fn material(v: &Value, origin: &str, list: &str, ranges: bool) -> Result<Materia
     };
     let positive = |x: f64| x.is_finite() && x > 0.0;
     let unit = |x: f64| x > 0.0 && x < 1.0;
-    Ok(Material {
+    Ok(SceneMaterial {
         n: param("n", &positive, "0 < n < infinity")?,
         k: param("k", &positive, "0 < k < infinity")?,
         q: param("Q", &unit, "0 < Q < 1")?,
@@ -251,7 +252,7 @@ fn material(v: &Value, origin: &str, list: &str, ranges: bool) -> Result<Materia
 
 /// The first bound of `fit`'s domain that the material's values or ranges violate, in words
 /// naming the parameter, the material's value and the bound.
-fn violation(m: &Material, info: &FitInfo) -> Option<String> {
+fn violation(m: &SceneMaterial, info: &FitInfo) -> Option<String> {
     let f = &info.fit;
     if f.record.normalization != m.use_.normalization() {
         return Some(format!(
@@ -294,7 +295,7 @@ fn violation(m: &Material, info: &FitInfo) -> Option<String> {
 }
 
 /// Points spread over the material's values and ranges (5 per range, log-spaced in n).
-fn sample_points(m: &Material) -> Vec<(f64, f64, f64)> {
+fn sample_points(m: &SceneMaterial) -> Vec<Material> {
     let spread = |p: Param, log: bool| -> Vec<f64> {
         match p {
             Param::Fixed(v) => vec![v],
@@ -314,7 +315,7 @@ fn sample_points(m: &Material) -> Vec<(f64, f64, f64)> {
     for &n in &spread(m.n, true) {
         for &k in &spread(m.k, false) {
             for &q in &spread(m.q, false) {
-                pts.push((n, k, q));
+                pts.push(Material { n, k, q });
             }
         }
     }
@@ -322,12 +323,12 @@ fn sample_points(m: &Material) -> Vec<(f64, f64, f64)> {
 }
 
 /// The energy error `|coef_fit / coef_exact - 1|` of `info` over the material's sample points.
-fn energy_error(m: &Material, info: &FitInfo) -> Result<f64> {
+fn energy_error(m: &SceneMaterial, info: &FitInfo) -> Result<f64> {
     let pts = sample_points(m);
     let vals = info.fit.eval(&pts)?;
     let norm = m.use_.normalization();
     let mut worst = 0.0f64;
-    for (&(n, k, q), v) in pts.iter().zip(vals) {
+    for (&Material { n, k, q }, v) in pts.iter().zip(vals) {
         let exact = crate::integral::coef_for(n, k, q, norm)?.coef;
         let e = (v / exact - 1.0).abs();
         worst = worst.max(if e.is_finite() { e } else { f64::INFINITY });
@@ -349,7 +350,7 @@ pub struct Choice<'a> {
 /// Of the fits whose whole domain covers the material, the one with the lowest energy error at
 /// it (the first on ties); otherwise an error naming the material, the parameter, its value and
 /// each fit's bound, and the gap between the fits' Q ranges only when the material's Q lies in it.
-pub fn choose<'a>(m: &Material, fits: &'a [FitInfo]) -> Result<Choice<'a>> {
+pub fn choose<'a>(m: &SceneMaterial, fits: &'a [FitInfo]) -> Result<Choice<'a>> {
     let mut why = Vec::new();
     let mut covering: Vec<(&FitInfo, f64)> = Vec::new();
     for info in fits {
@@ -433,7 +434,7 @@ pub fn choose<'a>(m: &Material, fits: &'a [FitInfo]) -> Result<Choice<'a>> {
     Err(Error::data("scene", msg))
 }
 
-impl Material {
+impl SceneMaterial {
     /// Whether any parameter is a range.
     pub fn textured(&self) -> bool {
         [self.n, self.k, self.q]
@@ -458,7 +459,7 @@ pub struct FixedConst {
 /// and which fit serves the material and why. With [`FixedValue::Exact`] a material no fit
 /// covers (`choice` `None`) holds the exact coefficient, and its comment says so.
 pub fn fixed_constant(
-    m: &Material,
+    m: &SceneMaterial,
     choice: Option<&Choice<'_>>,
     fixed: FixedValue,
 ) -> Result<FixedConst> {
@@ -495,7 +496,7 @@ pub fn fixed_constant(
         });
     };
     let info = choice.info;
-    let fit_value = info.fit.eval(&[(n, k, q)])?[0];
+    let fit_value = info.fit.eval(&[Material { n, k, q }])?[0];
     let (value, holds) = match fixed {
         FixedValue::Fit => (fit_value, "the fit's value"),
         FixedValue::Exact => (exact, "the exact coefficient"),
@@ -515,7 +516,11 @@ pub fn fixed_constant(
 }
 
 /// `pub const <NAME>_COEF: f64` for a fixed material, with its comment.
-pub fn constant(m: &Material, choice: Option<&Choice<'_>>, fixed: FixedValue) -> Result<String> {
+pub fn constant(
+    m: &SceneMaterial,
+    choice: Option<&Choice<'_>>,
+    fixed: FixedValue,
+) -> Result<String> {
     let c = fixed_constant(m, choice, fixed)?;
     Ok(format!(
         "{}pub const {}: f64 = {};\n",
@@ -527,7 +532,7 @@ pub fn constant(m: &Material, choice: Option<&Choice<'_>>, fixed: FixedValue) ->
 
 /// Up to `count` random points of the material: each range sampled uniformly (`n`
 /// log-uniformly), fixed values as they are; reproducible from `seed`.
-pub fn random_points(m: &Material, count: usize, seed: u64) -> Vec<(f64, f64, f64)> {
+pub fn random_points(m: &SceneMaterial, count: usize, seed: u64) -> Vec<Material> {
     use rand::{Rng as _, SeedableRng as _};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut draw = |p: Param, log: bool| match p {
@@ -539,12 +544,16 @@ pub fn random_points(m: &Material, count: usize, seed: u64) -> Vec<(f64, f64, f6
         Param::Range(lo, _) => lo,
     };
     (0..count)
-        .map(|_| (draw(m.n, true), draw(m.k, false), draw(m.q, false)))
+        .map(|_| Material {
+            n: draw(m.n, true),
+            k: draw(m.k, false),
+            q: draw(m.q, false),
+        })
         .collect()
 }
 
 /// The doc comment of a textured material's function.
-pub fn textured_doc(m: &Material, choice: &Choice<'_>, fit_doc: &str) -> String {
+pub fn textured_doc(m: &SceneMaterial, choice: &Choice<'_>, fit_doc: &str) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,

@@ -6,6 +6,7 @@ use super::tables::{self, Edge, Residuals, StabilityRow, Table1Row, Table2Row};
 use crate::accuracy::{self, Cell};
 use crate::error::{Error, Result};
 use crate::gp::Program;
+use crate::material::Material;
 use crate::record::Fit;
 use crate::{integral, paper};
 use std::collections::{BTreeMap, HashMap};
@@ -428,12 +429,12 @@ fn residual_panels(fit: &Fit) -> Result<Vec<ResidualPanel>> {
                 .q_samples()
                 .iter()
                 .map(|&q| {
-                    let p: Points = ns.iter().map(|&n| (n, k, q)).collect();
+                    let p: Points = ns.iter().map(|&n| Material { n, k, q }).collect();
                     let v = fit.eval(&p)?;
                     let points = p
                         .iter()
                         .zip(v)
-                        .map(|(&(n, _, _), fv)| {
+                        .map(|(&Material { n, .. }, fv)| {
                             let c = integral::coef_for(n, k, q, norm)?.coef;
                             Ok((n, (fv - c) / c))
                         })
@@ -463,11 +464,11 @@ fn levels(values: impl Iterator<Item = f64>, samples: Vec<f64>) -> Vec<f64> {
 /// Max |relative residual| of the training rows, each binned to its `(Q, k)` level: the data's
 /// own levels where it is a grid, else the nearest sample of the fit's domain; NaN where no row
 /// falls.
-fn heat_map(fit: &Fit, pts: &[(f64, f64, f64)], y: &[f64], pred: &[f64]) -> HeatMap {
-    let qs = levels(pts.iter().map(|p| p.2), fit.q_samples());
-    let ks = levels(pts.iter().map(|p| p.1), fit.k_samples());
+fn heat_map(fit: &Fit, pts: &[Material], y: &[f64], pred: &[f64]) -> HeatMap {
+    let qs = levels(pts.iter().map(|p| p.q), fit.q_samples());
+    let ks = levels(pts.iter().map(|p| p.k), fit.k_samples());
     let mut values = vec![vec![f64::NAN; ks.len()]; qs.len()];
-    for ((&(_, k, q), &yv), &pv) in pts.iter().zip(y).zip(pred) {
+    for ((&Material { k, q, .. }, &yv), &pv) in pts.iter().zip(y).zip(pred) {
         if let (Some(r), Some(c)) = (nearest(&qs, q), nearest(&ks, k)) {
             let e = ((pv - yv) / yv).abs();
             let cell = &mut values[r][c];
@@ -481,12 +482,7 @@ fn heat_map(fit: &Fit, pts: &[(f64, f64, f64)], y: &[f64], pred: &[f64]) -> Heat
     }
 }
 
-fn timeline(
-    fit: &Fit,
-    pts: &[(f64, f64, f64)],
-    y: &[f64],
-    cells: &[Cell],
-) -> Result<Vec<TimelineRow>> {
+fn timeline(fit: &Fit, pts: &[Material], y: &[f64], cells: &[Cell]) -> Result<Vec<TimelineRow>> {
     let mut memo: HashMap<&str, (f64, f64)> = HashMap::new();
     fit.record
         .log
@@ -563,22 +559,23 @@ fn fig9(fits: &[Fit]) -> Result<(Vec<Curve>, Vec<Absent>)> {
 
 /// A material at the centre of a fit's domain: its middle degree and level, the geometric
 /// middle of its n range there.
-pub fn domain_centre(fit: &Fit) -> Option<(f64, f64, f64)> {
+pub fn domain_centre(fit: &Fit) -> Option<Material> {
     let ks = fit.k_samples();
     let qs = fit.q_samples();
     let k = *ks.get(ks.len() / 2)?;
     let q = *qs.get(qs.len() / 2)?;
     let (lo, hi) = fit.n_span(k)?;
-    Some(((lo.max(1e-300) * hi).sqrt().round().clamp(lo, hi), k, q))
+    let n = (lo.max(1e-300) * hi).sqrt().round().clamp(lo, hi);
+    Some(Material { n, k, q })
 }
 
 fn furnace(fits: &[Fit]) -> Result<Vec<FurnacePanel>> {
     use crate::furnace::{Use, albedo};
     let angles: Vec<f64> = (0..18).map(|i| 5.0 * i as f64).collect();
-    let curve = |label: String, m: (f64, f64, f64), u: Use, c: f64| -> Result<Curve> {
+    let curve = |label: String, m: Material, u: Use, c: f64| -> Result<Curve> {
         let points = angles
             .iter()
-            .map(|&deg| Ok((deg, albedo(m.0, m.1, m.2, u, c, deg)?.albedo)))
+            .map(|&deg| Ok((deg, albedo(m.n, m.k, m.q, u, c, deg)?.albedo)))
             .collect::<Result<Vec<_>>>()?;
         Ok(Curve { label, points })
     };
@@ -592,11 +589,11 @@ fn furnace(fits: &[Fit]) -> Result<Vec<FurnacePanel>> {
                 };
                 let at = format!(
                     "n = {}, k = {}, Q = {}",
-                    crate::io::fmt_f64(m.0),
-                    crate::io::fmt_f64(m.1),
-                    crate::io::fmt_f64(m.2)
+                    crate::io::fmt_f64(m.n),
+                    crate::io::fmt_f64(m.k),
+                    crate::io::fmt_f64(m.q)
                 );
-                let exact = integral::coef_for(m.0, m.1, m.2, u.normalization())?.coef;
+                let exact = integral::coef_for(m.n, m.k, m.q, u.normalization())?.coef;
                 let label = format!("exact at {at}");
                 if !curves.iter().any(|c: &Curve| c.label == label) {
                     curves.push(curve(label, m, u, exact)?);

@@ -5,6 +5,7 @@ use crate::accuracy::{Cell, TABLE2_PAPER, parse_rows, published};
 use crate::error::{Error, Result};
 use crate::integral;
 use crate::lobe::{Lobe, acos_root};
+use crate::material::Material;
 use crate::paper;
 use crate::record::Fit;
 use rayon::prelude::*;
@@ -224,7 +225,7 @@ pub fn edges(fit: &Fit) -> Result<Vec<Edge>> {
             .chain(std::iter::once(hi))
             .collect();
         for q in [q_lo, q_hi] {
-            let pts: Vec<(f64, f64, f64)> = ns.iter().map(|&n| (n, k, q)).collect();
+            let pts: Vec<Material> = ns.iter().map(|&n| Material { n, k, q }).collect();
             let v = fit.eval(&pts)?;
             let mut flags = Vec::new();
             if v.iter().any(|x| !x.is_finite()) {
@@ -236,7 +237,7 @@ pub fn edges(fit: &Fit) -> Result<Vec<Edge>> {
             if let Some(i) = v.windows(2).position(|w| w[1] < w[0]) {
                 flags.push(format!(
                     "non-monotone in n (decreases after n = {})",
-                    crate::io::fmt_f64(pts[i].0)
+                    crate::io::fmt_f64(pts[i].n)
                 ));
             }
             out.push(Edge {

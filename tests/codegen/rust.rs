@@ -38,22 +38,22 @@ fn generated_functions_equal_the_engine_bit_for_bit() {
     ] {
         let fit = fit(name);
         // The training grid and 1e5 random points of the domain (real n, k, Q).
-        let mut pts: Vec<(f64, f64, f64)> = normfit::grid::Spec {
+        let mut pts: Vec<normfit::Material> = normfit::grid::Spec {
             n: normfit::grid::PAPER_N.to_vec(),
             k: normfit::grid::PAPER_K.to_vec(),
             q: normfit::accuracy::q_levels(q_range.0, q_range.1),
         }
         .points();
         for _ in 0..100_000 {
-            pts.push((
-                rng.random_range(1.0..=1000.0),
-                rng.random_range(1.0..=5.0),
-                rng.random_range(q_range.0..=q_range.1),
-            ));
+            pts.push(normfit::Material {
+                n: rng.random_range(1.0..=1000.0),
+                k: rng.random_range(1.0..=5.0),
+                q: rng.random_range(q_range.0..=q_range.1),
+            });
         }
         let engine = fit.eval(&pts).unwrap();
         let mut worst = 0.0f64;
-        for (&(n, k, q), e) in pts.iter().zip(engine) {
+        for (&normfit::Material { n, k, q }, e) in pts.iter().zip(engine) {
             let g = f(n, k, q);
             worst = worst.max(((g - e) / e).abs());
             assert!(same(g, e), "{name} at ({n}, {k}, {q}): {g} vs engine {e}");
@@ -160,7 +160,7 @@ fn a_scene_gets_only_what_it_needs_and_is_clippy_clean() {
     );
     // The constant is the engine's value at that point.
     let high = fit("paper_high");
-    let v = high.eval(&[(120.0, 3.0, 0.6)]).unwrap()[0];
+    let v = high.eval(&[(120.0, 3.0, 0.6).into()]).unwrap()[0];
     assert!(src.contains(&format!("pub const BRUSHED_STEEL_COEF: f64 = {v:?};")));
     // It builds on its own, and clippy is clean with -D warnings.
     assert_clippy_clean_crate(&dir, "scenecrate", &src);

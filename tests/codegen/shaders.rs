@@ -164,7 +164,7 @@ fn the_f32_formula_evaluated_in_rust_stays_close_to_the_f64_program() {
         let pts = fit.random_points(2000, 3);
         let want = fit.eval(&pts).unwrap();
         let mut worst32 = 0.0f64;
-        for (&(n, k, q), w) in pts.iter().zip(&want) {
+        for (&normfit::Material { n, k, q }, w) in pts.iter().zip(&want) {
             // The same statements in f64: the engine's value, up to the expm1 helper's 1e-12.
             let v64 = low.eval_f64([n, k, q]);
             assert!(

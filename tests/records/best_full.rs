@@ -2,6 +2,7 @@
 
 use crate::common;
 use common::*;
+use normfit::Material;
 use normfit::record::Fit;
 use std::path::Path;
 
@@ -40,7 +41,7 @@ fn energy_error_stays_below_2e_3_on_unseen_points_and_edges() {
     let train = std::fs::read_to_string("data/train_full.csv").unwrap();
     let first = format!("{}", val[0].0.0);
     assert!(!train.contains(&first));
-    let pts: Vec<(f64, f64, f64)> = val.iter().map(|v| v.0).collect();
+    let pts: Vec<Material> = val.iter().map(|v| v.0.into()).collect();
     let pred = fit.eval(&pts).unwrap();
     let worst = pred
         .iter()
@@ -53,12 +54,12 @@ fn energy_error_stays_below_2e_3_on_unseen_points_and_edges() {
     for k in [1.0, 2.5, 5.0] {
         for q in [0.1, 0.45, 0.9] {
             for n in [k + 1.0, k + 1.5, 20.0, 1000.0] {
-                edges.push((n, k, q));
+                edges.push(Material { n, k, q });
             }
         }
     }
     let pred = fit.eval(&edges).unwrap();
-    for (&(n, k, q), p) in edges.iter().zip(pred) {
+    for (&Material { n, k, q }, p) in edges.iter().zip(pred) {
         let int = normfit::integral::int(n, k, q).unwrap().value;
         let e = (p * 2.0 * std::f64::consts::PI * int - 1.0).abs();
         assert!(e <= 2e-3, "({n}, {k}, {q}): {e}");
@@ -104,7 +105,7 @@ fn coef_method_fit_evaluates_it_and_rejects_the_outside() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
         assert_eq!(v["method"], "fit");
-        let want = fit.eval(&[(n, k, q)]).unwrap()[0];
+        let want = fit.eval(&[Material { n, k, q }]).unwrap()[0];
         assert_eq!(v["coef"].as_f64().unwrap(), want);
         // The generated function is the same bits.
         assert_eq!(generated::coef_best_full(n, k, q).to_bits(), want.to_bits());
@@ -126,9 +127,9 @@ fn coef_method_fit_evaluates_it_and_rejects_the_outside() {
 fn generated_source_matches_the_engine_and_is_regenerated_exactly() {
     let fit = best();
     let val = validation();
-    let pts: Vec<(f64, f64, f64)> = val.iter().map(|v| v.0).collect();
+    let pts: Vec<Material> = val.iter().map(|v| v.0.into()).collect();
     let pred = fit.eval(&pts).unwrap();
-    for (&(n, k, q), p) in pts.iter().zip(pred) {
+    for (&Material { n, k, q }, p) in pts.iter().zip(pred) {
         assert_eq!(
             generated::coef_best_full(n, k, q).to_bits(),
             p.to_bits(),

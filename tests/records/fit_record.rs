@@ -253,7 +253,7 @@ fn coef_with_a_fit_enforces_its_domain() {
     let fit = Fit::load(&root().join("fits/paper_low.json")).unwrap();
     assert_eq!(
         v["coef"].as_f64().unwrap(),
-        fit.eval(&[(50.0, 3.0, 0.3)]).unwrap()[0]
+        fit.eval(&[(50.0, 3.0, 0.3).into()]).unwrap()[0]
     );
     let o = normfit(&[
         "coef",

@@ -254,7 +254,7 @@ fn the_fit_with_the_lowest_error_serves_a_material_whatever_the_order() {
     let exact = normfit::integral::coef(120.0, 3.0, 0.6).unwrap().coef;
     let err = |name: &str| {
         let f = Fit::load(&root().join(format!("fits/{name}.json"))).unwrap();
-        (f.eval(&[(120.0, 3.0, 0.6)]).unwrap()[0] / exact - 1.0).abs()
+        (f.eval(&[(120.0, 3.0, 0.6).into()]).unwrap()[0] / exact - 1.0).abs()
     };
     let best = if err("best_full") < err("paper_high") {
         "best_full"

@@ -74,8 +74,6 @@ struct State {
     time: Option<TimeSpent>,
 }
 
-/// Per-thread working memory.
-
 impl SymbolicRegressor {
     /// A regressor with `params` (validated at `fit`).
     pub fn new(params: Params) -> SymbolicRegressor {

@@ -1,0 +1,334 @@
+//! Running a fit and writing its record: the request checked before any work, the domain and
+//! levels read from the data, the record of a fitted regressor.
+
+use super::{
+    DomainSpec, FORMAT, FitRecord, FrontRecord, PolishRecord, absolute, column_for, quantity_of,
+};
+use crate::dataset::{Dataset, Selection, Table};
+use crate::error::{Error, Result};
+use crate::gp::fitness::r2_score;
+use crate::gp::program::{check_feature_names, check_positional_names};
+use crate::gp::{Columns, Evaluator, Hooks, Params, SymbolicRegressor};
+use crate::io::fmt_f64;
+use std::collections::BTreeMap;
+
+/// What a fit records beyond the regressor's own result.
+#[derive(Debug, Clone, Default)]
+pub struct RecordOptions {
+    /// Ranges to record instead of the data's (each must contain the data's).
+    pub domain: DomainSpec,
+    /// With `pareto`: the record's program is the front's best of at most this length.
+    pub pareto_max_length: Option<usize>,
+}
+
+/// The data columns whose training range a record keeps: the features' and `n`, `k`, `Q` (which
+/// a fit over derived features still takes as inputs).
+fn input_columns(table: &Table, sel: &Selection) -> Vec<usize> {
+    let mut cols = sel.features.clone();
+    for name in ["n", "k", "Q"] {
+        if let Ok(j) = table.index(name)
+            && !cols.contains(&j)
+        {
+            cols.push(j);
+        }
+    }
+    cols
+}
+
+/// The most distinct values a column may hold to be recorded as levels ([`FitRecord::levels`]).
+pub const MAX_LEVELS: usize = 24;
+
+/// The distinct finite values of `values`, sorted, where there are at most [`MAX_LEVELS`] of
+/// them (a grid's levels); `None` otherwise (stops reading at the first value too many).
+pub fn distinct_levels(values: impl IntoIterator<Item = f64>) -> Option<Vec<f64>> {
+    let mut v: Vec<f64> = Vec::new();
+    for x in values.into_iter().filter(|x| x.is_finite()) {
+        if !v.contains(&x) {
+            if v.len() == MAX_LEVELS {
+                return None;
+            }
+            v.push(x);
+        }
+    }
+    v.sort_by(f64::total_cmp);
+    (!v.is_empty()).then_some(v)
+}
+
+/// The levels of each input column that has at most [`MAX_LEVELS`] of them.
+fn data_levels(table: &Table, sel: &Selection) -> BTreeMap<String, Vec<f64>> {
+    input_columns(table, sel)
+        .into_iter()
+        .filter_map(|j| {
+            distinct_levels(table.columns[j].iter().copied()).map(|v| (table.names[j].clone(), v))
+        })
+        .collect()
+}
+
+fn data_domain(
+    table: &Table,
+    sel: &Selection,
+    spec: &DomainSpec,
+) -> Result<BTreeMap<String, [f64; 2]>> {
+    let mut domain = BTreeMap::new();
+    for j in input_columns(table, sel) {
+        let c = &table.columns[j];
+        let lo = c.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        domain.insert(table.names[j].clone(), [lo, hi]);
+    }
+    for b in &spec.0 {
+        let data = domain.get(&b.name).copied().ok_or_else(|| {
+            Error::param(
+                "domain",
+                crate::io::short(&b.name),
+                &format!(
+                    "a feature or n, k, Q of the data ({})",
+                    domain.keys().cloned().collect::<Vec<_>>().join(", ")
+                ),
+            )
+        })?;
+        if !(b.lo <= data[0] && b.hi >= data[1]) {
+            return Err(Error::param(
+                "domain",
+                format!("{}={}:{}", b.name, fmt_f64(b.lo), fmt_f64(b.hi)),
+                &format!(
+                    "a range that contains the data's [{}, {}]",
+                    fmt_f64(data[0]),
+                    fmt_f64(data[1])
+                ),
+            ));
+        }
+        domain.insert(b.name.clone(), [b.lo, b.hi]);
+    }
+    Ok(domain)
+}
+
+/// The one check of a domain, for records read (`field 'domain.Q'`) and for the data a fit is
+/// about to write a record of (`column 'Q'`), so that what `fit` writes every consumer accepts:
+/// finite `lo <= hi`, and the material parameters' own ranges (`n` in (0, 1e12], `k` in
+/// (0, 1e6], `Q` in (0, 1): beyond them no coefficient is defined, and a formula check over
+/// such a box would compare undefined values).
+pub fn check_domain_values(
+    domain: &BTreeMap<String, [f64; 2]>,
+    features: &[String],
+    columns: &[String],
+    what: &dyn Fn(&str) -> String,
+) -> Result<()> {
+    for (name, [lo, hi]) in domain {
+        // The quantity a column holds ([`quantity_of`]): `N` stands for n after
+        // `--feature-names n,...`.
+        let quantity = features
+            .iter()
+            .zip(columns)
+            .find(|(_, c)| *c == name)
+            .map_or(name.as_str(), |(f, c)| quantity_of(f, c));
+        let range = || format!("[{}, {}]", fmt_f64(*lo), fmt_f64(*hi));
+        if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+            return Err(Error::param(
+                &what(name),
+                range(),
+                "[lo, hi] with finite lo <= hi",
+            ));
+        }
+        let allowed = match quantity {
+            "n" => Some(("0 < lo <= hi <= 1e12", *lo > 0.0 && *hi <= 1e12)),
+            "k" => Some(("0 < lo <= hi <= 1e6", *lo > 0.0 && *hi <= 1e6)),
+            "Q" => Some(("0 < lo <= hi < 1", *lo > 0.0 && *hi < 1.0)),
+            _ => None,
+        };
+        if let Some((text, false)) = allowed {
+            return Err(Error::param(&what(name), range(), text));
+        }
+    }
+    Ok(())
+}
+
+/// A typed error where the target's scale makes R^2 meaningless (its variance overflows).
+pub fn check_target_scale(y: &[f64], name: &str) -> Result<()> {
+    let n = y.len().max(1) as f64;
+    let mean = y.iter().map(|v| v / n).sum::<f64>();
+    let var = y
+        .iter()
+        .map(|v| ((v - mean) / n.sqrt()).powi(2))
+        .sum::<f64>();
+    if var.is_finite() {
+        Ok(())
+    } else {
+        let top = y.iter().copied().fold(0.0f64, |m, v| m.max(v.abs()));
+        Err(Error::param(
+            &format!("column '{}'", crate::io::short(name)),
+            format!("values up to {}", fmt_f64(top)),
+            "a target whose variance is finite in f64 (R^2 means nothing otherwise: rescale it)",
+        ))
+    }
+}
+
+/// Checks `params`, the feature names and `opts` against the data, before any work is done.
+pub fn check_request(src: &Dataset, params: &Params, opts: &RecordOptions) -> Result<Vec<String>> {
+    params.validate()?;
+    let columns = src.feature_names();
+    let names = params.feature_names.clone().unwrap_or(columns.clone());
+    if names.len() != columns.len() {
+        return Err(Error::param(
+            "feature_names",
+            names.len(),
+            &format!("exactly {} names, one per feature", columns.len()),
+        ));
+    }
+    check_feature_names(&names, "feature_names")?;
+    check_positional_names(&names, "feature_names")?;
+    let domain = data_domain(&src.table, &src.selection, &opts.domain)?;
+    check_domain_values(&domain, &names, &columns, &|name| {
+        format!("column '{}'", crate::io::short(name))
+    })?;
+    let (table, sel) = (&src.table, &src.selection);
+    if let Some(t) = sel.target {
+        check_target_scale(&table.columns[t], &table.names[t])?;
+    }
+    if opts.pareto_max_length.is_some() && !params.pareto {
+        return Err(Error::param(
+            "pareto_max_length",
+            "given without pareto",
+            "only with pareto",
+        ));
+    }
+    Ok(names)
+}
+
+/// Fits `params` on `src` and returns the record: the whole of `normfit fit` but the file.
+pub fn fit(
+    src: &Dataset,
+    params: Params,
+    opts: &RecordOptions,
+    hooks: Hooks<'_>,
+) -> Result<FitRecord> {
+    let names = check_request(src, &params, opts)?;
+    let params = Params {
+        feature_names: Some(names),
+        ..params
+    };
+    let slices = src.feature_slices();
+    let problem = src.problem(&slices)?;
+    let mut reg = SymbolicRegressor::new(params);
+    reg.fit_problem(&problem, hooks)?;
+    let interrupted = hooks
+        .stop
+        .is_some_and(|s| s.load(std::sync::atomic::Ordering::SeqCst));
+    FitRecord::from_regressor(&reg, src, opts, interrupted)
+}
+
+impl FitRecord {
+    /// The record of a fitted regressor on `src`.
+    pub fn from_regressor(
+        reg: &SymbolicRegressor,
+        src: &Dataset,
+        opts: &RecordOptions,
+        interrupted: bool,
+    ) -> Result<FitRecord> {
+        let (table, sel) = (&src.table, &src.selection);
+        let params = &reg.params;
+        let columns = table.feature_names(sel);
+        let features = params.feature_names.clone().unwrap_or(columns.clone());
+        let best = reg.program()?;
+        if best.program.depth() > crate::gp::program::MAX_DEPTH {
+            return Err(Error::data(
+                "fit",
+                format!(
+                    "the fitted program is nested {} deep, beyond the {} a record holds (raise parsimony_coefficient)",
+                    best.program.depth(),
+                    crate::gp::program::MAX_DEPTH
+                ),
+            ));
+        }
+        let (program, raw_fitness, oob_fitness) = match opts.pareto_max_length {
+            Some(max_len) => {
+                let pick = reg
+                    .front()
+                    .iter()
+                    .rfind(|e| e.program.len() <= max_len)
+                    .ok_or_else(|| {
+                        Error::param("pareto_max_length", max_len, "a length the front reaches")
+                    })?;
+                (pick.program.clone(), pick.raw_fitness, None)
+            }
+            None => (best.scaled_program(), best.raw_fitness, best.oob_fitness),
+        };
+        let slices = table.feature_slices(sel);
+        let x = Columns::from_slices(&slices, table.n_rows())?;
+        let target = sel
+            .target
+            .ok_or_else(|| Error::param("target", "none", "a column to fit"))?;
+        let y = &table.columns[target];
+        let pred = Evaluator::new().eval(&program, x);
+        let n_minus_k_min = match (
+            table.index(column_for(&features, &columns, "n")),
+            table.index(column_for(&features, &columns, "k")),
+        ) {
+            (Ok(i), Ok(j)) => Some(
+                table.columns[i]
+                    .iter()
+                    .zip(&table.columns[j])
+                    .map(|(n, k)| n - k)
+                    .fold(f64::INFINITY, f64::min),
+            ),
+            _ => None,
+        };
+        let f = Some(features.as_slice());
+        let rec = FitRecord {
+            columns,
+            data: absolute(&src.path)?.display().to_string(),
+            depth: program.depth(),
+            domain: data_domain(table, sel, &opts.domain)?,
+            engine: "normfit".into(),
+            features: features.clone(),
+            format: FORMAT,
+            front: params.pareto.then(|| {
+                reg.front()
+                    .iter()
+                    .map(|e| FrontRecord {
+                        length: e.program.len(),
+                        raw_fitness: e.raw_fitness,
+                        r2: e.r2,
+                        program: e.program.to_gplearn(f),
+                    })
+                    .collect()
+            }),
+            generations_run: reg.log().len(),
+            infix: program.to_infix(f),
+            interrupted,
+            length: program.len(),
+            levels: data_levels(table, sel),
+            log: reg.log().to_vec(),
+            n_minus_k_min,
+            n_rows: table.n_rows(),
+            oob_fitness,
+            program: program.to_gplearn(f),
+            program_x: program.to_gplearn(None),
+            polish: reg
+                .polished()
+                .filter(|_| opts.pareto_max_length.is_none())
+                .map(|p| PolishRecord {
+                    candidates: p.candidates,
+                    rank: p.rank,
+                    max_residual_before: p.max_residual_before,
+                    max_residual: p.max_residual,
+                    seconds: p.seconds,
+                }),
+            r2: r2_score(y, &pred, None),
+            random_state: reg.seed(),
+            raw_fitness,
+            sample_weight: sel.weight.map(|j| table.names[j].clone()),
+            stopped_by: reg.stopped_by(),
+            settings: params.clone(),
+            target: table.names[target].clone(),
+            threads: reg.threads(),
+            time: reg.time_spent(),
+            normalization: crate::grid::normalization_of(&table.names[target]),
+            version: env!("CARGO_PKG_VERSION").into(),
+            wall_s: reg.wall_s(),
+        };
+        // What a fit writes, every consumer reads: the consumers' own check, before any file.
+        rec.check()?;
+        Ok(rec)
+    }
+}

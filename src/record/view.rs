@@ -1,0 +1,393 @@
+//! The material view of a loaded fit: its domain in n, k and Q, the samples reports and codegen
+//! take from it, its features resolved to material quantities, its value at materials.
+
+use super::{FitRecord, shown_path};
+use crate::error::{Error, Result};
+use crate::gp::{Columns, Evaluator, Program};
+use crate::io::fmt_f64;
+use crate::material::Material;
+use std::path::{Path, PathBuf};
+
+/// At most 64 evenly spread values of `inside` (already inside `[lo, hi]`); `lo`, the middle and
+/// `hi` when there are none.
+fn samples(inside: Vec<f64>, lo: f64, hi: f64) -> Vec<f64> {
+    let mut v = if inside.is_empty() {
+        vec![lo, 0.5 * (lo + hi), hi]
+    } else if inside.len() > 64 {
+        let step = (inside.len() - 1) as f64 / 63.0;
+        (0..64)
+            .map(|i| inside[(i as f64 * step).round() as usize])
+            .collect()
+    } else {
+        inside
+    };
+    v.dedup();
+    v
+}
+
+/// `v` with the range's ends `lo` and `hi` (a domain's edge is where a fit is often worst):
+/// sorted, a level within 1e-12 of an end taken as that end.
+fn with_ends(v: Vec<f64>, lo: f64, hi: f64) -> Vec<f64> {
+    let mut v: Vec<f64> = v
+        .into_iter()
+        .filter(|x| (x - lo).abs() > 1e-12 && (x - hi).abs() > 1e-12)
+        .collect();
+    v.push(lo);
+    v.push(hi);
+    v.sort_by(f64::total_cmp);
+    v.dedup();
+    v
+}
+
+/// The integers of `[lo, hi]` (at most about 10^4 of them, evenly thinned beyond).
+fn integers(lo: f64, hi: f64) -> Vec<f64> {
+    let (a, b) = (lo.ceil(), hi.floor());
+    if !(a.is_finite() && b.is_finite()) || a > b {
+        return Vec::new();
+    }
+    let step = ((b - a) / 1e4).max(1.0).round();
+    let count = ((b - a) / step) as usize + 1;
+    (0..count).map(|i| a + step * i as f64).collect()
+}
+
+/// The value of data column `name` at material `(n, k, Q)`: the parameters themselves or a
+/// derived quantity; `None` for any other column.
+fn material_quantity(name: &str, m: Material) -> Option<f64> {
+    match name {
+        "n" => Some(m.n),
+        "k" => Some(m.k),
+        "Q" => Some(m.q),
+        other => crate::derived::TABLE.value(other, m.n, m.k, m.q),
+    }
+}
+
+/// The material quantity a feature stands for: the feature's own name where it names one
+/// (`--feature-names n,k,Q` over columns `N,K,q`), else its column's name.
+pub fn quantity_of<'a>(feature: &'a str, column: &'a str) -> &'a str {
+    if material_quantity(feature, Material::from((2.0, 1.0, 0.5))).is_some() {
+        feature
+    } else {
+        column
+    }
+}
+
+/// The data column holding material quantity `name` (`n`, `k`, `Q`, ...): the column of the
+/// feature of that meaning, or a column of that name.
+pub fn column_for<'a>(features: &'a [String], columns: &'a [String], name: &'a str) -> &'a str {
+    features
+        .iter()
+        .zip(columns)
+        .find(|(f, c)| quantity_of(f, c) == name)
+        .map_or(name, |(_, c)| c.as_str())
+}
+
+/// Material points.
+pub type Points = Vec<Material>;
+
+/// A loaded fit: its record, its parsed program, and where it came from.
+#[derive(Debug, Clone)]
+pub struct Fit {
+    /// The file's stem (`paper_low` for `fits/paper_low.json`).
+    pub name: String,
+    /// The file.
+    pub path: PathBuf,
+    /// The record.
+    pub record: FitRecord,
+    /// Its program.
+    pub program: Program,
+}
+
+impl Fit {
+    /// Loads and checks a fit file; a typed error names the file and the field.
+    pub fn load(path: &Path) -> Result<Fit> {
+        Fit::from_record(FitRecord::load(path)?, path)
+    }
+
+    /// A fit from the text of a fit file (`path` names it and anchors its data path).
+    pub fn parse(text: &str, path: &Path) -> Result<Fit> {
+        Fit::from_record(FitRecord::parse(text, path)?, path)
+    }
+
+    /// A fit from a checked record said to live at `path`.
+    pub fn from_record(record: FitRecord, path: &Path) -> Result<Fit> {
+        let program = record
+            .program()
+            .map_err(|e| Error::data(path.display(), e))?;
+        Ok(Fit {
+            name: path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+            path: path.to_path_buf(),
+            record,
+            program,
+        })
+    }
+
+    /// The record's path as generated text shows it: as given where relative, relative to the
+    /// current folder where it lies below it, else its file name (never a machine's absolute
+    /// path).
+    pub fn shown_path(&self) -> String {
+        shown_path(&self.path)
+    }
+
+    /// What ran, in words: `1000 generations`, or `16 of 20 generations (stopped by max_time)`
+    /// where the run stopped early; a preset searching until its time was spent says only how
+    /// many ran.
+    pub fn generations_text(&self) -> String {
+        use crate::gp::regressor::StopReason;
+        let r = &self.record;
+        let asked = r.settings.generations;
+        let why = match r.stopped_by {
+            StopReason::Generations => None,
+            StopReason::StoppingCriteria => Some("stopping_criteria"),
+            StopReason::MaxTime => Some("max_time"),
+            StopReason::Interrupted => Some("interrupted"),
+        };
+        match why {
+            _ if r.generations_run == asked => format!("{asked} generations"),
+            Some(why) => format!(
+                "{} of {asked} generations (stopped by {why})",
+                r.generations_run
+            ),
+            None => format!("{} generations", r.generations_run),
+        }
+    }
+
+    /// The training data file.
+    pub fn data_path(&self) -> &Path {
+        Path::new(&self.record.data)
+    }
+
+    /// Feature names, in program order.
+    pub fn features(&self) -> &[String] {
+        &self.record.features
+    }
+
+    /// The training range of data column (or feature) `name`, if recorded.
+    pub fn range(&self, name: &str) -> Option<(f64, f64)> {
+        self.record
+            .domain
+            .get(self.column_for(name))
+            .map(|r| (r[0], r[1]))
+    }
+
+    /// Sample degrees of the fit's `k` range: its training levels where recorded, else its
+    /// integers (its ends and middle when it holds none; the paper's 1..5 when no range is
+    /// recorded); the range's ends always.
+    pub fn k_samples(&self) -> Vec<f64> {
+        let (lo, hi) = self.range("k").unwrap_or((1.0, 5.0));
+        let inside = self
+            .recorded_levels("k")
+            .unwrap_or_else(|| integers(lo, hi));
+        with_ends(samples(inside, lo, hi), lo, hi)
+    }
+
+    /// The training levels of quantity `name` ([`FitRecord::levels`]), if recorded.
+    fn recorded_levels(&self, name: &str) -> Option<Vec<f64>> {
+        self.record
+            .levels
+            .get(self.column_for(name))
+            .filter(|v| !v.is_empty())
+            .cloned()
+    }
+
+    /// Sample levels of the fit's `Q` range: its training levels where recorded, else the
+    /// paper's levels 0.1..0.9 inside it (its ends and middle when it holds none); the range's
+    /// ends always.
+    pub fn q_samples(&self) -> Vec<f64> {
+        let (lo, hi) = self.range("Q").unwrap_or((0.1, 0.9));
+        let levels: Vec<f64> = self.recorded_levels("Q").unwrap_or_else(|| {
+            (1..=9)
+                .map(|i| i as f64 / 10.0)
+                .filter(|q| *q >= lo - 1e-12 && *q <= hi + 1e-12)
+                .collect()
+        });
+        with_ends(samples(levels, lo, hi), lo, hi)
+    }
+
+    /// The `n` range of the fit at degree `k`: its `n` range, from `k + 1` where it was trained
+    /// on `n >= k + 1` only; `None` where that is empty.
+    pub fn n_span(&self, k: f64) -> Option<(f64, f64)> {
+        let (lo, hi) = self.range("n").unwrap_or((1.0, 1000.0));
+        let lo = if self.needs_n_above_k() {
+            lo.max(k + 1.0)
+        } else {
+            lo
+        };
+        (lo <= hi).then_some((lo, hi))
+    }
+
+    /// Whether the fit was trained on `n >= k + 1` only (then it covers only that).
+    pub fn needs_n_above_k(&self) -> bool {
+        self.record.n_minus_k_min.is_some_and(|d| d >= 1.0 - 1e-9)
+    }
+
+    /// Whether `(n, k, q)` lies in the fit's training domain.
+    pub fn covers(&self, n: f64, k: f64, q: f64) -> bool {
+        self.check_domain(n, k, q).is_ok()
+    }
+
+    /// A typed error naming the first parameter of `(n, k, q)` outside the fit's domain.
+    pub fn check_domain(&self, n: f64, k: f64, q: f64) -> Result<()> {
+        for (p, v) in [("k", k), ("Q", q), ("n", n)] {
+            if let Some((lo, hi)) = self.range(p) {
+                let above_k = p == "n" && self.needs_n_above_k();
+                let lo_text = if above_k {
+                    "k + 1".to_string()
+                } else {
+                    fmt_f64(lo)
+                };
+                let lo = if above_k { lo.max(k + 1.0) } else { lo };
+                if !(v >= lo && v <= hi) {
+                    return Err(Error::param(
+                        p,
+                        fmt_f64(v),
+                        &format!(
+                            "{lo_text} <= {p} <= {} (the domain of {})",
+                            fmt_f64(hi),
+                            self.path.display()
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The domain in words: `n in [1, 1000], k in [1, 5], Q in [0.1, 0.4]` (and `n >= k + 1`).
+    pub fn domain_text(&self) -> String {
+        let mut parts: Vec<String> = ["n", "k", "Q"]
+            .iter()
+            .filter_map(|p| {
+                self.range(p).map(|(lo, hi)| {
+                    let lo = if *p == "n" && self.needs_n_above_k() {
+                        "k + 1".to_string()
+                    } else {
+                        fmt_f64(lo)
+                    };
+                    format!("{p} in [{lo}, {}]", fmt_f64(hi))
+                })
+            })
+            .collect();
+        if parts.is_empty() {
+            parts.push("unrestricted".into());
+        }
+        parts.join(", ")
+    }
+
+    /// The material quantity behind each feature, in program order ([`quantity_of`]).
+    pub fn quantities(&self) -> Vec<&str> {
+        self.record
+            .features
+            .iter()
+            .zip(&self.record.columns)
+            .map(|(f, c)| quantity_of(f, c))
+            .collect()
+    }
+
+    /// The data column holding material quantity `name` ([`column_for`]).
+    pub fn column_for<'a>(&'a self, name: &'a str) -> &'a str {
+        column_for(&self.record.features, &self.record.columns, name)
+    }
+
+    /// The feature columns at material points `(n, k, Q)`: each feature is `n`, `k`, `Q` or a
+    /// derived quantity of them ([`Fit::quantities`]).
+    pub fn feature_columns(&self, points: &[Material]) -> Result<Vec<Vec<f64>>> {
+        self.quantities()
+            .into_iter()
+            .map(|c| {
+                if material_quantity(c, Material::from((2.0, 1.0, 0.5))).is_none() {
+                    return Err(Error::data(
+                        self.path.display(),
+                        format!(
+                            "column '{c}': expected n, k, Q or a derived quantity ({})",
+                            crate::derived::TABLE.columns().join(", ")
+                        ),
+                    ));
+                }
+                Ok(points
+                    .iter()
+                    .map(|&m| material_quantity(c, m).unwrap_or(f64::NAN))
+                    .collect())
+            })
+            .collect()
+    }
+
+    /// Evaluates `program` (over this fit's features) at material points `(n, k, Q)`.
+    pub fn eval_points(&self, program: &Program, points: &[Material]) -> Result<Vec<f64>> {
+        let cols = self.feature_columns(points)?;
+        Ok(Evaluator::new().eval(program, Columns::new(&cols, points.len())?))
+    }
+
+    /// The training data's points `(n, k, Q)` and target (a typed error names the fit, its
+    /// `data` field and the data file's problem).
+    pub fn training_data(&self) -> Result<(Points, Vec<f64>)> {
+        let table = crate::dataset::Table::read_csv(self.data_path()).map_err(|e| {
+            Error::data(
+                self.path.display(),
+                format!("its data (field 'data'; --data overrides): {e}"),
+            )
+        })?;
+        let col = |name: &str| table.index(name).map(|j| table.columns[j].clone());
+        let (n, k, q, y) = (
+            col(self.column_for("n"))?,
+            col(self.column_for("k"))?,
+            col(self.column_for("Q"))?,
+            col(&self.record.target)?,
+        );
+        let pts = (0..table.n_rows())
+            .map(|i| Material::from((n[i], k[i], q[i])))
+            .collect();
+        Ok((pts, y))
+    }
+
+    /// `count` random points of the domain, reproducibly from `seed`: `k` and `Q` uniform in
+    /// their ranges, `n` log-uniform in its range at that `k` (from `k + 1` where the fit needs
+    /// it); the paper's ranges where none is recorded.
+    pub fn random_points(&self, count: usize, seed: u64) -> Vec<Material> {
+        use rand::{Rng as _, SeedableRng as _};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let (klo, khi) = self.range("k").unwrap_or((1.0, 5.0));
+        let (qlo, qhi) = self.range("Q").unwrap_or((0.1, 0.9));
+        let mut out = Vec::with_capacity(count);
+        let mut tries = 0usize;
+        while out.len() < count && tries < count.saturating_mul(100) {
+            tries += 1;
+            let u = |rng: &mut rand_chacha::ChaCha8Rng, lo: f64, hi: f64| {
+                if hi > lo {
+                    rng.random_range(lo..=hi)
+                } else {
+                    lo
+                }
+            };
+            // A range over more than two decades: every other point log-uniform, so the small
+            // end (where uniform points never fall) is checked too.
+            let wide = |lo: f64, hi: f64| lo > 0.0 && hi / lo > 100.0 && tries.is_multiple_of(2);
+            let v = |rng: &mut rand_chacha::ChaCha8Rng, lo: f64, hi: f64| {
+                if wide(lo, hi) {
+                    u(rng, lo.ln(), hi.ln()).exp().clamp(lo, hi)
+                } else {
+                    u(rng, lo, hi)
+                }
+            };
+            let k = v(&mut rng, klo, khi);
+            let q = v(&mut rng, qlo, qhi);
+            let Some((nlo, nhi)) = self.n_span(k) else {
+                continue;
+            };
+            let n = if nlo > 0.0 && nhi > nlo {
+                u(&mut rng, nlo.ln(), nhi.ln()).exp().clamp(nlo, nhi)
+            } else {
+                u(&mut rng, nlo, nhi)
+            };
+            out.push(Material { n, k, q });
+        }
+        out
+    }
+
+    /// The fit's own program at the points.
+    pub fn eval(&self, points: &[Material]) -> Result<Vec<f64>> {
+        self.eval_points(&self.program, points)
+    }
+}
