@@ -143,14 +143,14 @@ fn the_readme_is_short_and_its_test_command_is_what_ci_runs() {
 }
 
 #[test]
-fn the_readme_coefficient_recipe_runs_as_shown() {
+fn the_readme_coefficient_and_sampling_recipe_runs_as_shown() {
     let readme =
         std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
     let coefs: Vec<String> = commands(&readme)
         .into_iter()
-        .filter(|c| c.starts_with("coef "))
+        .filter(|c| c.starts_with("coef ") || c.starts_with("sample "))
         .collect();
-    assert!(coefs.len() >= 2);
+    assert!(coefs.len() >= 3);
     for c in coefs {
         let args: Vec<&str> = c.split_whitespace().collect();
         let out = common::normfit(&args);
