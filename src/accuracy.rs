@@ -129,7 +129,7 @@ fn cell_integers(lo: f64, hi: f64) -> Vec<f64> {
     v
 }
 
-/// The most integers a Table 2 cell takes in full ([`cell_integers`]).
+/// The most integers a Table 2 cell takes in full (beyond, a log-spaced sample).
 pub const CELL_INTEGERS: usize = 20_000;
 
 /// Whether a cell's `n` are every integer of their span (else a log-spaced sample).

@@ -12,7 +12,7 @@
 //!   list) over [`dataset`] tables;
 //! * its uses: [`record`] (the fit record every command reads), [`accuracy`] (the energy error
 //!   over a fit's domain, which [`report`] and [`codegen`] quote), [`report`], [`codegen`] (Rust,
-//!   WGSL, GLSL), [`simplify`] and [`formula`] (readable formulas), [`bench`];
+//!   WGSL, GLSL), [`simplify`] and [`formula`] (readable formulas), [`bench`](mod@bench);
 //! * plumbing: [`error`], [`io`].
 //!
 //! [`prelude`] re-exports what a program using the library needs. Cargo features: `plots`

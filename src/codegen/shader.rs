@@ -3,7 +3,7 @@
 //!
 //! Shaders compute in f32. The operations are lowered once into [`Lowered`] statements, which
 //! are both rendered (WGSL: `fn ... -> f32` and `let`; GLSL: a function library with no
-//! `#version` and no `main`, meant to be included) and evaluated here in f32 ([`Lowered::eval`])
+//! `#version` and no `main`, meant to be included) and evaluated here in f32 ([`Lowered::eval_f32`])
 //! so that each function's comment states its measured f32 error against the engine's f64
 //! program. The derived quantities follow [`crate::derived`], with one change: shading
 //! languages have no `expm1`, so `normfit_expm1` computes `exp(x) - 1` without the cancellation
@@ -227,7 +227,7 @@ pub fn lower(dag: &Dag, root: Id, fixed: [Option<f64>; 3]) -> Lowered {
     Lowered { stmts, result }
 }
 
-/// The arithmetic [`Lowered::eval`] runs in.
+/// The arithmetic [`Lowered::eval_f32`] runs in.
 pub trait Real: Copy {
     /// From f64 (rounded).
     fn of(v: f64) -> Self;

@@ -17,8 +17,8 @@
 //! (its domain, its value at material parameters).
 //!
 //! Its parts, one job each: this file is the schema (the format, its versions, serde, load and
-//! save); [`fitting`] runs a fit and writes its record; [`view`] is the material view of a loaded
-//! fit ([`Fit`]: its domain, its samples, its value at materials); [`paths`] resolves the record's
+//! save); `fitting` runs a fit and writes its record; `view` is the material view of a loaded
+//! fit ([`Fit`]: its domain, its samples, its value at materials); `paths` resolves the record's
 //! paths.
 
 mod fitting;

@@ -2,17 +2,23 @@
 //! `SymbolicRegressor`, as its own crate (`normfit-gp`, re-exported by normfit as `normfit::gp`).
 //!
 //! It knows nothing of BRDFs: it fits any table of features to a target, and it is built and
-//! tested without the rest of normfit (`cargo test -p normfit-gp`), which it does not depend on. Modules, each with one
-//! job: [`functions`] (the function set and its closures), [`program`] (flat prefix programs,
-//! their text forms), [`eval`] (vectorized evaluation over column buffers), [`init`] (random
-//! programs), [`operators`] (crossover and mutations), [`selection`] (tournaments),
-//! [`fitness`] (metrics as numpy computes them), [`random`] (per-program random streams),
-//! [`params`] (the parameter list, defaults and validation), [`problem`] (checked features,
-//! target and weights), [`variation`] (gplearn's operators and the optional offspring steps),
-//! [`archive`] (the optional Pareto archive), [`polish`] (the optional minimax polish of the
-//! final programs' constants), [`console`] (gplearn's verbose table) and
-//! [`budget`] (the stop flag and the time budget every phase checks) and
-//! [`regressor`] (the evolutionary loop that composes them).
+//! tested without the rest of normfit (`cargo test -p normfit-gp`), which it does not depend on.
+//!
+//! The public surface: [`SymbolicRegressor`] with its [`Params`] (the one parameter list, in
+//! [`params`]) and [`Hooks`], the data it fits ([`Columns`], [`Problem`]), what it gives back
+//! ([`Individual`], [`GenLog`], [`FrontEntry`]; [`Polish`] its settings), and the modules a user
+//! extends or calls on their own: [`functions`] (the function set and gplearn's
+//! `make_function`), [`fitness`] (metrics as numpy computes them, `make_fitness`), [`program`]
+//! (flat prefix programs, their text forms), [`eval`] (vectorized evaluation over column
+//! buffers), [`init`] (random programs), [`operators`] (crossover and mutations), [`selection`]
+//! (tournaments), [`variation`] (gplearn's operators and the optional offspring steps),
+//! [`optimize`] (constant optimization), [`polish`] (the minimax polish), [`random`]
+//! (per-program random streams), [`budget`] (the stop flag and the time budget every phase
+//! checks), [`regressor`] (the evolutionary loop that composes them), [`error`], [`text`].
+//! Internal, one job each: `problem` (checked features, target and weights), `individual` (the
+//! population's data), `score` (the one scorer), `scaling` (linear scaling), `archive` (the
+//! optional Pareto archive), `console` (gplearn's verbose table), `memory` (the memory available, for the population
+//! bound).
 
 // No panics on any input: unwrap, expect and panic are errors outside tests (test code may
 // assert freely).
@@ -21,26 +27,26 @@
     deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
 )]
 
-pub mod archive;
+mod archive;
 pub mod budget;
-pub mod console;
+mod console;
 pub mod error;
 pub mod eval;
 pub mod fitness;
 pub mod functions;
-pub mod individual;
+mod individual;
 pub mod init;
-pub mod memory;
+mod memory;
 pub mod operators;
 pub mod optimize;
 pub mod params;
 pub mod polish;
-pub mod problem;
+mod problem;
 pub mod program;
 pub mod random;
 pub mod regressor;
-pub mod scaling;
-pub mod score;
+mod scaling;
+mod score;
 pub mod selection;
 pub mod text;
 pub mod variation;
@@ -50,11 +56,11 @@ pub use error::{Error, Result};
 pub use eval::{Columns, Evaluator};
 pub use fitness::Metric;
 pub use functions::Function;
-pub use individual::{GenLog, Individual, StopReason};
+pub use individual::{GenLog, Individual, Lineage, StopReason};
 pub use init::InitMethod;
 pub use optimize::ConstOpt;
 pub use params::{Params, Parsimony};
 pub use polish::Polish;
-pub use problem::Problem;
+pub use problem::{Batch, Problem};
 pub use program::{Node, Program};
 pub use regressor::{Hooks, SymbolicRegressor, check_features};

@@ -82,7 +82,8 @@ pub struct Params {
     /// the non-dominated front of error against length.
     pub pareto: bool,
     /// Beyond gplearn (off by default): score every program as `alpha + beta f` with the
-    /// closed-form least-squares `alpha`, `beta` ([`super::scaling`]); the result carries them.
+    /// closed-form least-squares `alpha`, `beta` (the engine's `scaling` module); the result
+    /// carries them.
     pub linear_scaling: bool,
     /// Beyond gplearn (none by default): an offspring longer than this is replaced by its parent
     /// (the initial population is gplearn's; linear scaling's 4 nodes are outside the limit).
