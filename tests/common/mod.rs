@@ -29,9 +29,12 @@ pub fn assert_usage_error(out: &Output, needle: &str) {
     );
 }
 
-/// A fresh temporary directory for one test.
+/// A fresh temporary directory for one call: unique per call (a counter beside the process id),
+/// so two tests running in parallel with the same tag never share one.
 pub fn temp_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("normfit-test-{tag}-{}", std::process::id()));
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let d = std::env::temp_dir().join(format!("normfit-test-{tag}-{}-{n}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
