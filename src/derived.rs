@@ -25,6 +25,7 @@
 
 use crate::Result;
 use crate::lobe::{check_k, check_n, check_q};
+use crate::material::Material;
 
 /// A parameter of the material.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -327,22 +328,91 @@ impl<'a> Table<'a> {
     /// The f64 values of the scheduled quantities `order` at `(n, k, q)`, by position (NaN where
     /// not computed).
     pub fn values(&self, order: &[usize], n: f64, k: f64, q: f64) -> Vec<f64> {
+        let plan = self.compile(order);
         let mut v = vec![f64::NAN; self.quantities.len()];
-        let param = |p: Param| [n, k, q][p.index()];
-        for &i in order {
-            let x = {
-                let quantity = |r: &str| self.index(r).map_or(f64::NAN, |j| v[j]);
-                self.quantities[i].def.eval(&param, &quantity)
-            };
-            v[i] = x;
-        }
+        run(&plan, [n, k, q], &mut v);
         v
+    }
+
+    /// `order` with every reference resolved to a position, for evaluation at many points.
+    fn compile(&self, order: &[usize]) -> Vec<(usize, Compiled)> {
+        order
+            .iter()
+            .map(|&i| (i, self.compile_expr(&self.quantities[i].def)))
+            .collect()
+    }
+
+    fn compile_expr(&self, e: &Expr) -> Compiled {
+        let c = |x: &Expr| Box::new(self.compile_expr(x));
+        let un = |f: fn(f64) -> f64, x: &Expr| Compiled::Un(f, c(x));
+        let bin = |f: fn(f64, f64) -> f64, x: &Expr, y: &Expr| Compiled::Bin(f, c(x), c(y));
+        match e {
+            Expr::Param(p) => Compiled::Param(p.index()),
+            Expr::Lit(v) => Compiled::Lit(*v),
+            Expr::Ref(r) => self
+                .index(r)
+                .map_or(Compiled::Lit(f64::NAN), Compiled::Slot),
+            Expr::Ln(x) => un(f64::ln, x),
+            Expr::Expm1(x) => un(f64::exp_m1, x),
+            Expr::Sqrt(x) => un(f64::sqrt, x),
+            Expr::Asin(x) => un(f64::asin, x),
+            Expr::Add(x, y) => bin(|a, b| a + b, x, y),
+            Expr::Sub(x, y) => bin(|a, b| a - b, x, y),
+            Expr::Mul(x, y) => bin(|a, b| a * b, x, y),
+            Expr::Quot(x, y) => bin(|a, b| a / b, x, y),
+        }
     }
 
     /// The column `name` at `(n, k, q)`; `None` for a name that is no column.
     pub fn value(&self, name: &str, n: f64, k: f64, q: f64) -> Option<f64> {
         let i = self.column_index(name)?;
         Some(self.values(&self.schedule([i]), n, k, q)[i])
+    }
+
+    /// The column `name` at every material of `points` (scheduled once for all of them);
+    /// `None` for a name that is no column.
+    pub fn column(&self, name: &str, points: &[Material]) -> Option<Vec<f64>> {
+        let i = self.column_index(name)?;
+        let plan = self.compile(&self.schedule([i]));
+        let mut v = vec![f64::NAN; self.quantities.len()];
+        Some(
+            points
+                .iter()
+                .map(|m| {
+                    run(&plan, [m.n, m.k, m.q], &mut v);
+                    v[i]
+                })
+                .collect(),
+        )
+    }
+}
+
+/// A definition with its references resolved: what [`Table::values`] runs (the same operations
+/// in the same order as [`Expr::eval`]).
+enum Compiled {
+    Param(usize),
+    Lit(f64),
+    Slot(usize),
+    Un(fn(f64) -> f64, Box<Compiled>),
+    Bin(fn(f64, f64) -> f64, Box<Compiled>, Box<Compiled>),
+}
+
+impl Compiled {
+    fn eval(&self, p: [f64; 3], v: &[f64]) -> f64 {
+        match self {
+            Compiled::Param(i) => p[*i],
+            Compiled::Lit(x) => *x,
+            Compiled::Slot(j) => v[*j],
+            Compiled::Un(f, x) => f(x.eval(p, v)),
+            Compiled::Bin(f, x, y) => f(x.eval(p, v), y.eval(p, v)),
+        }
+    }
+}
+
+/// Runs `plan` at the parameters `p`, writing each quantity's value into `v` by position.
+fn run(plan: &[(usize, Compiled)], p: [f64; 3], v: &mut [f64]) {
+    for (i, c) in plan {
+        v[*i] = c.eval(p, v);
     }
 }
 

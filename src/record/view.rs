@@ -50,21 +50,26 @@ fn integers(lo: f64, hi: f64) -> Vec<f64> {
     (0..count).map(|i| a + step * i as f64).collect()
 }
 
-/// The value of data column `name` at material `(n, k, Q)`: the parameters themselves or a
-/// derived quantity; `None` for any other column.
-fn material_quantity(name: &str, m: Material) -> Option<f64> {
+/// Whether data column `name` is a material quantity: a parameter or a derived column.
+fn is_material_quantity(name: &str) -> bool {
+    matches!(name, "n" | "k" | "Q") || crate::derived::TABLE.column_index(name).is_some()
+}
+
+/// Data column `name` (a material quantity, [`is_material_quantity`]) at every point.
+fn material_column(name: &str, points: &[Material]) -> Option<Vec<f64>> {
+    let param = |f: fn(&Material) -> f64| Some(points.iter().map(f).collect());
     match name {
-        "n" => Some(m.n),
-        "k" => Some(m.k),
-        "Q" => Some(m.q),
-        other => crate::derived::TABLE.value(other, m.n, m.k, m.q),
+        "n" => param(|m| m.n),
+        "k" => param(|m| m.k),
+        "Q" => param(|m| m.q),
+        other => crate::derived::TABLE.column(other, points),
     }
 }
 
 /// The material quantity a feature stands for: the feature's own name where it names one
 /// (`--feature-names n,k,Q` over columns `N,K,q`), else its column's name.
 pub fn quantity_of<'a>(feature: &'a str, column: &'a str) -> &'a str {
-    if material_quantity(feature, Material::from((2.0, 1.0, 0.5))).is_some() {
+    if is_material_quantity(feature) {
         feature
     } else {
         column
@@ -297,19 +302,15 @@ impl Fit {
         self.quantities()
             .into_iter()
             .map(|c| {
-                if material_quantity(c, Material::from((2.0, 1.0, 0.5))).is_none() {
-                    return Err(Error::data(
+                material_column(c, points).ok_or_else(|| {
+                    Error::data(
                         self.path.display(),
                         format!(
                             "column '{c}': expected n, k, Q or a derived quantity ({})",
                             crate::derived::TABLE.columns().join(", ")
                         ),
-                    ));
-                }
-                Ok(points
-                    .iter()
-                    .map(|&m| material_quantity(c, m).unwrap_or(f64::NAN))
-                    .collect())
+                    )
+                })
             })
             .collect()
     }
