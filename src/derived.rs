@@ -369,21 +369,23 @@ impl<'a> Table<'a> {
         Some(self.values(&self.schedule([i]), n, k, q)[i])
     }
 
-    /// The column `name` at every material of `points` (scheduled once for all of them);
-    /// `None` for a name that is no column.
-    pub fn column(&self, name: &str, points: &[Material]) -> Option<Vec<f64>> {
-        let i = self.column_index(name)?;
-        let plan = self.compile(&self.schedule([i]));
+    /// The columns `names` at every material of `points`, computed together (the steps they
+    /// share once per point); `None` if a name is no column.
+    pub fn columns_at(&self, names: &[&str], points: &[Material]) -> Option<Vec<Vec<f64>>> {
+        let at: Vec<usize> = names
+            .iter()
+            .map(|n| self.column_index(n))
+            .collect::<Option<_>>()?;
+        let plan = self.compile(&self.schedule(at.iter().copied()));
         let mut v = vec![f64::NAN; self.quantities.len()];
-        Some(
-            points
-                .iter()
-                .map(|m| {
-                    run(&plan, [m.n, m.k, m.q], &mut v);
-                    v[i]
-                })
-                .collect(),
-        )
+        let mut out = vec![Vec::with_capacity(points.len()); at.len()];
+        for m in points {
+            run(&plan, [m.n, m.k, m.q], &mut v);
+            for (col, &i) in out.iter_mut().zip(&at) {
+                col.push(v[i]);
+            }
+        }
+        Some(out)
     }
 }
 

@@ -55,17 +55,6 @@ fn is_material_quantity(name: &str) -> bool {
     matches!(name, "n" | "k" | "Q") || crate::derived::TABLE.column_index(name).is_some()
 }
 
-/// Data column `name` (a material quantity, [`is_material_quantity`]) at every point.
-fn material_column(name: &str, points: &[Material]) -> Option<Vec<f64>> {
-    let param = |f: fn(&Material) -> f64| Some(points.iter().map(f).collect());
-    match name {
-        "n" => param(|m| m.n),
-        "k" => param(|m| m.k),
-        "Q" => param(|m| m.q),
-        other => crate::derived::TABLE.column(other, points),
-    }
-}
-
 /// The material quantity a feature stands for: the feature's own name where it names one
 /// (`--feature-names n,k,Q` over columns `N,K,q`), else its column's name.
 pub fn quantity_of<'a>(feature: &'a str, column: &'a str) -> &'a str {
@@ -299,20 +288,35 @@ impl Fit {
     /// The feature columns at material points `(n, k, Q)`: each feature is `n`, `k`, `Q` or a
     /// derived quantity of them ([`Fit::quantities`]).
     pub fn feature_columns(&self, points: &[Material]) -> Result<Vec<Vec<f64>>> {
-        self.quantities()
-            .into_iter()
-            .map(|c| {
-                material_column(c, points).ok_or_else(|| {
-                    Error::data(
-                        self.path.display(),
-                        format!(
-                            "column '{c}': expected n, k, Q or a derived quantity ({})",
-                            crate::derived::TABLE.columns().join(", ")
-                        ),
-                    )
-                })
+        let names = self.quantities();
+        if let Some(c) = names.iter().find(|c| !is_material_quantity(c)) {
+            return Err(Error::data(
+                self.path.display(),
+                format!(
+                    "column '{c}': expected n, k, Q or a derived quantity ({})",
+                    crate::derived::TABLE.columns().join(", ")
+                ),
+            ));
+        }
+        // The derived ones computed together, each shared step once per point.
+        let derived: Vec<&str> = names
+            .iter()
+            .copied()
+            .filter(|c| !matches!(*c, "n" | "k" | "Q"))
+            .collect();
+        let mut computed = crate::derived::TABLE
+            .columns_at(&derived, points)
+            .unwrap_or_default()
+            .into_iter();
+        Ok(names
+            .iter()
+            .map(|&c| match c {
+                "n" => points.iter().map(|m| m.n).collect(),
+                "k" => points.iter().map(|m| m.k).collect(),
+                "Q" => points.iter().map(|m| m.q).collect(),
+                _ => computed.next().unwrap_or_default(),
             })
-            .collect()
+            .collect())
     }
 
     /// Evaluates `program` (over this fit's features) at material points `(n, k, Q)`.
