@@ -7862,9 +7862,10 @@ pub fn brushed_pdf(n: f64, k: f64, q: f64, cos_theta: f64) -> f64 {
 
 /// The density per solid angle of the reflected direction o = reflect(i, h) when the half
 /// vector h has density pdf_h (Walter et al. 2007): pdf_h / (4 |i.h|), 0 where i.h = 0.
+#[allow(clippy::approx_constant)]
 pub fn normfit_reflected_pdf(pdf_h: f64, i_dot_h: f64) -> f64 {
-    let d = 4.0 * i_dot_h.abs();
-    if d > 0.0 { pdf_h / d } else { 0.0 }
+    let d = 4.0 * f64::abs(i_dot_h);
+    select(0.0 < d, pdf_h / d, 0.0)
 }
 
 /// `t` where `c` holds, else `f` (both computed, as WGSL's `select` and GLSL's `?:` are used).

@@ -3,7 +3,7 @@
 //! ways a renderer uses it ([`Use`]).
 //!
 //! Each albedo is reduced to a one-dimensional integral whose azimuthal part is taken in closed
-//! form, then integrated by tanh-sinh quadrature ([`crate::quadrature`]) on the pieces between
+//! form, then integrated by tanh-sinh quadrature (`quadrature`) on the pieces between
 //! the integrand's kinks, so the result is deterministic and carries an error estimate:
 //!
 //! * `phong`, `f = coef F(angle(r, o))` with `r` the mirror direction of `i`: in coordinates

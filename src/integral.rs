@@ -29,7 +29,7 @@
 //! `O(1/k)` of the largest one). A running rounding bound over every term measures that loss;
 //! where it exceeds [`CLOSED_FORM_MAX_REL_ERR`], [`int`] falls back to quadrature.
 //!
-//! **Quadrature** (any real `k`): tanh-sinh ([`crate::quadrature`]) on `J`, with `cos u`
+//! **Quadrature** (any real `k`): tanh-sinh (`quadrature`) on `J`, with `cos u`
 //! evaluated as `sin` of the distance to `pi/2` so that `cos^k` stays accurate at the cut-off,
 //! where for real `k` it has an algebraic singularity.
 

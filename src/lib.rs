@@ -7,7 +7,7 @@
 //! The crate is layered; dependencies point one way:
 //!
 //! * the paper's math and the training data: [`material`] (the point `(n, k, Q)`), [`lobe`],
-//!   [`quadrature`], [`integral`], [`paper`], [`grid`], [`derived`]; the lobe's exact importance sampler, [`sampling`];
+//!   `quadrature` (internal), [`integral`], [`paper`], [`grid`], [`derived`]; the lobe's exact importance sampler, [`sampling`];
 //! * the engine, which knows nothing of BRDFs: [`gp`] (with [`gp::params`], the one parameter
 //!   list) over [`dataset`] tables;
 //! * its uses: [`record`] (the fit record every command reads), [`accuracy`] (the energy error
@@ -76,7 +76,7 @@ pub mod lobe;
 pub mod material;
 pub mod paper;
 pub mod presets;
-pub mod quadrature;
+mod quadrature;
 pub mod record;
 pub mod report;
 pub mod reproduce;

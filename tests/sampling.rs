@@ -42,8 +42,7 @@ fn the_inverse_cdf_agrees_with_an_independent_inversion_to_1e_9_in_theta() {
 }
 
 use common::chi2;
-use normfit::codegen::sampling::MaterialSampler;
-use normfit::codegen::{Scene, SceneMaterial, scene};
+use normfit::codegen::{MaterialSampler, Scene, SceneMaterial};
 use normfit::lobe::Lobe;
 use rand::{Rng as _, SeedableRng as _};
 use std::path::Path;
@@ -114,7 +113,7 @@ fn cases(scene: &Scene) -> Vec<Case> {
         out.push((m.clone(), p, vec![]));
     }
     for m in &scene.textured {
-        for p in scene::random_points(m, 2, 7) {
+        for p in m.random_points(2, 7) {
             let args: Vec<f64> = [(m.n, p.n), (m.k, p.k), (m.q, p.q)]
                 .iter()
                 .filter(|(r, _)| r.fixed().is_none())

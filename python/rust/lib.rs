@@ -221,7 +221,7 @@ impl Engine {
                     let problem = Problem::new(cols, &y, w.as_deref())?;
                     let hooks = Hooks {
                         stop: Some(&stop),
-                        on_generation: None,
+                        ..Hooks::default()
                     };
                     reg.fit_problem(&problem, hooks)
                 });

@@ -43,7 +43,7 @@ pub fn run(a: Args) -> Result<()> {
     // The first Ctrl-C (or SIGTERM) stops after the current generation; a second exits at once.
     let hooks = Hooks {
         stop: Some(super::graceful_stop()),
-        on_generation: None,
+        ..Hooks::default()
     };
     let rec = record::fit(&src, params, &opts, hooks)?;
     let out_name = if to_stdout {

@@ -246,6 +246,7 @@ impl Dag {
     }
 
     /// Evaluates the DAG at `params` with the engine's closures (for tests).
+    #[cfg(test)]
     pub fn eval(&self, root: Id, params: &[f64]) -> f64 {
         let mut vals = vec![0.0; self.nodes.len()];
         for (i, e) in self.nodes.iter().enumerate() {

@@ -127,10 +127,9 @@ fn within(v: f64, lo: f64, hi: f64) -> bool {
 /// Backticks become quotes (they open code spans in rustdoc), `*/` and `/*` get a space; a
 /// backslash becomes its escape
 /// `\u{005C}`, so none can stand before a line break (GLSL) and every `\u{...}` in a comment
-/// is an escape.
-pub const COMMENT_SAFE: &str = "printable ASCII (0x20-0x7E) but the backtick and the backslash";
-
-/// `text` made safe inside a comment of every target language ([`COMMENT_SAFE`]): control
+/// is an escape. What is kept: printable ASCII (0x20-0x7E) but the backtick and the backslash.
+///
+/// `text` made safe inside a comment of every target language: control
 /// characters become spaces, backticks quotes, and the backslash and every non-ASCII character
 /// its escape `\u{XXXX}` (so no line or paragraph separator, NEL, bidi control or line
 /// continuation reaches a comment).

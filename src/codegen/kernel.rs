@@ -10,37 +10,10 @@
 //! saturating `as usize`: negative and NaN give 0; every kernel clamps the result before it
 //! indexes), and take `+`, `*`, `min` and `max`; no subtraction, so Rust's `usize` never wraps.
 
-use super::shader::{Lang, literal32};
+use super::syntax::{Cast, Lang, Math, Select, Syntax};
+pub use super::syntax::{Ty, Un};
 use crate::error::Result;
 use std::fmt::Write as _;
-
-/// A value's type.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Ty {
-    /// f64 in Rust, f32 in the shading languages.
-    Float,
-    /// A table index: `usize` in Rust, `i32` in WGSL, `int` in GLSL.
-    Int,
-}
-
-/// A function of one float.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Un {
-    /// `-x`.
-    Neg,
-    /// `sqrt(x)`.
-    Sqrt,
-    /// `sin(x)`.
-    Sin,
-    /// `cos(x)`.
-    Cos,
-    /// `asin(x)`.
-    Asin,
-    /// `ln(x)`.
-    Ln,
-    /// `exp(x) - 1` without cancellation (a helper in the shading languages).
-    Expm1,
-}
 
 /// A binary operation (floats; `Add`, `Mul`, `Min`, `Max` also on indices).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -105,10 +78,6 @@ pub mod b {
     /// An index literal.
     pub fn i(v: u32) -> E {
         E::Int(v)
-    }
-    /// A variable.
-    pub fn v(i: usize) -> E {
-        E::Var(i)
     }
     fn bin(o: Bin, a: E, b: E) -> E {
         E::Bin(o, Box::new(a), Box::new(b))
@@ -373,7 +342,7 @@ macro_rules! float_impl {
             }
             fn un(self, o: Un) -> $t {
                 match o {
-                    Un::Neg => -self,
+                    Un::Abs => self.abs(),
                     Un::Sqrt => self.sqrt(),
                     Un::Sin => self.sin(),
                     Un::Cos => self.cos(),
@@ -508,27 +477,30 @@ fn ty_of(e: &E, vars: &[Var]) -> Ty {
     }
 }
 
-/// Prints kernels and tables in one language.
+/// Prints kernels in one language's syntax.
 struct Printer<'a> {
-    lang: Lang,
+    syn: &'static dyn Syntax,
     vars: &'a [Var],
     tables: &'a [Table],
 }
 
 impl Printer<'_> {
     fn float(&self, v: f64) -> String {
-        match self.lang {
-            Lang::Rust => super::emit::literal(v),
-            // Literals were checked by `check_literals`.
-            _ => literal32(v).unwrap_or_else(|_| "0.0".into()),
-        }
+        // Literals were checked by `check_literals`.
+        self.syn.literal(v).unwrap_or_else(|_| "0.0".into())
     }
 
     /// `e` printed; `top`: in a position that needs no parentheses (a statement's value, a
     /// call's argument, an index), so that no language warns of unneeded ones.
     fn expr(&self, e: &E, top: bool) -> String {
-        let rust = self.lang == Lang::Rust;
         let wrap = |s: String| if top { s } else { format!("({s})") };
+        let call = |f: Math, t: Ty, args: &[String]| {
+            format!("{}({})", self.syn.math(f, t), args.join(", "))
+        };
+        let cast = |a: &E, to: Ty| match self.syn.cast(to) {
+            Cast::Suffix(s) => wrap(format!("{}{s}", self.expr(a, false))),
+            Cast::Call(f) => format!("{f}({})", self.expr(a, true)),
+        };
         match e {
             E::Var(i) => self
                 .vars
@@ -544,33 +516,17 @@ impl Printer<'_> {
                 }
             }
             E::Int(v) => v.to_string(),
-            E::Un(o, a) => {
-                let (rs, sh) = match o {
-                    Un::Neg => return wrap(format!("-{}", self.expr(a, false))),
-                    Un::Sqrt => ("f64::sqrt", "sqrt"),
-                    Un::Sin => ("f64::sin", "sin"),
-                    Un::Cos => ("f64::cos", "cos"),
-                    Un::Asin => ("f64::asin", "asin"),
-                    Un::Ln => ("f64::ln", "log"),
-                    Un::Expm1 => ("f64::exp_m1", "normfit_expm1"),
-                };
-                format!("{}({})", if rust { rs } else { sh }, self.expr(a, true))
-            }
+            E::Un(o, a) => format!("{}({})", self.syn.unary(*o), self.expr(a, true)),
             E::Bin(o, a, b) => {
-                let int = ty_of(a, self.vars) == Ty::Int;
                 let sym = match o {
                     Bin::Add => "+",
                     Bin::Sub => "-",
                     Bin::Mul => "*",
                     Bin::Div => "/",
                     Bin::Min | Bin::Max => {
-                        let f = if *o == Bin::Min { "min" } else { "max" };
-                        let (x, y) = (self.expr(a, true), self.expr(b, true));
-                        return match (rust, int) {
-                            (true, true) => format!("usize::{f}({x}, {y})"),
-                            (true, false) => format!("f64::{f}({x}, {y})"),
-                            _ => format!("{f}({x}, {y})"),
-                        };
+                        let f = if *o == Bin::Min { Math::Min } else { Math::Max };
+                        let args = [self.expr(a, true), self.expr(b, true)];
+                        return call(f, ty_of(a, self.vars), &args);
                     }
                 };
                 wrap(format!(
@@ -586,18 +542,18 @@ impl Printer<'_> {
                     if *c == Cmp::Lt { "<" } else { "<=" },
                     self.expr(b, false)
                 );
-                match self.lang {
-                    Lang::Rust => format!(
+                match self.syn.select() {
+                    Select::CondFirst => format!(
                         "select({cmp}, {}, {})",
                         self.expr(t, true),
                         self.expr(o, true)
                     ),
-                    Lang::Wgsl => format!(
+                    Select::CondLast => format!(
                         "select({}, {}, {cmp})",
                         self.expr(o, true),
                         self.expr(t, true)
                     ),
-                    Lang::Glsl => wrap(format!(
+                    Select::Ternary => wrap(format!(
                         "{cmp} ? {} : {}",
                         self.expr(t, false),
                         self.expr(o, false)
@@ -606,81 +562,44 @@ impl Printer<'_> {
             }
             E::Index(t, i) => format!(
                 "{}[{}]",
-                self.tables.get(*t).map_or("_", |t| if rust {
-                    t.alias.as_str()
-                } else {
-                    t.name.as_str()
-                }),
+                self.tables
+                    .get(*t)
+                    .map_or("_", |t| if self.syn.table_aliases() {
+                        t.alias.as_str()
+                    } else {
+                        t.name.as_str()
+                    }),
                 self.expr(i, true)
             ),
-            E::ToInt(a) => match self.lang {
-                Lang::Rust => wrap(format!("{} as usize", self.expr(a, false))),
-                Lang::Wgsl => format!("i32({})", self.expr(a, true)),
-                Lang::Glsl => format!("int({})", self.expr(a, true)),
-            },
+            E::ToInt(a) => cast(a, Ty::Int),
             E::Clamp(a, lo, hi) => {
-                let (lo, hi) = (self.float(*lo), self.float(*hi));
-                match self.lang {
-                    Lang::Rust => format!("f64::clamp({}, {lo}, {hi})", self.expr(a, true)),
-                    _ => format!("clamp({}, {lo}, {hi})", self.expr(a, true)),
-                }
+                let args = [self.expr(a, true), self.float(*lo), self.float(*hi)];
+                call(Math::Clamp, Ty::Float, &args)
             }
-            E::ToFloat(a) => match self.lang {
-                Lang::Rust => wrap(format!("{} as f64", self.expr(a, false))),
-                Lang::Wgsl => format!("f32({})", self.expr(a, true)),
-                Lang::Glsl => format!("float({})", self.expr(a, true)),
-            },
-        }
-    }
-
-    fn ty(&self, t: Ty) -> &'static str {
-        match (self.lang, t) {
-            (Lang::Rust, Ty::Float) => "f64",
-            (Lang::Rust, Ty::Int) => "usize",
-            (Lang::Wgsl, Ty::Float) => "f32",
-            (Lang::Wgsl, Ty::Int) => "i32",
-            (Lang::Glsl, Ty::Float) => "float",
-            (Lang::Glsl, Ty::Int) => "int",
+            E::ToFloat(a) => cast(a, Ty::Float),
         }
     }
 }
 
 /// The kernel as a function in `lang`, `doc` (comment lines) before it.
 pub fn function(lang: Lang, k: &Kernel, tables: &[Table], doc: &str) -> String {
+    let syn = lang.syntax();
     let p = Printer {
-        lang,
+        syn,
         vars: &k.vars,
         tables,
     };
     let params: Vec<String> = k.vars[..k.params]
         .iter()
-        .map(|v| match lang {
-            Lang::Glsl => format!("float {}", v.name),
-            _ => format!("{}: {}", v.name, p.ty(Ty::Float)),
-        })
+        .map(|v| syn.param(&v.name, Ty::Float))
         .collect();
-    let ret = match (lang, k.ret_kind) {
-        (Lang::Rust, Ret::Scalar) => "f64",
-        (Lang::Rust, Ret::Sample) => "([f64; 3], f64)",
-        (Lang::Wgsl, Ret::Scalar) => "f32",
-        (Lang::Wgsl, Ret::Sample) => "vec4<f32>",
-        (Lang::Glsl, Ret::Scalar) => "float",
-        (Lang::Glsl, Ret::Sample) => "vec4",
+    let ret = match k.ret_kind {
+        Ret::Scalar => syn.ty(Ty::Float),
+        Ret::Sample => syn.sample_ty(),
     };
     let mut s = String::from(doc);
-    match lang {
-        Lang::Rust => {
-            s += "#[allow(clippy::approx_constant)]\n";
-            let _ = writeln!(s, "pub fn {}({}) -> {ret} {{", k.name, params.join(", "));
-        }
-        Lang::Wgsl => {
-            let _ = writeln!(s, "fn {}({}) -> {ret} {{", k.name, params.join(", "));
-        }
-        Lang::Glsl => {
-            let _ = writeln!(s, "{ret} {}({}) {{", k.name, params.join(", "));
-        }
-    }
-    if lang == Lang::Rust {
+    s += &syn.function_open(&k.name, &params, ret, &["clippy::approx_constant"]);
+    if syn.table_aliases() {
         for t in k.tables_used() {
             if let Some(t) = tables.get(t) {
                 let _ = writeln!(s, "    let {} = &{};", t.alias, t.name);
@@ -693,94 +612,29 @@ pub fn function(lang: Lang, k: &Kernel, tables: &[Table], doc: &str) -> String {
         let line = if st.assign {
             format!("{} = {value};", v.name)
         } else {
-            match lang {
-                // Floats are f64 by inference; indices are annotated.
-                Lang::Rust if v.ty == Ty::Float => format!(
-                    "let {}{} = {value};",
-                    if v.mutable { "mut " } else { "" },
-                    v.name,
-                ),
-                Lang::Rust => format!(
-                    "let {}{}: {} = {value};",
-                    if v.mutable { "mut " } else { "" },
-                    v.name,
-                    p.ty(v.ty)
-                ),
-                Lang::Wgsl => format!(
-                    "{} {}: {} = {value};",
-                    if v.mutable { "var" } else { "let" },
-                    v.name,
-                    p.ty(v.ty)
-                ),
-                Lang::Glsl => format!("{} {} = {value};", p.ty(v.ty), v.name),
-            }
+            syn.local(&v.name, v.ty, true, v.mutable, &value)
         };
         let _ = writeln!(s, "    {line}");
     }
     let r: Vec<String> = k.ret.iter().map(|e| p.expr(e, true)).collect();
-    let value = match (lang, k.ret_kind) {
-        (_, Ret::Scalar) => r.first().cloned().unwrap_or_default(),
-        (Lang::Rust, Ret::Sample) => format!("([{}, {}, {}], {})", r[0], r[1], r[2], r[3]),
-        (Lang::Wgsl, Ret::Sample) => format!("vec4<f32>({})", r.join(", ")),
-        (Lang::Glsl, Ret::Sample) => format!("vec4({})", r.join(", ")),
+    let value = match k.ret_kind {
+        Ret::Scalar => r.first().cloned().unwrap_or_default(),
+        Ret::Sample => syn.sample(&r),
     };
-    match lang {
-        Lang::Rust => {
-            let _ = writeln!(s, "    {value}\n}}");
-        }
-        _ => {
-            let _ = writeln!(s, "    return {value};\n}}");
-        }
-    }
+    let _ = writeln!(s, "    {}\n}}", syn.ret(&value));
     s
 }
-
-/// Rust's `select(c, t, f)`, the shading languages' `select` (both values computed; emitted
-/// once where a Rust kernel selects).
-pub const RUST_SELECT: &str = "/// `t` where `c` holds, else `f` (both computed, as WGSL's `select` and GLSL's `?:` are used).
-#[inline]
-fn select<T>(c: bool, t: T, f: T) -> T {
-    if c { t } else { f }
-}
-";
 
 /// The table as a constant array in `lang`, `doc` before it; a typed error where a value is
 /// not a finite f32 in a shading language.
 pub fn table(lang: Lang, t: &Table, doc: &str) -> Result<String> {
-    let n = t.values.len();
-    let vals: Vec<String> = match lang {
-        Lang::Rust => t.values.iter().map(|v| super::emit::literal(*v)).collect(),
-        _ => t
-            .values
-            .iter()
-            .map(|v| literal32(*v))
-            .collect::<Result<_>>()?,
-    };
-    let mut body = String::new();
-    // Rust: one value a line, as rustfmt lays out a long array.
-    let per_line = if lang == Lang::Rust { 1 } else { 6 };
-    for chunk in vals.chunks(per_line) {
-        let _ = writeln!(body, "    {},", chunk.join(", "));
-    }
-    Ok(match lang {
-        // A static: clippy refuses large const arrays (each use would copy it).
-        Lang::Rust => format!(
-            "{doc}#[allow(clippy::approx_constant)]\nstatic {}: [f64; {n}] = [\n{body}];\n",
-            t.name
-        ),
-        Lang::Wgsl => format!(
-            "{doc}const {}: array<f32, {n}> = array<f32, {n}>(\n{body});\n",
-            t.name
-        ),
-        Lang::Glsl => {
-            // GLSL takes no trailing comma.
-            let body = body.trim_end().trim_end_matches(',').to_string();
-            format!(
-                "{doc}const float {}[{n}] = float[{n}](\n{body}\n);\n",
-                t.name
-            )
-        }
-    })
+    let syn = lang.syntax();
+    let vals: Vec<String> = t
+        .values
+        .iter()
+        .map(|v| syn.literal(*v))
+        .collect::<Result<_>>()?;
+    Ok(syn.array(doc, &t.name, &vals))
 }
 
 #[cfg(test)]

@@ -7,18 +7,19 @@
 //! With a scene: a `pub const <NAME>_COEF` per fixed material, a function specialized to each
 //! textured material (fixed parameters folded in as constants, only the fit that covers its
 //! ranges), and nothing else: no dispatcher, no unused fit, no unused helper. With `--sampling`,
-//! each material's importance sampler too ([`sampling`]).
+//! each material's importance sampler too (`sampling`, [`MaterialSampler`]).
 //!
 //! The generated code computes exactly what the engine computes: the same operations in the same
-//! order, simplified only where the result is bit-for-bit the same ([`dag`]).
+//! order, simplified only where the result is bit-for-bit the same (`dag`).
 
-pub mod dag;
-pub mod emit;
-pub mod kernel;
-pub mod quantities;
-pub mod sampling;
-pub mod scene;
-pub mod shader;
+mod dag;
+mod emit;
+mod kernel;
+mod quantities;
+mod sampling;
+mod scene;
+mod shader;
+mod syntax;
 
 use crate::accuracy;
 use crate::error::{Error, Result};
@@ -26,11 +27,14 @@ use crate::integral::Normalization;
 use crate::record::Fit;
 use dag::{Dag, Input};
 use emit::{Helper, body, wrap};
+pub use kernel::Float;
+pub use sampling::{F32Error, MaterialSampler, SamplerFigures};
 pub use scene::{FixedValue, Param, Scene, SceneMaterial};
-pub use shader::Lang;
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 use std::path::PathBuf;
+pub use syntax::Lang;
+use syntax::Syntax;
 
 /// A fit with the figures its doc comment quotes.
 #[derive(Debug, Clone)]
@@ -316,7 +320,7 @@ pub struct Target {
     pub lang: Lang,
     /// Emit the simplified formula (`normfit formula`) instead of the bit-exact program.
     pub simplify: bool,
-    /// Also emit each scene material's importance sampler ([`sampling`]); needs a scene.
+    /// Also emit each scene material's importance sampler (`sampling`); needs a scene.
     pub sampling: bool,
 }
 
@@ -364,11 +368,11 @@ fn function(
         let (dag, root) = Dag::build(&fit.program, &feature_inputs);
         (dag, root, None)
     };
-    if target.lang != Lang::Rust {
+    if target.lang.syntax().is_f32() {
         let low = shader::lower(&dag, root, inputs);
         shader::check_literals(&low)?;
         let (pts, where_) = match &over {
-            Some((m, text)) => (scene::random_points(m, F32_POINTS, 15), text.clone()),
+            Some((m, text)) => (m.random_points(F32_POINTS, 15), text.clone()),
             None => (
                 fit.random_points(F32_POINTS, 15),
                 format!("its domain ({})", fit.domain_text()),
@@ -448,22 +452,11 @@ pub fn generate(fits: &[FitInfo], scene: Option<&Scene>, module: Option<&str>) -
 /// `normfit`, the helpers' prefix. (Every generated name carries a prefix or suffix of its
 /// own, `coef_`, `_COEF`, `_sample`, `_pdf`, `_SAMPLING_`, so none is a keyword.)
 fn check_name(target: Target, name: &str, what: &str) -> Result<()> {
-    let lower = name.to_ascii_lowercase();
-    let bad = match target.lang {
-        Lang::Wgsl if name.starts_with("__") => {
-            Some("a name not starting with '__' (WGSL reserves them)")
-        }
-        Lang::Glsl if name.contains("__") => {
-            Some("a name without '__' (GLSL reserves identifiers that hold it)")
-        }
-        Lang::Glsl if lower.starts_with("gl_") => {
-            Some("a name not starting with 'gl_' (GLSL reserves them)")
-        }
-        _ if lower.starts_with("normfit") => {
-            Some("a name not starting with 'normfit' (the helpers' prefix)")
-        }
-        _ => None,
-    };
+    let bad = target.lang.syntax().reserved(name).or_else(|| {
+        name.to_ascii_lowercase()
+            .starts_with("normfit")
+            .then_some("a name not starting with 'normfit' (the helpers' prefix)")
+    });
     match bad {
         Some(allowed) => Err(Error::param(
             what,
@@ -483,7 +476,8 @@ pub fn generate_for(
     module: Option<&str>,
     target: Target,
 ) -> Result<String> {
-    if target.lang != Lang::Rust && module.is_some() {
+    let syn = target.lang.syntax();
+    if !syn.has_modules() && module.is_some() {
         return Err(Error::param(
             "module",
             module.unwrap_or_default(),
@@ -533,7 +527,7 @@ pub fn generate_for(
                     &mut shader_helpers,
                 )?);
             }
-            if target.lang == Lang::Rust {
+            if syn.has_options() {
                 items.push(dispatcher(fits));
                 helpers.insert(Helper::Within);
             }
@@ -563,7 +557,7 @@ pub fn generate_for(
                     Err(_) if scene.fixed == FixedValue::Exact => None,
                     Err(e) => return Err(e),
                 };
-                if target.lang == Lang::Rust {
+                if !syn.is_f32() {
                     items.push(scene::constant(m, choice.as_ref(), scene.fixed)?);
                 } else {
                     let c = scene::fixed_constant(m, choice.as_ref(), scene.fixed)?;
@@ -615,13 +609,13 @@ pub fn generate_for(
                 if all.iter().any(|m| m.use_ != crate::furnace::Use::Phong) {
                     items.push(sampling::reflected_pdf(target.lang));
                 }
-                if target.lang == Lang::Rust {
-                    items.push(kernel::RUST_SELECT.to_string());
+                if let Some(helper) = syn.select_helper() {
+                    items.push(helper.to_string());
                 }
             }
         }
     }
-    if target.lang == Lang::Rust {
+    if !syn.is_f32() {
         for h in helpers {
             items.push(h.source().to_string());
         }
@@ -638,9 +632,10 @@ pub fn generate_for(
         .iter()
         .map(|f| format!("`{}`", emit::doc_text(&f.fit.shown_path())))
         .collect();
-    let mut header = match target.lang {
-        Lang::Rust => HEADER.to_string(),
-        lang => shader_header(lang),
+    let mut header = if syn.is_f32() {
+        shader_header(syn)
+    } else {
+        HEADER.to_string()
     };
     if target.sampling {
         header += "// With importance samplers of the scene's lobes (--sampling): each states how close its\n// density is to the lobe's; the pdf it returns is the density of what it samples.\n";
@@ -667,37 +662,18 @@ pub fn generate_for(
             out += "}\n";
         }
     }
-    if target.lang == Lang::Glsl {
-        // A comment line ending in a backslash would continue onto the next line in GLSL.
-        out = out
-            .lines()
-            .map(|l| {
-                if l.ends_with('\\') {
-                    format!("{l} ")
-                } else {
-                    l.to_string()
-                }
-            })
-            .collect::<Vec<_>>()
-            .join("\n")
-            + "\n";
-    }
-    Ok(out)
+    Ok(syn.finish(out))
 }
 
-fn shader_header(lang: Lang) -> String {
+fn shader_header(syn: &dyn Syntax) -> String {
     format!(
         "// Energy-normalization coefficients coef(n, k, Q) of the angle-based specular lobe
 // F(x) = cos^k(a x) (Zavalniuk, Romanyuk, Prozor, Snigur, 2023), fitted by normfit.
 // Generated by `normfit codegen --lang {}`; do not edit. f32 arithmetic; each function
 // states its measured error against the engine's f64 program.{}
 ",
-        lang.name(),
-        if lang == Lang::Glsl {
-            "\n// A function library: no #version, no main; include it in a shader."
-        } else {
-            ""
-        }
+        syn.name(),
+        syn.header_note()
     )
 }
 

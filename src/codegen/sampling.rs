@@ -164,13 +164,13 @@ pub struct MaterialSampler {
     /// Its use.
     pub use_: Use,
     /// The tables (CDF, then density), rows one after another.
-    pub tables: Vec<Table>,
+    pub(crate) tables: Vec<Table>,
     /// `<name>_sample(..., u1, u2) -> (direction, pdf)`.
-    pub sample: Kernel,
+    pub(crate) sample: Kernel,
     /// `<name>_pdf(..., cos_theta) -> pdf`.
-    pub pdf: Kernel,
+    pub(crate) pdf: Kernel,
     /// What the doc comments state.
-    pub figures: Figures,
+    pub figures: SamplerFigures,
     /// The material's parameter ranges, in words.
     pub over: String,
     layout: Layout,
@@ -178,7 +178,7 @@ pub struct MaterialSampler {
 
 /// The measured figures of a sampler.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Figures {
+pub struct SamplerFigures {
     /// Pieces of each row.
     pub pieces: usize,
     /// Rows of its tables.
@@ -669,7 +669,7 @@ impl MaterialSampler {
     pub fn new(m: &SceneMaterial) -> Result<MaterialSampler> {
         let textured = m.textured();
         let points: Vec<Material> = if textured {
-            super::scene::random_points(m, MATERIAL_POINTS, 21)
+            m.random_points(MATERIAL_POINTS, 21)
         } else {
             vec![Material {
                 n: m.n.bounds().0,
@@ -759,7 +759,7 @@ impl MaterialSampler {
             sample: sample_kernel(m, layout),
             pdf,
             tables,
-            figures: Figures {
+            figures: SamplerFigures {
                 pieces: layout.pieces,
                 rows: layout.rows(),
                 tv,
@@ -809,7 +809,7 @@ impl MaterialSampler {
     pub fn f32_error(&self, m: &SceneMaterial) -> F32Error {
         use rand::{Rng as _, SeedableRng as _};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(33);
-        let points = super::scene::random_points(m, F32_SAMPLES, 34);
+        let points = m.random_points(F32_SAMPLES, 34);
         let (mut pdf_err, mut dir_err, mut lookup_err) = (Vec::new(), Vec::new(), Vec::new());
         for &p in &points {
             let args = point_args(m, p);
@@ -859,11 +859,7 @@ impl MaterialSampler {
                 "Returns the direction in the lobe's frame (z along the axis) and its density per \
                  solid angle{}. (u1, u2) in [0, 1]^2: theta from u1 (0: the axis, 1: the cap's \
                  edge theta_max), phi = 2 pi u2.",
-                if lang == Lang::Rust {
-                    ""
-                } else {
-                    " (xyz: the direction, w: the density)"
-                }
+                lang.syntax().sample_doc()
             ));
         } else {
             paras.push(format!(
@@ -933,16 +929,15 @@ impl MaterialSampler {
 
     /// The tables and functions in `lang`.
     pub fn source(&self, lang: Lang, m: &SceneMaterial) -> Result<String> {
-        let f32_err = (lang != Lang::Rust).then(|| self.f32_error(m));
-        if lang != Lang::Rust {
-            for v in self
-                .sample
-                .literals()
-                .into_iter()
-                .chain(self.pdf.literals())
-            {
-                super::shader::literal32(v)?;
-            }
+        let syn = lang.syntax();
+        let f32_err = syn.is_f32().then(|| self.f32_error(m));
+        for v in self
+            .sample
+            .literals()
+            .into_iter()
+            .chain(self.pdf.literals())
+        {
+            syn.literal(v)?;
         }
         let mut out = String::new();
         let docs = [
@@ -1027,17 +1022,16 @@ fn quantile(mut v: Vec<f64>, q: f64) -> f64 {
 /// the half vector (emitted when a material samples half vectors).
 pub fn reflected_pdf(lang: Lang) -> String {
     let doc = "/// The density per solid angle of the reflected direction o = reflect(i, h) when the half\n/// vector h has density pdf_h (Walter et al. 2007): pdf_h / (4 |i.h|), 0 where i.h = 0.\n";
-    match lang {
-        Lang::Rust => format!(
-            "{doc}pub fn normfit_reflected_pdf(pdf_h: f64, i_dot_h: f64) -> f64 {{\n    let d = 4.0 * i_dot_h.abs();\n    if d > 0.0 {{ pdf_h / d }} else {{ 0.0 }}\n}}\n"
-        ),
-        Lang::Wgsl => format!(
-            "{doc}fn normfit_reflected_pdf(pdf_h: f32, i_dot_h: f32) -> f32 {{\n    let d = 4.0 * abs(i_dot_h);\n    return select(0.0, pdf_h / d, d > 0.0);\n}}\n"
-        ),
-        Lang::Glsl => format!(
-            "{doc}float normfit_reflected_pdf(float pdf_h, float i_dot_h) {{\n    float d = 4.0 * abs(i_dot_h);\n    return d > 0.0 ? pdf_h / d : 0.0;\n}}\n"
-        ),
-    }
+    super::kernel::function(lang, &reflected_pdf_kernel(), &[], doc)
+}
+
+/// The kernel of [`reflected_pdf`].
+fn reflected_pdf_kernel() -> Kernel {
+    let mut k = Kernel::new("normfit_reflected_pdf", &["pdf_h", "i_dot_h"], Ret::Scalar);
+    let (pdf_h, i_dot_h) = (k.param(0), k.param(1));
+    let d = k.let_("d", Ty::Float, mul(f(4.0), un(Un::Abs, i_dot_h)));
+    k.ret = vec![select(f(0.0), Cmp::Lt, d.clone(), div(pdf_h, d), f(0.0))];
+    k
 }
 
 #[cfg(test)]
@@ -1129,5 +1123,23 @@ mod tests {
             assert!(e.sample_pdf < 2e-3 && e.direction < 2e-4, "{e:?}");
             assert!(e.pdf_at_cos < 2e-3, "{e:?}");
         }
+    }
+
+    #[test]
+    fn the_reflected_pdf_is_the_half_vector_density_over_four_i_dot_h_and_zero_at_grazing() {
+        let k = reflected_pdf_kernel();
+        for (pdf_h, i_dot_h) in [(2.0, 0.5), (7.5, -0.25), (1.0, 1.0)] {
+            let want = pdf_h / (4.0 * f64::abs(i_dot_h));
+            assert_eq!(k.run::<f64>(&[], &[pdf_h, i_dot_h]), [want]);
+            assert_eq!(k.run::<f32>(&[], &[pdf_h, i_dot_h]), [want]);
+        }
+        assert_eq!(k.run::<f64>(&[], &[3.0, 0.0]), [0.0]);
+        assert_eq!(k.run::<f32>(&[], &[3.0, -0.0]), [0.0]);
+        let glsl = reflected_pdf(Lang::Glsl);
+        assert!(glsl.contains("float normfit_reflected_pdf(float pdf_h, float i_dot_h) {"));
+        assert!(
+            glsl.contains("return 0.0 < d ? (pdf_h / d) : 0.0;"),
+            "{glsl}"
+        );
     }
 }

@@ -341,8 +341,6 @@ fn energy_error(m: &SceneMaterial, info: &FitInfo) -> Result<f64> {
 pub struct Choice<'a> {
     /// The fit.
     pub info: &'a FitInfo,
-    /// Its energy error at the material.
-    pub energy_error: f64,
     /// The reason, for the generated comment.
     pub why: String,
 }
@@ -391,11 +389,7 @@ pub fn choose<'a>(m: &SceneMaterial, fits: &'a [FitInfo]) -> Result<Choice<'a>> 
                 others.join(", ")
             )
         };
-        return Ok(Choice {
-            info,
-            energy_error: e,
-            why,
-        });
+        return Ok(Choice { info, why });
     }
     let mut msg = format!(
         "material '{}' (n = {}, k = {}, Q = {}) is outside every fit's domain: {}",
@@ -530,9 +524,16 @@ pub fn constant(
     ))
 }
 
-/// Up to `count` random points of the material: each range sampled uniformly (`n`
-/// log-uniformly), fixed values as they are; reproducible from `seed`.
-pub fn random_points(m: &SceneMaterial, count: usize, seed: u64) -> Vec<Material> {
+impl SceneMaterial {
+    /// Up to `count` random points of the material: each range sampled uniformly (`n`
+    /// log-uniformly), fixed values as they are; reproducible from `seed`.
+    pub fn random_points(&self, count: usize, seed: u64) -> Vec<Material> {
+        random_points(self, count, seed)
+    }
+}
+
+/// [`SceneMaterial::random_points`].
+fn random_points(m: &SceneMaterial, count: usize, seed: u64) -> Vec<Material> {
     use rand::{Rng as _, SeedableRng as _};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut draw = |p: Param, log: bool| match p {

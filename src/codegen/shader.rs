@@ -13,32 +13,12 @@
 //! open (numpy's propagates NaN).
 
 use super::dag::{Dag, Expr as D, Id};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::gp::Function;
 use std::collections::BTreeSet;
 
-/// A target language.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Lang {
-    /// Rust, f64, bit-for-bit the engine's arithmetic (without `--simplify`).
-    #[default]
-    Rust,
-    /// WGSL (wgpu, Bevy), f32.
-    Wgsl,
-    /// GLSL, f32: a function library to include.
-    Glsl,
-}
-
-impl Lang {
-    /// Its command-line name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Lang::Rust => "rust",
-            Lang::Wgsl => "wgsl",
-            Lang::Glsl => "glsl",
-        }
-    }
-}
+use super::syntax::Ty;
+pub use super::syntax::{Lang, literal32};
 
 /// An operation of the lowered code.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -227,30 +207,6 @@ pub fn lower(dag: &Dag, root: Id, fixed: [Option<f64>; 3]) -> Lowered {
     Lowered { stmts, result }
 }
 
-/// The arithmetic [`Lowered::eval_f32`] runs in.
-pub trait Real: Copy {
-    /// From f64 (rounded).
-    fn of(v: f64) -> Self;
-    /// To f64 (exact).
-    fn to(self) -> f64;
-}
-impl Real for f32 {
-    fn of(v: f64) -> f32 {
-        v as f32
-    }
-    fn to(self) -> f64 {
-        f64::from(self)
-    }
-}
-impl Real for f64 {
-    fn of(v: f64) -> f64 {
-        v
-    }
-    fn to(self) -> f64 {
-        self
-    }
-}
-
 macro_rules! apply_in {
     ($t:ty, $o:expr, $a:expr, $b:expr) => {{
         let (a, b): ($t, $t) = ($a, $b);
@@ -343,6 +299,7 @@ fn apply_f32(o: Op, a: f32, b: f32) -> f32 {
     apply_in!(f32, o, a, b)
 }
 
+#[cfg(test)]
 fn apply_f64(o: Op, a: f64, b: f64) -> f64 {
     apply_in!(f64, o, a, b)
 }
@@ -365,7 +322,8 @@ impl Lowered {
         f64::from(get(&self.result, &slots))
     }
 
-    /// The value at `(n, k, q)` in f64 (the same statements).
+    /// The value at `(n, k, q)` in f64 (the same statements; for tests of the lowering).
+    #[cfg(test)]
     pub fn eval_f64(&self, nkq: [f64; 3]) -> f64 {
         let mut slots = vec![0.0f64; TEMPS + self.stmts.len() + 1];
         slots[..3].copy_from_slice(&nkq);
@@ -437,6 +395,7 @@ fn eval32(sx: &Sx, slots: &[f32]) -> f32 {
     }
 }
 
+#[cfg(test)]
 fn eval64(sx: &Sx, slots: &[f64]) -> f64 {
     match sx {
         Sx::Slot(i) => slots.get(*i).copied().unwrap_or(f64::NAN),
@@ -447,38 +406,6 @@ fn eval64(sx: &Sx, slots: &[f64]) -> f64 {
             apply_f64(*o, a, b)
         }
     }
-}
-
-/// An f32 literal that WGSL and GLSL both read as `v` rounded to f32; a typed error where `v`
-/// is not a finite f32.
-pub fn literal32(v: f64) -> Result<String> {
-    let x = v as f32;
-    if !x.is_finite() {
-        return Err(Error::data(
-            "codegen",
-            format!(
-                "the constant {} is not a finite f32: it cannot be written in a shader",
-                crate::io::fmt_f64(v)
-            ),
-        ));
-    }
-    let mut s = format!("{x:?}");
-    // The shortest decimal of f32::MAX (3.4028235e38) is above it as a real number, and WGSL
-    // compilers (tint) refuse it: near the edge, the nine-digit decimal truncated toward zero.
-    if s.parse::<f64>()
-        .map_or(true, |d| d.abs() > f64::from(f32::MAX))
-    {
-        s = format!("{:.8e}", f64::from(x));
-        let d = s.parse::<f64>().unwrap_or(0.0);
-        if d.abs() > f64::from(f32::MAX) {
-            s = format!("{}3.40282346e38", if x < 0.0 { "-" } else { "" });
-        }
-    }
-    Ok(if x < 0.0 || (x == 0.0 && x.is_sign_negative()) {
-        format!("({s})")
-    } else {
-        s
-    })
 }
 
 fn render(sx: &Sx, top: bool, name: &dyn Fn(usize) -> String) -> String {
@@ -535,44 +462,39 @@ pub fn check_literals(l: &Lowered) -> Result<()> {
 
 /// The function `name(params)` in `lang` (WGSL or GLSL), `doc` before it.
 pub fn function(lang: Lang, name: &str, doc: &str, l: &Lowered, fixed: [Option<f64>; 3]) -> String {
+    let syn = lang.syntax();
     let params: Vec<String> = crate::derived::Param::ALL
         .iter()
         .filter(|p| fixed[p.index()].is_none())
-        .map(|p| match lang {
-            Lang::Glsl => format!("float {}", p.name()),
-            _ => format!("{}: f32", p.name()),
-        })
+        .map(|p| syn.param(p.name(), Ty::Float))
         .collect();
     let mut s = String::from(doc);
-    s += &match lang {
-        Lang::Glsl => format!("float {name}({}) {{\n", params.join(", ")),
-        _ => format!("fn {name}({}) -> f32 {{\n", params.join(", ")),
-    };
+    s += &syn.function_open(name, &params, syn.ty(Ty::Float), &[]);
     s += &statements(lang, &l.stmts, &slot_name);
-    s += &format!("    return {};\n}}\n", render(&l.result, true, &slot_name));
+    s += &format!(
+        "    {}\n}}\n",
+        syn.ret(&render(&l.result, true, &slot_name))
+    );
     s
 }
 
 /// `stmts` as `lang`'s local definitions, slots named by `name`.
 pub fn statements(lang: Lang, stmts: &[(usize, Sx)], name: &dyn Fn(usize) -> String) -> String {
+    let syn = lang.syntax();
     let mut s = String::new();
     for (slot, sx) in stmts {
         let v = render(sx, true, name);
-        s += &match lang {
-            Lang::Glsl => format!("    float {} = {v};\n", name(*slot)),
-            _ => format!("    let {} = {v};\n", name(*slot)),
-        };
+        s += &format!(
+            "    {}\n",
+            syn.local(&name(*slot), Ty::Float, false, false, &v)
+        );
     }
     s
 }
 
 /// `const NAME: f32 = value;` in `lang`.
 pub fn constant(lang: Lang, name: &str, value: f64) -> Result<String> {
-    let v = literal32(value)?;
-    Ok(match lang {
-        Lang::Glsl => format!("const float {name} = {v};\n"),
-        _ => format!("const {name}: f32 = {v};\n"),
-    })
+    Ok(lang.syntax().constant(name, &literal32(value)?))
 }
 
 /// The helper's source in `lang`.
@@ -638,22 +560,13 @@ pub fn helper(lang: Lang, h: Helper) -> String {
     } else {
         then.to_string()
     };
+    let syn = lang.syntax();
     let params: Vec<String> = (1..=args)
-        .map(|i| match lang {
-            Lang::Glsl => format!("float x{i}"),
-            _ => format!("x{i}: f32"),
-        })
+        .map(|i| syn.param(&format!("x{i}"), Ty::Float))
         .collect();
-    match lang {
-        Lang::Glsl => format!(
-            "/// {doc}\nfloat {name}({}) {{\n    return {cond} ? {then} : {otherwise};\n}}\n",
-            params.join(", ")
-        ),
-        _ => format!(
-            "/// {doc}\nfn {name}({}) -> f32 {{\n    if ({cond}) {{\n        return {then};\n    }}\n    return {otherwise};\n}}\n",
-            params.join(", ")
-        ),
-    }
+    let open = syn.function_open(name, &params, syn.ty(Ty::Float), &[]);
+    let body = syn.guarded_return(cond, &then, otherwise);
+    format!("/// {doc}\n{open}{body}}}\n")
 }
 
 #[cfg(test)]
@@ -708,6 +621,46 @@ mod tests {
             let d: f64 = s.trim_matches(|c| c == '(' || c == ')').parse().unwrap();
             assert!(d.abs() <= f64::from(f32::MAX), "{s}");
             assert_eq!(d as f32, v as f32, "{s}");
+        }
+    }
+
+    #[test]
+    fn the_f32_formula_evaluated_in_rust_stays_close_to_the_f64_program() {
+        use crate::record::Fit;
+        for path in ["paper_low", "paper_high", "best_full"] {
+            let file = format!("{}/fits/{path}.json", env!("CARGO_MANIFEST_DIR"));
+            let fit = Fit::load(std::path::Path::new(&file)).unwrap();
+            let inputs: Vec<Input> = fit
+                .record
+                .columns
+                .iter()
+                .map(|c| {
+                    let i = ["n", "k", "Q", "a", "a2", "s"]
+                        .iter()
+                        .position(|v| v == c)
+                        .unwrap();
+                    Input::Param(i)
+                })
+                .collect();
+            let (dag, root) = Dag::build(&fit.program, &inputs);
+            let low = lower(&dag, root, [None; 3]);
+            let pts = fit.random_points(2000, 3);
+            let want = fit.eval(&pts).unwrap();
+            let mut worst32 = 0.0f64;
+            for (&crate::Material { n, k, q }, w) in pts.iter().zip(&want) {
+                // The same statements in f64: the engine's value, up to the expm1 helper's 1e-12.
+                let v64 = low.eval_f64([n, k, q]);
+                assert!(
+                    ((v64 - w) / w).abs() < 1e-11,
+                    "{path} at {n} {k} {q}: {v64} vs {w}"
+                );
+                worst32 = worst32.max(((low.eval_f32([n, k, q]) - w) / w).abs());
+            }
+            assert!(worst32 < 1e-4, "{path}: f32 error {worst32}");
+            assert!(
+                worst32 > 1e-9,
+                "{path}: f32 cannot be this exact: {worst32}"
+            );
         }
     }
 }

@@ -2,24 +2,26 @@
 //! against run time, and the stability of the integral and of each fit at its domain's edges.
 //!
 //! A report is a typed data model computed once ([`model::build`], from the fit records and the
-//! library; nothing is copied from a previous run), then rendered: [`markdown`] (`report.md`),
-//! [`csv_out`] (the CSV tables, through the csv crate) and, with the `plots` feature,
-//! [`charts`] (PNG charts drawn by [`plots`]). [`tables`] holds the numerical work.
+//! library; nothing is copied from a previous run), then rendered ([`write_report`]): `markdown`
+//! (`report.md`), `csv_out` (the CSV tables, through the csv crate) and, with the `plots`
+//! feature, `charts` (PNG charts drawn by `plots`). `tables` holds the numerical work; its rows
+//! are the model's ([`Table1Row`], [`Table2Row`], [`Residuals`], [`Edge`], [`StabilityRow`]).
 
 #[cfg(feature = "plots")]
-pub mod charts;
-pub mod csv_out;
-pub mod markdown;
+mod charts;
+mod csv_out;
+mod markdown;
 pub mod model;
 #[cfg(feature = "plots")]
-pub mod plots;
-pub mod tables;
+mod plots;
+mod tables;
 
 use crate::error::Result;
 use crate::io::{ensure_dir, write_atomic};
 use crate::paper;
 pub use model::{FitReport, Options, Report};
 use std::path::{Path, PathBuf};
+pub use tables::{Edge, Residuals, StabilityRow, Table1Row, Table2Row};
 
 /// The paper's reported R^2 for a fit whose Q range is `(lo, hi)`.
 pub fn paper_r2(q_range: Option<(f64, f64)>) -> Option<f64> {

@@ -1,6 +1,6 @@
 //! The report as data: every figure `normfit report` shows, computed once from the fit records
-//! and the library. The renderers ([`super::markdown`], [`super::csv_out`] and, with the
-//! `plots` feature, [`super::charts`]) only lay it out.
+//! and the library. The renderers (`markdown`, `csv_out` and, with the
+//! `plots` feature, `charts`) only lay it out.
 
 use super::tables::{self, Edge, Residuals, StabilityRow, Table1Row, Table2Row};
 use crate::accuracy::{self, Cell};

@@ -140,7 +140,7 @@ impl Expr {
     }
 
     /// Plain infix in the feature names: `+ - * /`, `^` for integer powers, the kept engine
-    /// functions by name ([`func_name`]); constants print so that they parse back exactly.
+    /// functions by name (`func_name`); constants print so that they parse back exactly.
     pub fn infix(&self, names: &[String]) -> String {
         let wrap = |e: &Expr, min: i8| {
             let s = e.infix(names);

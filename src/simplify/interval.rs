@@ -97,11 +97,6 @@ impl Interval {
         }
     }
 
-    /// The smallest interval holding both.
-    pub fn hull(self, o: Interval) -> Interval {
-        Interval::new(self.lo.min(o.lo), self.hi.max(o.hi))
-    }
-
     /// Whether every value is farther than `margin` from 0.
     pub fn away_from_zero(self, margin: f64) -> bool {
         self.lo > margin || self.hi < -margin

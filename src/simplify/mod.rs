@@ -1,11 +1,11 @@
 //! Algebraic simplification of a fitted program into a short formula (issue 15), over the
 //! domain it was fitted on.
 //!
-//! Not bit-exact (codegen's [`crate::codegen::dag`] is; this is what a person prints): the
-//! program is rewritten into the normal form of [`normal`] (constants folded, like terms
+//! Not bit-exact (codegen's DAG is; this is what a person prints): the
+//! program is rewritten into the normal form of `normal` (constants folded, like terms
 //! collected, equal factors cancelled), then written back with common factors pulled out
-//! ([`Poly::to_expr`]). A protected division becomes a plain one only where interval bounds
-//! over the domain ([`interval`]) keep its denominator farther than 0.001 from zero, so the
+//! (`Poly::to_expr`). A protected division becomes a plain one only where interval bounds
+//! over the domain (`interval`) keep its denominator farther than 0.001 from zero, so the
 //! formula and the program agree on the whole domain up to rounding; elsewhere it stays
 //! `pdiv`. The result never has more operations than the program: where the rewrite does not
 //! shorten it, the program itself with constants folded is the formula.
@@ -16,9 +16,9 @@
 //! e-graph grow with every way of regrouping the sum, while a normal form with sorted terms
 //! collects them in one pass, deterministically and in time linear in the terms.
 
-pub mod expr;
-pub mod interval;
-pub mod normal;
+pub(crate) mod expr;
+mod interval;
+mod normal;
 
 pub use expr::Expr;
 use interval::Interval;
@@ -35,7 +35,7 @@ const TOTAL_PROOF_BUDGET: usize = 200_000;
 /// time in the length of a sum).
 pub const MAX_NODES: usize = 10_000;
 
-/// The normal form may build at most this many units of size ([`Poly::size`]) per node of the
+/// The normal form may build at most this many units of size (`size`) per node of the
 /// program, plus [`WORK_BASE`]: past it (a product of many distinct sums makes the form
 /// exponential in the program's size), the formula is the program with constants folded.
 pub const WORK_PER_NODE: usize = 256;

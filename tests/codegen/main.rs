@@ -4,6 +4,5 @@
 mod common;
 
 mod formula;
-mod quantities;
 mod rust;
 mod shaders;

@@ -6,8 +6,7 @@
 use crate::common;
 use common::shaders::*;
 use common::*;
-use normfit::codegen::{self, Lang, Target, dag::Dag, dag::Input, shader};
-use normfit::record::Fit;
+use normfit::codegen::{self, Lang, Target};
 use std::path::Path;
 
 fn s(p: &Path) -> &str {
@@ -140,44 +139,6 @@ fn derived_inputs_with_fixed_parameters_fold_into_valid_shaders() {
         let errs = stated_f32_errors(&wgsl);
         assert_eq!(errs.len(), 2);
         assert!(errs.iter().all(|e| *e < 1e-4), "{errs:?}");
-    }
-}
-
-#[test]
-fn the_f32_formula_evaluated_in_rust_stays_close_to_the_f64_program() {
-    for path in FITS {
-        let fit = Fit::load(Path::new(path)).unwrap();
-        let inputs: Vec<Input> = fit
-            .record
-            .columns
-            .iter()
-            .map(|c| {
-                let i = ["n", "k", "Q", "a", "a2", "s"]
-                    .iter()
-                    .position(|v| v == c)
-                    .unwrap();
-                Input::Param(i)
-            })
-            .collect();
-        let (dag, root) = Dag::build(&fit.program, &inputs);
-        let low = shader::lower(&dag, root, [None; 3]);
-        let pts = fit.random_points(2000, 3);
-        let want = fit.eval(&pts).unwrap();
-        let mut worst32 = 0.0f64;
-        for (&normfit::Material { n, k, q }, w) in pts.iter().zip(&want) {
-            // The same statements in f64: the engine's value, up to the expm1 helper's 1e-12.
-            let v64 = low.eval_f64([n, k, q]);
-            assert!(
-                ((v64 - w) / w).abs() < 1e-11,
-                "{path} at {n} {k} {q}: {v64} vs {w}"
-            );
-            worst32 = worst32.max(((low.eval_f32([n, k, q]) - w) / w).abs());
-        }
-        assert!(worst32 < 1e-4, "{path}: f32 error {worst32}");
-        assert!(
-            worst32 > 1e-9,
-            "{path}: f32 cannot be this exact: {worst32}"
-        );
     }
 }
 

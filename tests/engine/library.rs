@@ -360,3 +360,115 @@ fn constant_optimization_improves_fits_and_stays_deterministic() {
     base.fit(x, &y, None).unwrap();
     assert!(a.raw_fitness <= base.program().unwrap().raw_fitness);
 }
+
+/// A creator that makes one fixed program.
+struct Fixed(Program);
+
+impl normfit::gp::init::Creator for Fixed {
+    fn create(&self, _rng: &mut normfit::gp::random::Rng) -> Program {
+        self.0.clone()
+    }
+}
+
+/// A local search that counts the children it sees (in a counter the test shares) and leaves
+/// them alone.
+struct Count(std::sync::Arc<std::sync::atomic::AtomicUsize>);
+
+impl normfit::gp::variation::OffspringStep for Count {
+    fn apply(
+        &self,
+        _child: &mut Program,
+        _problem: &normfit::gp::Problem<'_>,
+        _rng: &mut normfit::gp::random::Rng,
+    ) -> bool {
+        self.0.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        false
+    }
+}
+
+/// A selector that always picks the first program.
+struct First;
+
+impl normfit::gp::selection::Selector for First {
+    fn select(&self, _fitness: &[f64], _rng: &mut normfit::gp::random::Rng) -> usize {
+        0
+    }
+}
+
+#[test]
+fn the_loop_runs_the_creator_and_local_search_it_is_given() {
+    let (cols, y) = toy_data();
+    let x = Columns::new(&cols, y.len()).unwrap();
+    let fixed = Program::parse("mul(X0, X1)", None).unwrap();
+    let count = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
+    let (f, c) = (fixed.clone(), count.clone());
+    let customize = move |s: &mut normfit::gp::Steps| {
+        s.creator = Box::new(Fixed(f.clone()));
+        s.local_search.push(Box::new(Count(c.clone())));
+    };
+    let hooks = normfit::gp::Hooks {
+        steps: Some(&customize),
+        ..Default::default()
+    };
+    let mut r = SymbolicRegressor::new(small(3, 1));
+    let problem = normfit::gp::Problem::new(x, &y, None).unwrap();
+    r.fit_problem(&problem, hooks).unwrap();
+    assert!(r.population().iter().all(|i| i.program == fixed));
+    assert_eq!(r.log()[0].best_program, "mul(X0, X1)");
+    // One generation of 200: the local search saw every child once.
+    assert_eq!(count.load(std::sync::atomic::Ordering::Relaxed), 200);
+}
+
+#[test]
+fn a_selector_replaces_gplearns_tournament_and_the_default_steps_change_nothing() {
+    use normfit::gp::Lineage;
+    let (cols, y) = toy_data();
+    let x = Columns::new(&cols, y.len()).unwrap();
+    let problem = normfit::gp::Problem::new(x, &y, None).unwrap();
+    let params = Params {
+        p_crossover: 1.0,
+        p_subtree_mutation: 0.0,
+        p_hoist_mutation: 0.0,
+        p_point_mutation: 0.0,
+        ..small(5, 3)
+    };
+    let run = |hooks: normfit::gp::Hooks<'_>| {
+        let mut r = SymbolicRegressor::new(params.clone());
+        r.fit_problem(&problem, hooks).unwrap();
+        r
+    };
+    let p = params.clone();
+    let first = move |s: &mut normfit::gp::Steps| {
+        s.variation = Box::new(normfit::gp::variation::GplearnVariation::with_selector(
+            &p,
+            s.primitives.clone(),
+            Box::new(First),
+        ));
+    };
+    let r = run(normfit::gp::Hooks {
+        steps: Some(&first),
+        ..Default::default()
+    });
+    for ind in r.population() {
+        match &ind.lineage {
+            Some(Lineage::Crossover { parent, donor, .. }) => assert_eq!((*parent, *donor), (0, 0)),
+            other => panic!("every child is a crossover of program 0: {other:?}"),
+        }
+    }
+    // The steps built from the parameters, passed through a hook, are gplearn's run unchanged;
+    // the tournament picks parents other than the first.
+    let plain = run(Default::default());
+    let same = run(normfit::gp::Hooks {
+        steps: Some(&|_: &mut normfit::gp::Steps| {}),
+        ..Default::default()
+    });
+    assert_eq!(
+        plain.program().unwrap().program,
+        same.program().unwrap().program
+    );
+    assert_eq!(plain.log().len(), same.log().len());
+    assert!(plain.population().iter().any(|i| matches!(
+        &i.lineage,
+        Some(Lineage::Crossover { parent, .. }) if *parent != 0
+    )));
+}

@@ -1,4 +1,5 @@
-//! Creating random programs: gplearn's `build_program` (grow, full, half and half).
+//! Creating random programs: gplearn's `build_program` (grow, full, half and half), and the
+//! [`Creator`] step the loop calls for the first generation ([`GplearnCreator`] by default).
 
 use super::functions::Function;
 use super::program::{Node, Program};
@@ -133,4 +134,28 @@ pub fn build_program(
         }
     }
     Program::from_valid(nodes)
+}
+
+/// The step that makes the first generation's programs (Operon's creator), one per slot, from
+/// the slot's own random stream.
+pub trait Creator: Send + Sync {
+    /// A new random program.
+    fn create(&self, rng: &mut Rng) -> Program;
+}
+
+/// gplearn's creator: [`build_program`] over `prims` with the initial depths and method.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GplearnCreator {
+    /// What programs are made of.
+    pub prims: Primitives,
+    /// The range of maximum depths, inclusive (gplearn's `init_depth`).
+    pub init_depth: (usize, usize),
+    /// gplearn's `init_method`.
+    pub method: InitMethod,
+}
+
+impl Creator for GplearnCreator {
+    fn create(&self, rng: &mut Rng) -> Program {
+        build_program(&self.prims, self.init_depth, self.method, rng)
+    }
 }

@@ -12,6 +12,8 @@
 //! (flat prefix programs, their text forms), [`eval`] (vectorized evaluation over column
 //! buffers), [`init`] (random programs), [`operators`] (crossover and mutations), [`selection`]
 //! (tournaments), [`variation`] (gplearn's operators and the optional offspring steps),
+//! [`steps`] (the creator, variation, local search and evaluator a run composes, Operon's
+//! shape),
 //! [`optimize`] (constant optimization), [`polish`] (the minimax polish), [`random`]
 //! (per-program random streams), [`budget`] (the stop flag and the time budget every phase
 //! checks), [`regressor`] (the evolutionary loop that composes them), [`error`], [`text`].
@@ -48,6 +50,7 @@ pub mod regressor;
 mod scaling;
 mod score;
 pub mod selection;
+pub mod steps;
 pub mod text;
 pub mod variation;
 
@@ -64,3 +67,5 @@ pub use polish::Polish;
 pub use problem::{Batch, Problem};
 pub use program::{Node, Program};
 pub use regressor::{Hooks, SymbolicRegressor, check_features};
+pub use score::{Scored, Scorer};
+pub use steps::Steps;

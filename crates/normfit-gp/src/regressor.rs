@@ -1,9 +1,11 @@
 //! gplearn's `SymbolicRegressor`: the evolutionary loop.
 //!
-//! One generation, as in gplearn's `_parallel_evolve`: for every program slot `i`, a child from
-//! [`GplearnVariation`] (tournaments, crossover and mutations), then the optional
-//! [`OffspringStep`](super::variation::OffspringStep)s. The child is scored on its in-bag rows (`max_samples < 1`: a random
-//! subset of `floor(max_samples * n)` rows, the rest give the out-of-bag fitness). Then the
+//! The loop composes the run's [`Steps`] (Operon's shape): the creator makes the first
+//! generation; after it, one generation is, as in gplearn's `_parallel_evolve`: for every
+//! program slot `i`, a child from the variation (gplearn's: tournaments, crossover and
+//! mutations), then the local-search steps, then the evaluator. The child is scored on its
+//! in-bag rows (`max_samples < 1`: a random subset of `floor(max_samples * n)` rows, the rest
+//! give the out-of-bag fitness). Then the
 //! parsimony coefficient (fixed, or `auto`: `cov(length, fitness) / var(length)` of the new
 //! generation), the penalized fitness `raw - c * length * sign` used by the next tournaments,
 //! and the generation's log. The run stops early once the best raw fitness reaches
@@ -23,14 +25,13 @@ use super::console;
 use super::eval::{Columns, Evaluator};
 use super::fitness::{self, Metric, np_sum};
 pub use super::individual::{GenLog, Individual, StopReason};
-use super::init::{Primitives, build_program};
 use super::params::{Params, Parsimony};
 use super::polish::Polished;
 use super::problem::{Batch, Problem};
 use super::program::Program;
 use super::random::program_rng;
 use super::score::{Buffers, Scorer};
-use super::variation::{GplearnVariation, offspring_steps};
+use super::steps::Steps;
 use crate::error::{Error, Result};
 use rayon::prelude::*;
 use std::sync::atomic::AtomicBool;
@@ -44,6 +45,9 @@ pub struct Hooks<'a> {
     pub stop: Option<&'a AtomicBool>,
     /// Called after every generation.
     pub on_generation: Option<&'a (dyn Fn(&GenLog) + Sync)>,
+    /// Called once before the first generation with the steps built from the parameters
+    /// ([`Steps::from_params`]); may replace or add steps (a selector, a local search).
+    pub steps: Option<&'a (dyn Fn(&mut Steps) + Sync)>,
 }
 
 /// The regressor: parameters, and after `fit` the evolved state.
@@ -188,18 +192,11 @@ impl SymbolicRegressor {
             },
         };
         state.threads = rayon::current_num_threads();
-        let prims = Primitives {
-            functions: p.function_set.clone(),
-            n_features: x.n_cols(),
-            const_range: p.const_range,
-            weighted: p.weighted_variables,
-        };
-        let variation = GplearnVariation::new(&p, &prims);
-        let scorer = Scorer {
-            metric: p.metric,
-            linear_scaling: p.linear_scaling,
-        };
-        let steps = offspring_steps(&p);
+        let mut steps = Steps::from_params(&p, x.n_cols());
+        if let Some(customize) = hooks.steps {
+            customize(&mut steps);
+        }
+        let scorer = steps.evaluator;
         let n = x.n_rows();
         let n_in = (p.max_samples * n as f64) as usize;
         let metric = p.metric;
@@ -228,16 +225,12 @@ impl SymbolicRegressor {
                 }
                 let mut rng = program_rng(state.seed, generation, i);
                 let (mut program, mut reuse, lineage) = if parents.is_empty() {
-                    (
-                        build_program(&prims, p.init_depth, p.init_method, &mut rng),
-                        None,
-                        None,
-                    )
+                    (steps.creator.create(&mut rng), None, None)
                 } else {
-                    let c = variation.breed(parents, &pen, &mut rng);
+                    let c = steps.variation.breed(parents, &pen, &mut rng);
                     (c.program, c.reuse, Some(c.lineage))
                 };
-                for step in &steps {
+                for step in &steps.local_search {
                     if step.apply(&mut program, problem, &mut rng) {
                         reuse = None;
                     }

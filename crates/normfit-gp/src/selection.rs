@@ -1,4 +1,5 @@
-//! Tournament selection on penalized fitness, as gplearn's `_tournament`.
+//! Selection: the [`Selector`] step that picks parents, and gplearn's `_tournament` on
+//! penalized fitness ([`Tournament`], [`tournament`]).
 
 use super::random::{Rng, randint};
 
@@ -18,4 +19,25 @@ pub fn tournament(fitness: &[f64], size: usize, greater_is_better: bool, rng: &m
         }
     }
     best
+}
+
+/// The step that picks a parent from a generation by its penalized fitness (Operon's selector).
+pub trait Selector: Send + Sync {
+    /// The index of the chosen parent in `fitness` (one entry per program, penalized).
+    fn select(&self, fitness: &[f64], rng: &mut Rng) -> usize;
+}
+
+/// gplearn's tournament ([`tournament`]) of `size` contenders.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Tournament {
+    /// Contenders per tournament (gplearn's `tournament_size`).
+    pub size: usize,
+    /// Whether the metric's larger values are better.
+    pub greater_is_better: bool,
+}
+
+impl Selector for Tournament {
+    fn select(&self, fitness: &[f64], rng: &mut Rng) -> usize {
+        tournament(fitness, self.size, self.greater_is_better, rng)
+    }
 }

@@ -1,25 +1,26 @@
-//! How a generation's children are made: gplearn's variation (the default), then the optional
-//! offspring steps that the loop composes.
+//! How a generation's children are made: the [`Variation`] step (gplearn's by default), then
+//! the optional [`OffspringStep`]s (local search) that the loop composes.
 //!
 //! [`GplearnVariation`] is gplearn's `_parallel_evolve` per slot: a method draw `u`, a parent
-//! by tournament, then crossover (with a second tournament for the donor) if `u < p_crossover`,
-//! else subtree, hoist or point mutation by the cumulative probabilities, else reproduction.
+//! by the [`Selector`] (gplearn's tournament), then crossover (with a second selection for the
+//! donor) if `u < p_crossover`, else subtree, hoist or point mutation by the cumulative
+//! probabilities, else reproduction.
 //!
 //! An [`OffspringStep`] runs on every child after variation and before scoring, with the
-//! child's own random stream; the only one today is [`ConstantOptimization`] (beyond gplearn).
-//! A step draws from the stream only when it exists, so gplearn-mirror runs keep gplearn's
-//! random streams and results.
+//! child's own random stream; the only one `Params` asks for is [`ConstantOptimization`] (beyond
+//! gplearn). A step draws from the stream only when it exists, so gplearn-mirror runs keep
+//! gplearn's random streams and results.
 
 use super::eval::Columns;
 pub use super::individual::{Individual, Lineage};
-use super::init::Primitives;
+use super::init::{InitMethod, Primitives};
 use super::operators::{crossover_at, hoist_mutation_at, point_mutation_at, subtree_mutation_at};
 use super::optimize::{ConstOpt, optimize};
 use super::params::Params;
 use super::problem::Problem;
 use super::program::Program;
 use super::random::{Rng, unit};
-use super::selection::tournament;
+use super::selection::{Selector, Tournament};
 
 /// A child: its program, the parent it equals (when unchanged) and how it was made.
 pub struct Child<'a> {
@@ -31,31 +32,63 @@ pub struct Child<'a> {
     pub lineage: Lineage,
 }
 
-/// gplearn's variation operators with their probabilities.
-#[derive(Debug, Clone)]
-pub struct GplearnVariation<'p> {
-    params: &'p Params,
-    prims: &'p Primitives,
-    probs: [f64; 4],
+/// The step that makes a child from the previous generation (Operon's crossover and mutation,
+/// with the selection they call).
+pub trait Variation: Send + Sync {
+    /// One child of `parents`, whose penalized fitness is `fitness`.
+    fn breed<'a>(&self, parents: &'a [Individual], fitness: &[f64], rng: &mut Rng) -> Child<'a>;
 }
 
-impl<'p> GplearnVariation<'p> {
-    /// The operators configured by `params` over `prims`.
-    pub fn new(params: &'p Params, prims: &'p Primitives) -> GplearnVariation<'p> {
-        GplearnVariation {
+/// gplearn's variation operators with their probabilities.
+pub struct GplearnVariation {
+    selector: Box<dyn Selector>,
+    prims: Primitives,
+    probs: [f64; 4],
+    init_depth: (usize, usize),
+    init_method: InitMethod,
+    p_point_replace: f64,
+    max_length: Option<usize>,
+}
+
+impl GplearnVariation {
+    /// The operators configured by `params` over `prims`, with gplearn's tournament.
+    pub fn new(params: &Params, prims: Primitives) -> GplearnVariation {
+        GplearnVariation::with_selector(
             params,
             prims,
-            probs: params.method_probs(),
-        }
+            Box::new(Tournament {
+                size: params.tournament_size,
+                greater_is_better: params.metric.greater_is_better(),
+            }),
+        )
     }
 
+    /// The operators configured by `params` over `prims`, choosing parents with `selector`.
+    pub fn with_selector(
+        params: &Params,
+        prims: Primitives,
+        selector: Box<dyn Selector>,
+    ) -> GplearnVariation {
+        GplearnVariation {
+            selector,
+            prims,
+            probs: params.method_probs(),
+            init_depth: params.init_depth,
+            init_method: params.init_method,
+            p_point_replace: params.p_point_replace,
+            max_length: params.max_length,
+        }
+    }
+}
+
+impl Variation for GplearnVariation {
     /// One child of `parents` (whose penalized fitness is `pen`), with the parent it equals when
     /// unchanged (reproduction, or a point mutation that drew no node). Under `max_length`, an
     /// offspring longer than that is replaced by its parent (after every draw, so the random
     /// streams are the same with and without the limit).
-    pub fn breed<'a>(&self, parents: &'a [Individual], pen: &[f64], rng: &mut Rng) -> Child<'a> {
+    fn breed<'a>(&self, parents: &'a [Individual], pen: &[f64], rng: &mut Rng) -> Child<'a> {
         let (child, reuse, parent, lineage) = self.breed_raw(parents, pen, rng);
-        match self.params.max_length {
+        match self.max_length {
             Some(m) if child.len() > m => Child {
                 program: parents[parent].program.clone(),
                 reuse: Some(&parents[parent]),
@@ -68,7 +101,9 @@ impl<'p> GplearnVariation<'p> {
             },
         }
     }
+}
 
+impl GplearnVariation {
     /// gplearn's variation: the child, whether it is the parent unchanged, the parent's index
     /// and the lineage.
     fn breed_raw<'a>(
@@ -77,14 +112,12 @@ impl<'p> GplearnVariation<'p> {
         pen: &[f64],
         rng: &mut Rng,
     ) -> (Program, Option<&'a Individual>, usize, Lineage) {
-        let p = self.params;
         let probs = self.probs;
-        let gib = p.metric.greater_is_better();
         let method = unit(rng);
-        let pi = tournament(pen, p.tournament_size, gib, rng);
+        let pi = self.selector.select(pen, rng);
         let parent = &parents[pi];
         if method < probs[0] {
-            let di = tournament(pen, p.tournament_size, gib, rng);
+            let di = self.selector.select(pen, rng);
             let (child, removed, donated) =
                 crossover_at(&parent.program, &parents[di].program, rng);
             let lineage = Lineage::Crossover {
@@ -97,9 +130,9 @@ impl<'p> GplearnVariation<'p> {
         } else if method < probs[1] {
             let (child, removed) = subtree_mutation_at(
                 &parent.program,
-                self.prims,
-                p.init_depth,
-                p.init_method,
+                &self.prims,
+                self.init_depth,
+                self.init_method,
                 rng,
             );
             (
@@ -124,7 +157,7 @@ impl<'p> GplearnVariation<'p> {
             )
         } else if method < probs[3] {
             let (child, mutated) =
-                point_mutation_at(&parent.program, self.prims, p.p_point_replace, rng);
+                point_mutation_at(&parent.program, &self.prims, self.p_point_replace, rng);
             let reuse = mutated.is_empty().then_some(parent);
             (
                 child,
@@ -167,13 +200,4 @@ impl OffspringStep for ConstantOptimization {
             false
         }
     }
-}
-
-/// The offspring steps `params` asks for, in the order they run.
-pub fn offspring_steps(params: &Params) -> Vec<Box<dyn OffspringStep>> {
-    let mut steps: Vec<Box<dyn OffspringStep>> = Vec::new();
-    if let Some(o) = params.optimize_constants {
-        steps.push(Box::new(ConstantOptimization(o)));
-    }
-    steps
 }

@@ -108,14 +108,26 @@ fn the_engines_modules_import_one_another_without_a_cycle() {
     let g = imports();
     assert!(g.len() >= 15, "{g:?}");
     // The loop composes the steps; the steps know the population's data, never the loop.
-    for step in ["variation", "archive", "polish", "console", "individual"] {
+    for step in [
+        "steps",
+        "init",
+        "selection",
+        "variation",
+        "archive",
+        "polish",
+        "console",
+        "individual",
+    ] {
         assert!(
             !g[step].contains("regressor"),
             "{step} imports the loop: {:?}",
             g[step]
         );
     }
-    assert!(g["regressor"].contains("variation") && g["regressor"].contains("polish"));
+    // The loop knows the composed steps (and the final polish), not how they are made.
+    assert!(g["regressor"].contains("steps") && g["regressor"].contains("polish"));
+    assert!(!g["regressor"].contains("variation") && !g["regressor"].contains("init"));
+    assert!(g["steps"].contains("variation") && g["steps"].contains("init"));
     assert_eq!(cycle(&g), None);
 }
 
