@@ -30,7 +30,9 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import compare_engines as ce  # noqa: E402
 
 ROOT = ce.ROOT
+# The rows of fits/compare_builds.md.
 DEFAULT_ROWS = ("normfit-fast:1:0.05:500,normfit-fast:1:0.2:500,normfit-fast:2:0.2:500,"
+                "normfit-accurate:1:1.5,normfit-accurate:1:5,normfit-accurate:1:10,"
                 "normfit-accurate:2:3,normfit-accurate:2:7,normfit-accurate:2:14,"
                 "normfit-accurate:2:27")
 
@@ -40,9 +42,17 @@ def parse_rows(text):
     for part in text.split(","):
         f = part.split(":")
         if len(f) not in (3, 4) or f[0] not in ce.NORMFIT:
-            raise SystemExit(f"--rows: '{part}' is not ENGINE:THREADS:BUDGET[:POPULATION] "
-                             f"with ENGINE one of {', '.join(ce.NORMFIT)}")
-        rows.append((f[0], int(f[1]), float(f[2]), int(f[3]) if len(f) == 4 else None))
+            raise ValueError(f"'{part}' is not ENGINE:THREADS:BUDGET[:POPULATION] with ENGINE "
+                             f"one of {', '.join(ce.NORMFIT)}")
+        try:
+            threads, budget = int(f[1]), float(f[2])
+            pop = int(f[3]) if len(f) == 4 else None
+        except ValueError:
+            raise ValueError(f"'{part}': THREADS and POPULATION integers, BUDGET seconds")
+        if not (1 <= threads <= 256 and 0 < budget <= 3600 and (pop is None or 1 <= pop <= 10**7)):
+            raise ValueError(f"'{part}': THREADS in [1, 256], BUDGET in (0, 3600] s, "
+                             "POPULATION in [1, 10^7]")
+        rows.append((f[0], threads, budget, pop))
     return rows
 
 
@@ -87,11 +97,14 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "fits", "compare_builds.jsonl"))
     a = ap.parse_args()
     if a.seeds < 1 or a.seeds > 1000:
-        raise SystemExit("--seeds: an integer in [1, 1000]")
-    rows = parse_rows(a.rows)
-    for b in (a.old, a.new):
-        if not os.access(b, os.X_OK):
-            raise SystemExit(f"--old/--new: '{b}' is not an executable normfit binary")
+        ap.error("--seeds: an integer in [1, 1000]")
+    try:
+        rows = parse_rows(a.rows)
+    except ValueError as e:
+        ap.error(f"--rows: {e}")
+    for name, b in (("--old", a.old), ("--new", a.new)):
+        if not (os.path.isfile(b) and os.access(b, os.X_OK)):
+            ap.error(f"{name}: '{b}' is not an executable normfit binary")
     done = []
     if os.path.exists(a.out):
         with open(a.out) as f:

@@ -35,9 +35,11 @@ budgets, with and without its local search, on 1 and on 2 threads (normfit `--n-
 search reaches pyoperon's median error in at most half its median wall time, with the thread count
 the same. Writes compare_engines.json and compare_engines.md into --out-dir (default fits/);
 `normfit report --paper` draws error against wall time with one curve per engine and thread count.
-Takes about 10 minutes on a 2-core machine; run it on an otherwise idle machine.
+Takes about 20 minutes on a 2-core machine (8 seeds: a time-limited run's result depends on
+how many generations fit in its budget, and three seeds left medians decided by seed luck); run
+it on an otherwise idle machine.
 
-Usage: python3 scripts/compare_engines.py [--seeds 3] [--no-table] [--no-sweep]
+Usage: python3 scripts/compare_engines.py [--seeds 8] [--no-table] [--no-sweep]
   [--budgets 1000x40] [--engines LIST] [--out-dir DIR]
 Needs scripts/requirements-compare.txt (gplearn, pyoperon).
 """
@@ -239,8 +241,11 @@ def goals(groups):
 
 def markdown(res):
     lines = ["# Engines compared on the full domain", "", res["task"] + ".", "",
-             f"Machine: {res['machine']}. Validation on 10^4 unseen points; medians over seeds "
-             f"{res['seeds']}; wall time of the fit (normfit's including its process start).", "",
+             f"Machine: {res['machine']}. "
+             + ("Validation on 10^4 unseen points" if not res.get("sample", "").startswith("fresh")
+                else f"Data: {res['sample']}") +
+             f"; medians over seeds {res['seeds']}; wall time of the fit (normfit's including "
+             "its process start).", "",
              "| engine | threads | budget | runs | wall time (s) | validation R^2 | "
              "validation max energy error | best of the runs | length | generations |",
              "|---|---|---|---|---|---|---|---|---|---|"]
@@ -272,7 +277,7 @@ def markdown(res):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--seeds", type=int, default=8)
     ap.add_argument("--budgets", default="1000x40", help="the table's budgets")
     ap.add_argument("--engines", default=",".join(TABLE_ENGINES),
                     help="the table's engines, comma-separated: " + ", ".join(ENGINES))

@@ -758,12 +758,15 @@ fn engines(path: &Path) -> Result<Option<Engines>> {
             keys.push(k);
         }
     }
+    // numpy's median, as the script computes its own: the middle value, or the mean of the two
+    // middle values of an even count.
     let median = |mut xs: Vec<f64>| -> f64 {
         xs.sort_by(f64::total_cmp);
-        if xs.is_empty() {
-            f64::NAN
-        } else {
-            xs[xs.len() / 2]
+        let n = xs.len();
+        match n {
+            0 => f64::NAN,
+            _ if n % 2 == 1 => xs[n / 2],
+            _ => (xs[n / 2 - 1] + xs[n / 2]) / 2.0,
         }
     };
     let groups = keys

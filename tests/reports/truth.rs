@@ -599,3 +599,54 @@ fn a_summary_says_how_many_generations_ran_where_max_time_stopped_the_run() {
     assert!(md.contains(&text), "{md}");
     assert!(!md.contains("100000 generations;"));
 }
+
+#[test]
+fn the_engines_table_takes_the_scripts_medians_for_an_even_number_of_seeds() {
+    // fits/compare_engines.json holds 8 seeds per group: numpy's median is the mean of the two
+    // middle runs, and the report's medians must be the script's own.
+    let path = std::path::PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/fits/compare_engines.json"
+    ));
+    let file: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let opts = normfit::report::Options {
+        paper: true,
+        gplearn_check: None,
+        renders: None,
+        srbench: None,
+        engines: Some(path),
+        ..Default::default()
+    };
+    let fit = Fit::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/fits/paper_low.json"
+    )))
+    .unwrap();
+    let r = normfit::report::model::build(vec![fit], &opts, &|_| {}).unwrap();
+    let groups = &r.engines.as_ref().unwrap().groups;
+    let theirs = file["groups"].as_array().unwrap();
+    assert!(
+        groups.iter().any(|g| g.runs % 2 == 0),
+        "no even group to test"
+    );
+    let mut matched = 0;
+    for g in groups.iter().filter(|g| g.engine != "best_full") {
+        let want = theirs
+            .iter()
+            .filter(|t| {
+                t["engine"] == g.engine.as_str()
+                    && t["threads"].as_u64() == Some(g.threads)
+                    && t["runs"].as_u64() == Some(g.runs as u64)
+            })
+            .map(|t| t["val_max_energy_error"].as_f64().unwrap())
+            .any(|v| ((v - g.val_err) / v).abs() < 1e-12);
+        assert!(
+            want,
+            "{} {} {}: {}",
+            g.engine, g.threads, g.budget, g.val_err
+        );
+        matched += 1;
+    }
+    assert!(matched >= 30, "{matched}");
+}
