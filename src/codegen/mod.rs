@@ -557,19 +557,24 @@ pub fn generate_for(
                     Err(_) if scene.fixed == FixedValue::Exact => None,
                     Err(e) => return Err(e),
                 };
-                if !syn.is_f32() {
-                    items.push(scene::constant(m, choice.as_ref(), scene.fixed)?);
-                } else {
-                    let c = scene::fixed_constant(m, choice.as_ref(), scene.fixed)?;
+                let c = scene::fixed_constant(m, choice.as_ref(), scene.fixed)?;
+                // In f32 the comment also states the value the shader holds.
+                let rounding = if syn.is_f32() {
                     let v32 = f64::from(c.value as f32);
-                    items.push(format!(
-                        "{}/// f32: {} (relative rounding {:.1e}).\n{}",
-                        c.doc,
+                    format!(
+                        "/// f32: {} (relative rounding {:.1e}).\n",
                         crate::io::fmt_f64(v32),
-                        ((v32 - c.value) / c.value).abs(),
-                        shader::constant(target.lang, &c.name, c.value)?
-                    ));
-                }
+                        ((v32 - c.value) / c.value).abs()
+                    )
+                } else {
+                    String::new()
+                };
+                let value = syn.literal(c.value)?;
+                items.push(format!(
+                    "{}{rounding}{}",
+                    c.doc,
+                    syn.constant(&c.name, &value)
+                ));
             }
             for m in &scene.textured {
                 let choice = scene::choose(m, fits)?;

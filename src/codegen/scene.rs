@@ -509,21 +509,6 @@ pub fn fixed_constant(
     Ok(FixedConst { doc, name, value })
 }
 
-/// `pub const <NAME>_COEF: f64` for a fixed material, with its comment.
-pub fn constant(
-    m: &SceneMaterial,
-    choice: Option<&Choice<'_>>,
-    fixed: FixedValue,
-) -> Result<String> {
-    let c = fixed_constant(m, choice, fixed)?;
-    Ok(format!(
-        "{}pub const {}: f64 = {};\n",
-        c.doc,
-        c.name,
-        super::emit::literal(c.value)
-    ))
-}
-
 impl SceneMaterial {
     /// Up to `count` random points of the material: each range sampled uniformly (`n`
     /// log-uniformly), fixed values as they are; reproducible from `seed`.

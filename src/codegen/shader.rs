@@ -492,11 +492,6 @@ pub fn statements(lang: Lang, stmts: &[(usize, Sx)], name: &dyn Fn(usize) -> Str
     s
 }
 
-/// `const NAME: f32 = value;` in `lang`.
-pub fn constant(lang: Lang, name: &str, value: f64) -> Result<String> {
-    Ok(lang.syntax().constant(name, &literal32(value)?))
-}
-
 /// The helper's source in `lang`.
 pub fn helper(lang: Lang, h: Helper) -> String {
     let (doc, name, args, cond, then, otherwise) = match h {

@@ -79,31 +79,7 @@ impl GplearnVariation {
             max_length: params.max_length,
         }
     }
-}
 
-impl Variation for GplearnVariation {
-    /// One child of `parents` (whose penalized fitness is `pen`), with the parent it equals when
-    /// unchanged (reproduction, or a point mutation that drew no node). Under `max_length`, an
-    /// offspring longer than that is replaced by its parent (after every draw, so the random
-    /// streams are the same with and without the limit).
-    fn breed<'a>(&self, parents: &'a [Individual], pen: &[f64], rng: &mut Rng) -> Child<'a> {
-        let (child, reuse, parent, lineage) = self.breed_raw(parents, pen, rng);
-        match self.max_length {
-            Some(m) if child.len() > m => Child {
-                program: parents[parent].program.clone(),
-                reuse: Some(&parents[parent]),
-                lineage: Lineage::Reproduction { parent },
-            },
-            _ => Child {
-                program: child,
-                reuse,
-                lineage,
-            },
-        }
-    }
-}
-
-impl GplearnVariation {
     /// gplearn's variation: the child, whether it is the parent unchanged, the parent's index
     /// and the lineage.
     fn breed_raw<'a>(
@@ -175,6 +151,28 @@ impl GplearnVariation {
                 pi,
                 Lineage::Reproduction { parent: pi },
             )
+        }
+    }
+}
+
+impl Variation for GplearnVariation {
+    /// One child of `parents` (whose penalized fitness is `pen`), with the parent it equals when
+    /// unchanged (reproduction, or a point mutation that drew no node). Under `max_length`, an
+    /// offspring longer than that is replaced by its parent (after every draw, so the random
+    /// streams are the same with and without the limit).
+    fn breed<'a>(&self, parents: &'a [Individual], pen: &[f64], rng: &mut Rng) -> Child<'a> {
+        let (child, reuse, parent, lineage) = self.breed_raw(parents, pen, rng);
+        match self.max_length {
+            Some(m) if child.len() > m => Child {
+                program: parents[parent].program.clone(),
+                reuse: Some(&parents[parent]),
+                lineage: Lineage::Reproduction { parent },
+            },
+            _ => Child {
+                program: child,
+                reuse,
+                lineage,
+            },
         }
     }
 }
