@@ -94,7 +94,8 @@ def main():
     ap.add_argument("--new-label", default=None, help="how the table names the new build")
     ap.add_argument("--seeds", type=int, default=8)
     ap.add_argument("--rows", default=DEFAULT_ROWS)
-    ap.add_argument("--out", default=os.path.join(ROOT, "fits", "compare_builds.jsonl"))
+    ap.add_argument("--out", default=os.path.join(ROOT, "target", "compare_builds", "compare_builds.jsonl"),
+                    help="the runs, appended (fits/compare_builds.jsonl refreshes the committed log)")
     a = ap.parse_args()
     if a.seeds < 1 or a.seeds > 1000:
         ap.error("--seeds: an integer in [1, 1000]")
@@ -106,6 +107,7 @@ def main():
         if not (os.path.isfile(b) and os.access(b, os.X_OK)):
             ap.error(f"{name}: '{b}' is not an executable normfit binary")
     done = []
+    os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
     if os.path.exists(a.out):
         with open(a.out) as f:
             done = [json.loads(line) for line in f if line.strip()]

@@ -33,7 +33,8 @@ at 1000 x 40, one thread) and the budget sweep: time-limited normfit runs (`--ma
 budgets, with and without its local search, on 1 and on 2 threads (normfit `--n-jobs`, pyoperon
 `n_threads`), several seeds. It then checks the goal: at every pyoperon budget, the best normfit
 search reaches pyoperon's median error in at most half its median wall time, with the thread count
-the same. Writes compare_engines.json and compare_engines.md into --out-dir (default fits/);
+the same. Writes compare_engines.json and compare_engines.md into --out-dir (default target/compare_engines;
+--out-dir fits refreshes the committed ones);
 `normfit report --paper` draws error against wall time with one curve per engine and thread count.
 Takes about 20 minutes on a 2-core machine (8 seeds: a time-limited run's result depends on
 how many generations fit in its budget, and three seeds left medians decided by seed luck); run
@@ -283,7 +284,8 @@ def main():
                     help="the table's engines, comma-separated: " + ", ".join(ENGINES))
     ap.add_argument("--no-table", action="store_true", help="skip the table's runs")
     ap.add_argument("--no-sweep", action="store_true", help="skip the budget sweep")
-    ap.add_argument("--out-dir", default=os.path.join(ROOT, "fits"))
+    ap.add_argument("--out-dir", default=os.path.join(ROOT, "target", "compare_engines"),
+                    help="where the JSON and markdown go (fits refreshes the committed ones)")
     ap.add_argument("--fresh", type=int, default=None, metavar="SEED",
                     help="a fresh sample of the task instead of the committed files: 800 "
                          "training points (normfit grid --random, seed SEED) and 3000 validation "

@@ -20,7 +20,8 @@ The comparison (the paper's figure, rendered): the same sphere under one directi
 the Blinn-Phong lobe cos^n (normalized, (n + 2) / (2 pi)) and with the angle-based lobe
 cos^k(a x) (normalized by the exact coef), side by side, and their largest difference.
 
-Writes fits/furnace_render.json and PNGs under fits/furnace_render/ (`normfit report --paper`
+Writes furnace_render.json and PNGs under furnace_render/ into --out-dir (default target/furnace_render;
+--out-dir fits refreshes the committed ones: `normfit report --paper`
 shows them). Exits 1 when any check fails.
 
 Usage: python3 scripts/furnace_render.py [--quick] [--out-dir fits]
@@ -204,7 +205,8 @@ def comparison(mi, n, k, q, res, spp, out_dir):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="two materials at 17 x 17 pixels")
-    ap.add_argument("--out-dir", default=os.path.join(ROOT, "fits"))
+    ap.add_argument("--out-dir", default=os.path.join(ROOT, "target", "furnace_render"),
+                    help="where furnace_render.json and its PNGs go (fits refreshes the committed ones)")
     args = ap.parse_args()
     import mitsuba as mi
     mi.set_variant("scalar_rgb")

@@ -14,7 +14,7 @@ Writes:
                            k in [0.5, 20], Q in [1e-6, 1 - 1e-9], n < k, n == k)
   data/reference_grid.csv  every point of the paper's two training grids
 
-Usage: python3 scripts/reference.py [--out-dir data]   (needs mpmath)
+Usage: python3 scripts/reference.py [--out-dir DIR]   (default target/reference; data refreshes the fixtures)   (needs mpmath)
 """
 import argparse
 import math
@@ -111,7 +111,8 @@ def compute(points, with_regime):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--out-dir", default=os.path.join(os.path.dirname(__file__), "..", "data"))
+    ap.add_argument("--out-dir", default=os.path.join(os.path.dirname(__file__), "..", "target", "reference"),
+                    help="where the CSV files go (default target/reference; data refreshes the committed fixtures)")
     args = ap.parse_args()
     os.makedirs(args.out_dir, exist_ok=True)
     pts = reference_points()

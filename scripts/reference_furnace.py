@@ -84,6 +84,12 @@ def albedo(n, k, q, use, theta_i):
 
 
 def main():
+    import argparse
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--out-dir", default=os.path.join(ROOT, "target", "reference_furnace"),
+                    help="where reference_furnace.csv goes (data refreshes the committed fixture)")
+    args = ap.parse_args()
+    os.makedirs(args.out_dir, exist_ok=True)
     rows = ["n,k,Q,use,theta_i_deg,coef,albedo"]
     for n, k, q in MATERIALS:
         for use in USES:
@@ -91,7 +97,7 @@ def main():
                 c, a = albedo(n, k, q, use, math.radians(deg))
                 rows.append(f"{n!r},{k!r},{q!r},{use},{deg!r},{c!r},{a!r}")
                 print(rows[-1], flush=True)
-    with open(os.path.join(ROOT, "data", "reference_furnace.csv"), "w") as f:
+    with open(os.path.join(args.out_dir, "reference_furnace.csv"), "w") as f:
         f.write("\n".join(rows) + "\n")
 
 

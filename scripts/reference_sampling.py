@@ -26,7 +26,7 @@ import numpy as np
 from scipy import integrate, optimize
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
-OUT = os.path.join(ROOT, "data", "reference_sampling.csv")
+OUT_DIR = os.path.join(ROOT, "target", "reference_sampling")  # --out-dir data refreshes the fixture
 
 MATERIALS = [
     (50, 3, 0.5), (1000, 3, 0.9), (50, 2.5, 0.5), (2, 4, 0.3), (1, 1, 0.5),
@@ -80,6 +80,13 @@ def sampler(n, k, q):
 
 
 def main():
+    import argparse
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--out-dir", default=OUT_DIR,
+                    help="where reference_sampling.csv goes (data refreshes the committed fixture)")
+    args = ap.parse_args()
+    os.makedirs(args.out_dir, exist_ok=True)
+    OUT = os.path.join(args.out_dir, "reference_sampling.csv")
     rng = np.random.default_rng(20261216)
     rows = []
     for (n, k, q) in MATERIALS:

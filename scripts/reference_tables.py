@@ -8,8 +8,9 @@ Plain float64 numpy/scipy, sharing no code or algorithm with normfit:
   Table 2: max over integer n in [k+1, 1000] of |coef_paper * 2 pi * Int - 1| with Int by
            scipy.integrate.quad of the definition in the original angle t.
 
-Writes data/reference_table1.csv (Q,k,percent) and data/reference_table2_paper.csv
-(Q,k,paper_formula). Usage: python3 scripts/reference_tables.py [--zone-level 0.6]
+Writes reference_table1.csv (Q,k,percent) and reference_table2_paper.csv (Q,k,paper_formula)
+into --out-dir: target/reference_tables by default, data to refresh the committed fixtures.
+Usage: python3 scripts/reference_tables.py [--zone-level 0.6] [--out-dir DIR]
 (needs numpy and scipy: the venv of scripts/requirements.txt has them).
 """
 import argparse
@@ -59,7 +60,10 @@ def integral(n, k, q):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--zone-level", type=float, default=0.6)
+    ap.add_argument("--zone-level", type=float, default=0.6,
+                    help="the zone cos^n(x) >= level of Table 1 (default 0.6)")
+    ap.add_argument("--out-dir", default=os.path.join(ROOT, "target", "reference_tables"),
+                    help="where the two CSV files go (data refreshes the committed fixtures)")
     args = ap.parse_args()
     t1, t2 = [], []
     for qi in range(1, 10):
@@ -72,7 +76,8 @@ def main():
             print(f"Q={q} k={k}: table1 {t1[-1][2]:.3f}%  table2 {t2[-1][2]:.4f}", file=sys.stderr)
     for name, header, rows in (("reference_table1.csv", "Q,k,percent", t1),
                                ("reference_table2_paper.csv", "Q,k,paper_formula", t2)):
-        path = os.path.join(ROOT, "data", name)
+        os.makedirs(args.out_dir, exist_ok=True)
+        path = os.path.join(args.out_dir, name)
         with open(path + ".tmp", "w") as f:
             f.write(header + "\n")
             for q, k, v in rows:

@@ -42,7 +42,7 @@ model length, symbolic recovery, the budget check wall / --max-time), which `nor
 --paper` draws (solution rate against wall time, one curve per engine).
 
 Usage: python3 scripts/srbench.py [--problems held-out|tuning|all] [--seeds 3] [--noise 10]
-  [--engines LIST] [--workers 2] [--scheduler ADDRESS] [--out-dir fits/srbench] [--exp]
+  [--engines LIST] [--workers 2] [--scheduler ADDRESS] [--out-dir target/srbench] [--exp]
   [--limit N] [--summary-only]
 The default reproduces the committed table (held-out problems, seeds 0-2, 10 of them also with
 noise): about an hour on 2 cores. The full list with ten seeds is hours: give it a cluster.
@@ -412,17 +412,22 @@ def markdown(summary, per_problem, args):
 # --------------------------------------------------------------------------- main
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--problems", default="held-out", choices=["held-out", "tuning", "all"])
-    ap.add_argument("--seeds", type=int, default=3)
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "),
+                                 epilog="The module docstring defines every engine.")
+    ap.add_argument("--problems", default="held-out", choices=["held-out", "tuning", "all"],
+                    help="which half of the Feynman problems (default: held-out, the reported one)")
+    ap.add_argument("--seeds", type=int, default=3, help="seeds per problem and engine")
     ap.add_argument("--noise", type=int, default=10,
                     help="how many of the problems also run with 1%% noise (the first N)")
-    ap.add_argument("--engines", default=",".join(ENGINES))
-    ap.add_argument("--gplearn-seeds", type=int, default=1)
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--scheduler", default=None)
-    ap.add_argument("--out-dir", default=os.path.join(ROOT, "fits", "srbench"))
-    ap.add_argument("--exp", action="store_true")
+    ap.add_argument("--engines", default=",".join(ENGINES), help="engines, comma-separated")
+    ap.add_argument("--gplearn-seeds", type=int, default=1, help="seeds for gplearn (the slowest)")
+    ap.add_argument("--workers", type=int, default=2, help="local single-threaded Dask workers")
+    ap.add_argument("--scheduler", default=None,
+                    help="a Dask scheduler's address instead of a local cluster")
+    ap.add_argument("--out-dir", default=os.path.join(ROOT, "target", "srbench"),
+                    help="results.jsonl, srbench.json and srbench.md (default: target/srbench; "
+                         "fits/srbench refreshes the committed table)")
+    ap.add_argument("--exp", action="store_true", help="add exp to every engine's functions")
     ap.add_argument("--limit", type=int, default=None, help="only the first N problems")
     ap.add_argument("--only", default=None, help="only these problems (comma-separated names)")
     ap.add_argument("--summary-only", action="store_true")

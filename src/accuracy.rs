@@ -9,6 +9,46 @@ use crate::material::Material;
 use crate::record::Fit;
 use rayon::prelude::*;
 
+/// A level or degree as a report prints it: six significant digits (a random domain's edge
+/// 1.000050288638973 reads 1.00005), the paper's levels as they are (0.1, 2).
+pub fn fmt_level(v: f64) -> String {
+    if !v.is_finite() || v == 0.0 {
+        return crate::io::fmt_f64(v);
+    }
+    let digits = (5 - v.abs().log10().floor() as i32).clamp(0, 17) as usize;
+    let text = format!("{v:.digits$}");
+    let text = if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        text
+    };
+    // Read back, the rounded text must be the value to six digits (never "0" for 1e-300).
+    match text.parse::<f64>() {
+        Ok(r) if r != 0.0 => text,
+        _ => format!("{v:.5e}"),
+    }
+}
+
+/// A max energy error above this (5% of the energy a lobe should reflect) is large for a
+/// renderer's normalization: `codegen` and `report` warn ([`large_error_warning`]).
+pub const LARGE_ENERGY_ERROR: f64 = 0.05;
+
+/// A warning for fit `name` whose max energy error over its domain is `max_energy_error`, when
+/// that is above [`LARGE_ENERGY_ERROR`] (or not a number: nothing was measured); `None` otherwise.
+pub fn large_error_warning(name: &str, max_energy_error: f64) -> Option<String> {
+    if max_energy_error.is_nan() {
+        return None;
+    }
+    (max_energy_error > LARGE_ENERGY_ERROR).then(|| {
+        format!(
+            "warning: fit '{}' has a max energy error of {:.3} over its domain (above {}): a renderer using it gains or loses that share of energy; refit it (a preset with relative residuals, derived inputs) or serve its materials from another fit",
+            crate::io::short(name),
+            max_energy_error,
+            LARGE_ENERGY_ERROR
+        )
+    })
+}
+
 /// The paper's published Table 2 (`Q,k,max_abs_energy_error`).
 pub const TABLE2_PAPER: &str = include_str!("../data/table2_paper.csv");
 /// Parses a small numeric CSV with a header into rows of fields.
@@ -168,7 +208,7 @@ pub fn cells_text(cells: &[Cell]) -> String {
         v.sort_by(f64::total_cmp);
         v.dedup();
         v.iter()
-            .map(|x| crate::io::fmt_f64(*x))
+            .map(|x| fmt_level(*x))
             .collect::<Vec<_>>()
             .join(", ")
     };
@@ -215,4 +255,27 @@ pub fn max_energy_error(fit: &Fit, cells: &[Cell]) -> Result<f64> {
         e = e.max(c.max_energy_error(&fit.eval(&c.points())?));
     }
     Ok(e)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn levels_print_to_six_significant_digits() {
+        assert_eq!(fmt_level(1.000050288638973), "1.00005");
+        assert_eq!(fmt_level(0.05108246081168031), "0.0510825");
+        assert_eq!(fmt_level(9.996993129502556), "9.99699");
+        assert_eq!(fmt_level(0.1), "0.1");
+        assert_eq!(fmt_level(2.0), "2");
+        assert_eq!(fmt_level(4998.0), "4998");
+        assert_eq!(fmt_level(1e-300), "1.00000e-300");
+    }
+
+    #[test]
+    fn a_large_energy_error_warns_and_a_small_or_unmeasured_one_does_not() {
+        assert!(large_error_warning("f", 13.0).unwrap().contains("'f'"));
+        assert!(large_error_warning("f", 0.01).is_none());
+        assert!(large_error_warning("f", f64::NAN).is_none());
+    }
 }

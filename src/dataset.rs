@@ -303,9 +303,96 @@ pub struct Dataset {
     pub table: Table,
     /// The features, target and weights chosen.
     pub selection: Selection,
+    /// Relative residuals ([`Dataset::relative`]): the weights of the fit, `w_i / y_i^2` (`w_i`
+    /// the sample weights, 1 without), made in memory.
+    pub relative_weights: Option<Vec<f64>>,
+}
+
+/// How a fit measures its residuals: as they are, or relative to the target (`|f - y| / |y|`:
+/// the error that matters for a target spanning orders of magnitude, such as coef).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Residuals {
+    /// `f - y` (gplearn's).
+    #[default]
+    Absolute,
+    /// `(f - y) / y`: the search weighs row `i` by `1 / y_i^2`, the polish minimizes the largest
+    /// relative residual.
+    Relative,
+}
+
+impl Residuals {
+    /// Whether these are gplearn's (a record leaves the field out then).
+    pub fn is_absolute(&self) -> bool {
+        *self == Residuals::Absolute
+    }
+
+    /// The residuals a preset takes for `target` when the caller chose none: relative for a
+    /// target of one sign that spans at least two orders of magnitude
+    /// (`max |y| >= 100 min |y| > 0`) and has no sample weights of its own, absolute otherwise.
+    pub fn auto(target: &[f64], has_weights: bool) -> Residuals {
+        let (lo, hi) = target.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), y| {
+            (lo.min(y.abs()), hi.max(y.abs()))
+        });
+        let one_sign = target.iter().all(|y| *y > 0.0) || target.iter().all(|y| *y < 0.0);
+        if !has_weights && one_sign && lo > 0.0 && hi.is_finite() && hi >= 100.0 * lo {
+            Residuals::Relative
+        } else {
+            Residuals::Absolute
+        }
+    }
 }
 
 impl Dataset {
+    /// The dataset fitted in `residuals`: for relative ones, weights `w_i / y_i^2` in memory (a
+    /// typed error naming the target column when a value is zero or its square overflows).
+    pub fn with_residuals(mut self, residuals: Residuals) -> Result<Dataset> {
+        if residuals == Residuals::Absolute {
+            self.relative_weights = None;
+            return Ok(self);
+        }
+        let t = self
+            .selection
+            .target
+            .ok_or_else(|| Error::param("target", "none", "a column to fit or score against"))?;
+        let y = &self.table.columns[t];
+        let base = self.selection.weight.map(|j| &self.table.columns[j]);
+        let mut w = Vec::with_capacity(y.len());
+        for (i, v) in y.iter().enumerate() {
+            let inv = 1.0 / (v * v);
+            if !inv.is_finite() || inv == 0.0 {
+                return Err(Error::data(
+                    &self.table.origin,
+                    format!(
+                        "line {}, column '{}': relative residuals need every target value nonzero with a finite square (it is {})",
+                        i + 2,
+                        self.table.names[t],
+                        crate::io::fmt_f64(*v)
+                    ),
+                ));
+            }
+            w.push(base.map_or(1.0, |b| b[i]) * inv);
+        }
+        self.relative_weights = Some(w);
+        Ok(self)
+    }
+
+    /// The target column's values, if a target is chosen.
+    pub fn target_values(&self) -> Option<&[f64]> {
+        self.selection
+            .target
+            .map(|t| self.table.columns[t].as_slice())
+    }
+
+    /// The residuals this dataset is fitted in.
+    pub fn residuals(&self) -> Residuals {
+        if self.relative_weights.is_some() {
+            Residuals::Relative
+        } else {
+            Residuals::Absolute
+        }
+    }
+
     /// Reads `path` and chooses its columns as [`Table::select`] does.
     pub fn open(
         path: &Path,
@@ -319,6 +406,7 @@ impl Dataset {
             path: path.to_path_buf(),
             table,
             selection,
+            relative_weights: None,
         })
     }
 
@@ -334,6 +422,12 @@ impl Dataset {
 
     /// The checked problem over `slices` (from [`feature_slices`](Self::feature_slices)).
     pub fn problem<'a>(&'a self, slices: &'a [&'a [f64]]) -> Result<Problem<'a>> {
-        self.table.problem(&self.selection, slices)
+        let p = self.table.problem(&self.selection, slices)?;
+        match &self.relative_weights {
+            Some(w) => {
+                Problem::new(p.x(), p.y(), Some(w)).map_err(|e| Error::data(&self.table.origin, e))
+            }
+            None => Ok(p),
+        }
     }
 }

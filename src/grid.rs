@@ -227,20 +227,71 @@ pub fn to_csv_with(rows: &[Row], detail: bool, derived: bool) -> Result<String> 
     crate::io::csv_text(&names, &table)
 }
 
-/// `count` random points of the fits' full domain, reproducible from `seed`: `k` uniform in
-/// [1, 5], `Q` uniform in [0.1, 0.9], `n` log-uniform in [k + 1, 1000].
+/// Where [`random_points_in`] draws: `k` and `Q` uniform in their ranges, `n` log-uniform in its
+/// range, or, without one, log-uniform in `[k + 1, 1000]` for the drawn `k` (the paper's domain
+/// rule). [`RandomDomain::default`] is the paper's full domain: `k` in [1, 5], `Q` in [0.1, 0.9].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RandomDomain {
+    /// `n`'s range `(lo, hi)`; `None`: `[k + 1, 1000]`.
+    pub n: Option<(f64, f64)>,
+    /// `k`'s range.
+    pub k: (f64, f64),
+    /// `Q`'s range.
+    pub q: (f64, f64),
+}
+
+impl Default for RandomDomain {
+    fn default() -> RandomDomain {
+        RandomDomain {
+            n: None,
+            k: (1.0, 5.0),
+            q: (0.1, 0.9),
+        }
+    }
+}
+
+impl RandomDomain {
+    /// The domain with each range checked: both ends inside the parameter's own range
+    /// ([`Material::new`]'s checks), `lo <= hi`; a typed error naming the parameter.
+    pub fn new(n: Option<(f64, f64)>, k: (f64, f64), q: (f64, f64)) -> Result<RandomDomain> {
+        let check = |name: &str, (lo, hi): (f64, f64), one: &dyn Fn(f64) -> Result<f64>| {
+            one(lo)?;
+            one(hi)?;
+            if lo > hi {
+                return Err(Error::param(
+                    name,
+                    format!("{},{}", fmt_f64(lo), fmt_f64(hi)),
+                    "a range LO,HI with LO <= HI",
+                ));
+            }
+            Ok((lo, hi))
+        };
+        Ok(RandomDomain {
+            n: n.map(|r| check("n", r, &crate::lobe::check_n))
+                .transpose()?,
+            k: check("k", k, &crate::lobe::check_k)?,
+            q: check("Q", q, &crate::lobe::check_q)?,
+        })
+    }
+}
+
+/// `count` random points of the paper's full domain ([`RandomDomain::default`]), reproducible
+/// by `seed`.
 pub fn random_points(count: usize, seed: u64) -> Vec<Material> {
+    random_points_in(count, seed, &RandomDomain::default())
+}
+
+/// `count` random points of `domain`, reproducible by `seed` (ChaCha8; per point `k`, then `Q`,
+/// then `n`).
+pub fn random_points_in(count: usize, seed: u64, domain: &RandomDomain) -> Vec<Material> {
     use rand::{Rng, SeedableRng};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     (0..count)
         .map(|_| {
-            let k: f64 = rng.random_range(1.0..=5.0);
-            let q: f64 = rng.random_range(0.1..=0.9);
-            let lo = (k + 1.0).ln();
-            let n = rng
-                .random_range(lo..=1000f64.ln())
-                .exp()
-                .clamp(k + 1.0, 1000.0);
+            let k: f64 = rng.random_range(domain.k.0..=domain.k.1);
+            let q: f64 = rng.random_range(domain.q.0..=domain.q.1);
+            let (lo, hi) = domain.n.unwrap_or((k + 1.0, 1000.0));
+            let n = rng.random_range(lo.ln()..=hi.ln()).exp().clamp(lo, hi);
             Material { n, k, q }
         })
         .collect()

@@ -3,6 +3,7 @@
 //! `docs/EXPERIMENTS.md`). They live with the application, not in the engine: the engine offers
 //! the steps, the application decides what a good default mix is.
 
+use crate::dataset::Residuals;
 use crate::error::{Error, Result};
 use crate::gp::params::MAX_GENERATIONS;
 use crate::gp::{ConstOpt, Metric, Params, Parsimony, Polish};
@@ -78,6 +79,22 @@ pub fn fast(base: Params) -> Params {
     }
 }
 
+/// The residuals a fit takes when its caller chose none: a preset's fit of a target that spans
+/// orders of magnitude is searched and polished in relative terms ([`Residuals::auto`]) unless
+/// the caller already chose the polish's measure (`polish_relative`) or gave sample weights;
+/// gplearn's mode (no preset) keeps gplearn's absolute residuals.
+pub fn residuals_for(
+    preset: Option<Preset>,
+    target: &[f64],
+    has_weights: bool,
+    polish_relative: bool,
+) -> Residuals {
+    match preset {
+        Some(_) if !polish_relative => Residuals::auto(target, has_weights),
+        _ => Residuals::Absolute,
+    }
+}
+
 /// A named set of the steps beyond gplearn (`fit --preset`, Python's `preset=`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Preset {
@@ -132,5 +149,21 @@ mod tests {
         assert_eq!(pop(Preset::Accurate, Some(SHORT_BUDGET_S)), 123);
         assert_eq!(pop(Preset::Accurate, None), 123);
         assert_eq!(pop(Preset::Fast, Some(2.0)), 123);
+    }
+
+    #[test]
+    fn a_preset_fits_a_target_spanning_orders_of_magnitude_in_relative_terms() {
+        let coef = [0.3, 2.0, 40.0, 800.0];
+        let narrow = [0.3, 0.5, 1.0];
+        let rel = |p, t: &[f64], w, pr| residuals_for(p, t, w, pr) == Residuals::Relative;
+        assert!(rel(Some(Preset::Accurate), &coef, false, false));
+        assert!(rel(Some(Preset::Fast), &coef, false, false));
+        // gplearn's mode, a narrow target, the caller's own weights or polish measure: absolute.
+        assert!(!rel(None, &coef, false, false));
+        assert!(!rel(Some(Preset::Accurate), &narrow, false, false));
+        assert!(!rel(Some(Preset::Accurate), &coef, true, false));
+        assert!(!rel(Some(Preset::Accurate), &coef, false, true));
+        assert!(!rel(Some(Preset::Accurate), &[-1.0, 500.0], false, false));
+        assert!(!rel(Some(Preset::Accurate), &[0.0, 500.0], false, false));
     }
 }

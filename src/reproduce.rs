@@ -26,6 +26,9 @@ pub struct Reproduce {
     pub data_dir: PathBuf,
     /// Few generations and seeds (for tests): not the paper's settings.
     pub quick: bool,
+    /// Fits fitted elsewhere that join the report and get their own generated Rust (the
+    /// committed `fits/best_full.json`); read, never written.
+    pub extra_fits: Vec<PathBuf>,
 }
 
 /// Runs the reproduction; `progress` gets one line per step.
@@ -107,13 +110,8 @@ pub fn run(cfg: &Reproduce, progress: &(dyn Fn(&str) + Sync)) -> Result<()> {
         quick: cfg.quick,
         ..Options::default()
     };
-    // The single full-domain formula (issue 7) is fitted separately (`normfit fit ... --out
-    // fits/best_full.json`, see the README); when present it joins the report beside the paper's.
-    let best = cfg.out.join("best_full.json");
     let mut report_fits = fit_paths.clone();
-    if best.exists() {
-        report_fits.push(best.clone());
-    }
+    report_fits.extend(cfg.extra_fits.iter().cloned());
     report::write_report(&report_fits, &cfg.out, &opts, &|s| {
         progress(&format!("report: {s}"))
     })?;
@@ -121,9 +119,12 @@ pub fn run(cfg: &Reproduce, progress: &(dyn Fn(&str) + Sync)) -> Result<()> {
     let fits = crate::codegen::load_fits(&fit_paths)?;
     crate::io::write_atomic(&rs, crate::codegen::generate(&fits, None, None)?.as_bytes())?;
     progress(&format!("wrote {}", rs.display()));
-    if best.exists() {
-        let rs = cfg.out.join("best_full.rs");
-        let fits = crate::codegen::load_fits(std::slice::from_ref(&best))?;
+    for extra in &cfg.extra_fits {
+        let stem = extra
+            .file_stem()
+            .map_or("fit".into(), |s| s.to_string_lossy());
+        let rs = cfg.out.join(format!("{stem}.rs"));
+        let fits = crate::codegen::load_fits(std::slice::from_ref(extra))?;
         crate::io::write_atomic(&rs, crate::codegen::generate(&fits, None, None)?.as_bytes())?;
         progress(&format!("wrote {}", rs.display()));
     }

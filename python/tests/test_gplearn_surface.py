@@ -65,6 +65,25 @@ def test_make_function_adds_a_python_callable_and_checks_it_as_gplearn_does():
         est.save("/tmp/normfit-custom.json")
 
 
+def test_a_function_named_exp_is_accepted_as_gplearn_accepts_it():
+    # gplearn has no exp of its own, so scripts often make one; normfit's opt-in exp must not
+    # refuse the name, and the program must run the script's callable.
+    X, y = data()
+    calls = []
+    def protected_exp(x):
+        calls.append(1)
+        with np.errstate(over="ignore"):
+            return np.where(x < 100, np.exp(np.minimum(x, 100)), 0.0)
+    exp = make_function(function=protected_exp, name="exp", arity=1)
+    est = SymbolicRegressor(function_set=("add", "mul", exp), **SMALL).fit(X, y)
+    assert np.all(np.isfinite(est.predict(X)))
+    assert calls
+    # gplearn's own names stay refused (a program prints and parses by name).
+    with pytest.raises(ValueError, match="name"):
+        SymbolicRegressor(function_set=(make_function(function=lambda x, z: x + z, name="add",
+                                                      arity=2),), **SMALL).fit(X, y)
+
+
 def test_make_fitness_is_a_metric_and_its_direction_counts():
     X, y = data()
     neg_mse = make_fitness(function=lambda y, p, w: -np.average((y - p) ** 2, weights=w),

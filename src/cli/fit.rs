@@ -1,6 +1,7 @@
 //! `normfit fit --data FILE.csv [--features n,k,Q] [--target coef] --out FILE.json [gplearn flags]`
 
 use super::gpargs::{DataArgs, GpArgs, domain_spec, fit_base};
+use normfit::dataset::Residuals;
 use normfit::gp::Hooks;
 use normfit::record::{self, DomainSpec, RecordOptions};
 use normfit::{Error, Result};
@@ -24,6 +25,20 @@ pub struct Args {
     /// exactly).
     #[arg(long, value_parser = domain_spec, allow_hyphen_values = true)]
     domain: Option<DomainSpec>,
+    /// How residuals are measured: absolute (gplearn's), relative (|f - y| / |y|: the search
+    /// weighs each row by 1/y^2, the polish minimizes the largest relative residual) or auto
+    /// (relative for a preset's fit of a one-signed target spanning two orders of magnitude or
+    /// more, without sample weights or --polish-relative; else absolute).
+    #[arg(long, value_enum, default_value_t = ResidualsArg::Auto)]
+    residuals: ResidualsArg,
+}
+
+/// `--residuals`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum ResidualsArg {
+    Auto,
+    Absolute,
+    Relative,
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -40,6 +55,30 @@ pub fn run(a: Args) -> Result<()> {
         normfit::io::check_writable(&a.out)?;
     }
     let src = a.data.load(None, false)?;
+    let polish_relative = params.polish.is_some_and(|p| p.relative);
+    let residuals = match a.residuals {
+        ResidualsArg::Absolute => Residuals::Absolute,
+        ResidualsArg::Relative => Residuals::Relative,
+        ResidualsArg::Auto => normfit::presets::residuals_for(
+            a.gp.preset_given(),
+            src.target_values().unwrap_or(&[]),
+            src.selection.weight.is_some(),
+            polish_relative,
+        ),
+    };
+    if residuals == Residuals::Relative && polish_relative {
+        return Err(Error::param(
+            "polish_relative",
+            "given with relative residuals",
+            "one of the two (relative residuals already make the polish relative)",
+        ));
+    }
+    let src = src.with_residuals(residuals)?;
+    if residuals == Residuals::Relative && a.residuals == ResidualsArg::Auto {
+        normfit::say_err!(
+            "normfit: the target spans orders of magnitude: relative residuals (--residuals absolute to opt out)"
+        );
+    }
     // The first Ctrl-C (or SIGTERM) stops after the current generation; a second exits at once.
     let hooks = Hooks {
         stop: Some(super::graceful_stop()),

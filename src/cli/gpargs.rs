@@ -61,12 +61,19 @@ impl DataArgs {
             .sample_weight
             .clone()
             .or_else(|| r_scored.and_then(|r| r.sample_weight.clone()));
-        Dataset::open(
+        let src = Dataset::open(
             &path,
             features.as_deref(),
             target.as_deref(),
             weight.as_deref(),
-        )
+        )?;
+        // A record fitted in relative residuals is scored in them (its raw fitness is theirs).
+        match r_scored {
+            Some(r) if self.target.is_none() && self.sample_weight.is_none() => {
+                src.with_residuals(r.residuals)
+            }
+            _ => Ok(src),
+        }
     }
 }
 
@@ -355,6 +362,14 @@ fn positive_seconds(v: f64) -> Result<f64> {
 }
 
 impl GpArgs {
+    /// The preset given, as the library's.
+    pub fn preset_given(&self) -> Option<normfit::presets::Preset> {
+        self.preset.map(|p| match p {
+            Preset::Fast => normfit::presets::Preset::Fast,
+            Preset::Accurate => normfit::presets::Preset::Accurate,
+        })
+    }
+
     /// `base` with every given flag applied, validated.
     pub fn apply(&self, base: Params) -> Result<Params> {
         use normfit::presets::Preset as P;

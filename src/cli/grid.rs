@@ -8,13 +8,16 @@ pub struct Args {
     /// Which of the paper's Q ranges: low (Q = 0.1..0.4) or high (Q = 0.5..0.9).
     #[arg(long, value_enum)]
     range: Option<RangeArg>,
-    /// Exponents n, comma-separated (default: the paper's 1,2,3,4,5,7,10,20,50,100,200,500,1000).
+    /// Exponents n, comma-separated (default: the paper's 1,2,3,4,5,7,10,20,50,100,200,500,1000);
+    /// with --random, the range LO,HI drawn log-uniformly (default: [k+1, 1000]).
     #[arg(long, allow_hyphen_values = true)]
     n: Option<String>,
-    /// Degrees k, comma-separated (default: 1,2,3,4,5).
+    /// Degrees k, comma-separated (default: 1,2,3,4,5); with --random, the range LO,HI
+    /// (default: 1,5).
     #[arg(long, allow_hyphen_values = true)]
     k: Option<String>,
-    /// Levels Q, comma-separated (default: the range's).
+    /// Levels Q, comma-separated (default: the range's); with --random, the range LO,HI
+    /// (default: 0.1,0.9).
     #[arg(long = "q", visible_alias = "Q", allow_hyphen_values = true)]
     q: Option<String>,
     /// Also write the integral and its error bound (columns int, int_err).
@@ -27,8 +30,9 @@ pub struct Args {
     /// blinn-brdf the plain BRDF's (column coef_blinn; fits on it record that use).
     #[arg(long = "use")]
     use_: Option<normfit::furnace::Use>,
-    /// Instead of a grid: N random points (k in [1, 5], Q in [0.1, 0.9], n log-uniform in
-    /// [k+1, 1000]); to stdout unless --out.
+    /// Instead of a grid: N random points, k and Q uniform and n log-uniform in the ranges of
+    /// --k, --q and --n (default: k in [1, 5], Q in [0.1, 0.9], n in [k+1, 1000]); to stdout
+    /// unless --out.
     #[arg(long, allow_hyphen_values = true, value_parser = super::whole::<usize>("random"))]
     random: Option<usize>,
     /// Seed of --random.
@@ -50,7 +54,26 @@ enum RangeArg {
 pub fn run(a: Args) -> normfit::Result<()> {
     if let Some(count) = a.random {
         grid::check_count("random", count as u128)?;
-        let pts = grid::random_points(count, a.seed);
+        let range = |name: &str, text: &Option<String>| -> normfit::Result<Option<(f64, f64)>> {
+            text.as_deref()
+                .map(|t| match grid::parse_list(name, t)?.as_slice() {
+                    [lo, hi] => Ok((*lo, *hi)),
+                    [v] => Ok((*v, *v)),
+                    _ => Err(normfit::Error::param(
+                        name,
+                        t,
+                        "with --random, a range LO,HI (or one value)",
+                    )),
+                })
+                .transpose()
+        };
+        let paper = grid::RandomDomain::default();
+        let domain = grid::RandomDomain::new(
+            range("n", &a.n)?,
+            range("k", &a.k)?.unwrap_or(paper.k),
+            range("Q", &a.q)?.unwrap_or(paper.q),
+        )?;
+        let pts = grid::random_points_in(count, a.seed, &domain);
         return write_points(&pts, &a, a.out.clone().unwrap_or_else(|| "-".into()));
     }
     let custom = a.n.is_some() || a.k.is_some() || a.q.is_some();

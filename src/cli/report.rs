@@ -60,9 +60,14 @@ pub fn run(a: Args) -> Result<()> {
         paper: a.paper,
         quick: false,
     };
-    report::write_report(&a.fits, &a.out, &opts, &|s| {
+    let rep = report::write_report(&a.fits, &a.out, &opts, &|s| {
         normfit::say_err!("normfit report: {s}")
     })?;
+    for f in &rep.fits {
+        if let Some(w) = normfit::accuracy::large_error_warning(&f.fit.name, f.max_energy_error) {
+            normfit::say_err!("normfit report: {w}");
+        }
+    }
     normfit::say_err!(
         "normfit report: wrote {}",
         a.out.join("report.md").display()

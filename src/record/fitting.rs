@@ -313,11 +313,20 @@ impl FitRecord {
                     max_residual_before: p.max_residual_before,
                     max_residual: p.max_residual,
                     seconds: p.seconds,
+                    kept: Some(
+                        if p.max_residual < p.max_residual_before {
+                            "polished"
+                        } else {
+                            "search"
+                        }
+                        .into(),
+                    ),
                 }),
             r2: r2_score(y, &pred, None),
             random_state: reg.seed(),
             raw_fitness,
             sample_weight: sel.weight.map(|j| table.names[j].clone()),
+            residuals: src.residuals(),
             stopped_by: reg.stopped_by(),
             settings: params.clone(),
             target: table.names[target].clone(),

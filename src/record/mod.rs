@@ -33,6 +33,7 @@ pub use paths::{absolute, shown_path};
 use paths::{normalize, relative_to};
 pub use view::{Fit, Points, column_for, quantity_of};
 
+use crate::dataset::Residuals;
 use crate::error::{Error, Result};
 use crate::gp::program::{check_feature_names, check_positional_names};
 use crate::gp::{GenLog, Params, Program, check_features};
@@ -120,6 +121,11 @@ pub struct FitRecord {
     /// `interrupted`.
     #[serde(default)]
     pub stopped_by: crate::gp::regressor::StopReason,
+    /// How the fit measured its residuals: absent for gplearn's (`absolute`), `relative` when
+    /// the search weighed each row by `1 / target^2` (times its sample weight) and the polish
+    /// minimized the largest relative residual.
+    #[serde(default, skip_serializing_if = "Residuals::is_absolute")]
+    pub residuals: Residuals,
     /// The run's parameters.
     pub settings: Params,
     /// The target column.
@@ -158,6 +164,11 @@ pub struct PolishRecord {
     pub max_residual: f64,
     /// Seconds the polish took (within `wall_s`).
     pub seconds: f64,
+    /// Which program the record holds: `polished` (the polish lowered the largest residual) or
+    /// `search` (it did not, so the search's best stands unchanged: no phase returns a program
+    /// worse on the fit's own measure than the one it was given). Absent in older records.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kept: Option<String>,
 }
 
 /// One member of a record's Pareto front.

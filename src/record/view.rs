@@ -126,8 +126,8 @@ impl Fit {
     }
 
     /// What ran, in words: `1000 generations`, or `16 of 20 generations (stopped by max_time)`
-    /// where the run stopped early; a preset searching until its time was spent says only how
-    /// many ran.
+    /// where the run stopped early; a preset searching until its time was spent says how many
+    /// ran and that time stopped it.
     pub fn generations_text(&self) -> String {
         use crate::gp::regressor::StopReason;
         let r = &self.record;
@@ -140,6 +140,11 @@ impl Fit {
         };
         match why {
             _ if r.generations_run == asked => format!("{asked} generations"),
+            // A preset searching until its budget is spent asked for no count of its own.
+            Some("max_time") if asked == crate::gp::params::MAX_GENERATIONS => format!(
+                "{} generations (time-limited: stopped by max_time)",
+                r.generations_run
+            ),
             Some(why) => format!(
                 "{} of {asked} generations (stopped by {why})",
                 r.generations_run
@@ -177,13 +182,21 @@ impl Fit {
         with_ends(samples(inside, lo, hi), lo, hi)
     }
 
-    /// The training levels of quantity `name` ([`FitRecord::levels`]), if recorded.
+    /// The training levels of quantity `name` ([`FitRecord::levels`]) inside its recorded range
+    /// (a level outside the domain the record claims is never sampled), if any.
     fn recorded_levels(&self, name: &str) -> Option<Vec<f64>> {
-        self.record
+        let (lo, hi) = self
+            .range(name)
+            .unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+        let v: Vec<f64> = self
+            .record
             .levels
-            .get(self.column_for(name))
-            .filter(|v| !v.is_empty())
-            .cloned()
+            .get(self.column_for(name))?
+            .iter()
+            .copied()
+            .filter(|x| *x >= lo && *x <= hi)
+            .collect();
+        (!v.is_empty()).then_some(v)
     }
 
     /// Sample levels of the fit's `Q` range: its training levels where recorded, else the

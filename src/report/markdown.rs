@@ -3,6 +3,7 @@
 use super::model::{FitReport, Report};
 use super::paper_r2;
 use super::tables::Table1Row;
+use crate::accuracy::fmt_level;
 use crate::io::fmt_f64;
 use std::fmt::Write as _;
 
@@ -379,14 +380,20 @@ fn table2(md: &mut String, s: &FitReport) {
             let _ = writeln!(
                 md,
                 "| {} | {} | {} | {} | {:.4} |",
-                r.q,
-                r.k,
+                fmt_level(r.q),
+                fmt_level(r.k),
                 r.published.map_or("-".into(), |v| format!("{v}")),
                 opt4(r.paper_formula),
                 r.fit
             );
         } else {
-            let _ = writeln!(md, "| {} | {} | {:.4} |", r.q, r.k, r.fit);
+            let _ = writeln!(
+                md,
+                "| {} | {} | {:.4} |",
+                fmt_level(r.q),
+                fmt_level(r.k),
+                r.fit
+            );
         }
     }
     let worst_pf = s

@@ -414,3 +414,92 @@ fn weighted_variables_and_batches_leave_plain_records_every_consumer_reads() {
     let plain = std::fs::read_to_string("fits/paper_low.json").unwrap();
     assert!(!plain.contains("weighted_variables") && !plain.contains("batch_rows"));
 }
+
+#[test]
+fn a_preset_fits_a_coefficient_in_relative_terms_and_the_polish_never_returns_worse() {
+    let dir = temp_dir("relative");
+    let out = dir.join("rel.json");
+    let o = normfit(&[
+        "fit",
+        "--data",
+        "data/grid_low.csv",
+        "--preset",
+        "fast",
+        "--generations",
+        "5",
+        "--population-size",
+        "200",
+        "--random-state",
+        "1",
+        "--n-jobs",
+        "1",
+        "--verbose",
+        "0",
+        "--out",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("relative residuals"));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(v["residuals"], "relative");
+    let p = &v["polish"];
+    assert!(p["max_residual"].as_f64().unwrap() <= p["max_residual_before"].as_f64().unwrap());
+    assert!(["polished", "search"].contains(&p["kept"].as_str().unwrap()));
+    // The record's raw fitness is the relative one, and `score --fit` reproduces it.
+    let sc = stdout(&normfit(&["score", "--fit", s(&out)]));
+    let raw: f64 = sc
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(raw, v["raw_fitness"].as_f64().unwrap());
+    // The largest relative residual on the training rows is the polish's own measure.
+    let pred: Vec<f64> = stdout(&normfit(&["eval-program", "--fit", s(&out)]))
+        .lines()
+        .map(|l| l.parse().unwrap())
+        .collect();
+    let grid = std::fs::read_to_string("data/grid_low.csv").unwrap();
+    let worst = grid
+        .lines()
+        .skip(1)
+        .zip(&pred)
+        .map(|(l, p)| {
+            let y: f64 = l.rsplit(',').next().unwrap().parse().unwrap();
+            ((p - y) / y).abs()
+        })
+        .fold(0.0f64, f64::max);
+    assert!((worst - p["max_residual"].as_f64().unwrap()).abs() <= 1e-9 * worst.max(1.0));
+    // gplearn's mode keeps gplearn's residuals, and the opt-out is honoured.
+    let abs = dir.join("abs.json");
+    let o = normfit(&[
+        "fit",
+        "--data",
+        "data/grid_low.csv",
+        "--preset",
+        "fast",
+        "--generations",
+        "2",
+        "--population-size",
+        "50",
+        "--random-state",
+        "1",
+        "--verbose",
+        "0",
+        "--residuals",
+        "absolute",
+        "--out",
+        s(&abs),
+    ]);
+    assert!(o.status.success());
+    assert!(
+        !std::fs::read_to_string(&abs)
+            .unwrap()
+            .contains("\"residuals\"")
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

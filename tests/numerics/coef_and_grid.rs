@@ -150,3 +150,63 @@ fn random_grids_are_reproducible_and_derived_columns_consistent() {
     }
     assert_usage_error(&normfit(&["grid", "--random", "0"]), "random");
 }
+
+#[test]
+fn grid_random_draws_from_the_ranges_given_and_refuses_a_reversed_one() {
+    let out = normfit(&[
+        "grid",
+        "--random",
+        "400",
+        "--seed",
+        "3",
+        "--n",
+        "1,5000",
+        "--k",
+        "1,10",
+        "--q",
+        "0.05,0.95",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let text = stdout(&out);
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 400);
+    let (mut k_max, mut n_max, mut n_min) = (0.0f64, 0.0f64, f64::INFINITY);
+    for r in &rows {
+        let (n, k, q) = (r[0], r[1], r[2]);
+        assert!(
+            (1.0..=5000.0).contains(&n) && (1.0..=10.0).contains(&k),
+            "{r:?}"
+        );
+        assert!((0.05..=0.95).contains(&q), "{r:?}");
+        k_max = k_max.max(k);
+        n_max = n_max.max(n);
+        n_min = n_min.min(n);
+    }
+    // The whole ranges are reached, not the default domain's k <= 5, n <= 1000, n >= k + 1.
+    assert!(
+        k_max > 9.0 && n_max > 2000.0 && n_min < 2.0,
+        "{k_max} {n_max} {n_min}"
+    );
+    // Without ranges the default draw is unchanged: the committed training set's seed 1 rows.
+    let default = stdout(&normfit(&["grid", "--random", "3", "--seed", "1"]));
+    let committed = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/train_full.csv"),
+    )
+    .unwrap();
+    for (line, row) in default.lines().skip(1).zip(committed.lines().skip(1)) {
+        assert!(
+            row.starts_with(&line[..line.rfind(',').unwrap()]),
+            "{line} vs {row}"
+        );
+    }
+    assert_usage_error(&normfit(&["grid", "--random", "5", "--k", "5,1"]), "k");
+    assert_usage_error(&normfit(&["grid", "--random", "5", "--q", "0.5,1.5"]), "Q");
+    assert_usage_error(
+        &normfit(&["grid", "--random", "5", "--n", "1,2,3"]),
+        "LO,HI",
+    );
+}

@@ -90,11 +90,14 @@ pub fn register(name: &str, arity: usize, call: CustomCall) -> Result<Function> 
     let ident = !name.is_empty()
         && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
         && !name.starts_with(|c: char| c.is_ascii_digit());
-    if !ident || Function::builtin(name).is_some() {
+    // gplearn's own names stay theirs (a program prints and parses by name); normfit's extras
+    // (exp, pow) are not gplearn's, so a function made under one of those names takes it, as
+    // gplearn lets a script name its function `exp`.
+    if !ident || Function::ALL.iter().any(|f| f.name() == name) {
         return Err(Error::param(
             "name",
             crate::text::short(name),
-            "an identifier (ASCII letters, digits, '_') that is not a built-in function's name",
+            "an identifier (ASCII letters, digits, '_') that is not one of gplearn's function names",
         ));
     }
     if !(1..=2).contains(&arity) {
@@ -197,13 +200,14 @@ impl Function {
 
     /// The function called `name`, or a typed error listing the valid names.
     pub fn from_name(name: &str) -> Result<Function> {
-        if let Some(f) = Function::builtin(name) {
+        if let Some(f) = Function::ALL.into_iter().find(|f| f.name() == name) {
             return Ok(f);
         }
         let r = registry().read().unwrap_or_else(|e| e.into_inner());
         r.iter()
             .position(|f| f.name == name)
             .map(|i| Function::Custom(i as u16))
+            .or_else(|| Function::builtin(name))
             .ok_or_else(|| {
                 Error::param(
                     "function_set",
