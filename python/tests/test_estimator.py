@@ -199,11 +199,13 @@ def test_coef_is_vectorized_and_matches_the_cli():
 
 @pytest.mark.parametrize("phase", ["search", "polish"])
 def test_ctrl_c_stops_a_fit_promptly_keeps_its_best_and_raises(phase):
-    X, y = data(2000)
+    rows = 2000 if phase == "search" else 40000
+    X, y = data(rows)
     if phase == "search":
         est = SymbolicRegressor(population_size=2000, generations=5000, random_state=0)
     else:
         # A short search, then a polish of a minute or more: the signal comes during the polish.
+        # (On 2000 rows this polish converged in about 3 s, racing the signal: the flake.)
         est = SymbolicRegressor(population_size=200, generations=2, random_state=0,
                                 polish=dict(candidates=8, rounds=10000, iterations=100))
     # A Ctrl-C handler of its own, even where the test runner inherited SIGINT ignored (a
@@ -245,7 +247,7 @@ def test_ctrl_c_stops_a_fit_promptly_keeps_its_best_and_raises(phase):
     assert 0 < n < 5000
     if phase == "polish":
         assert n == 2
-    assert est.predict(X).shape == (2000,)
+    assert est.predict(X).shape == (rows,)
 
 
 def test_the_check_scripts_package_and_cli_paths_agree(tmp_path):

@@ -80,11 +80,6 @@ pub fn run(a: Args) -> Result<()> {
         };
     }
     let fits = codegen::load_fits(&a.fits)?;
-    for f in &fits {
-        if let Some(w) = normfit::accuracy::large_error_warning(&f.fit.name, f.max_energy_error) {
-            normfit::say_err!("normfit codegen: {w}");
-        }
-    }
     let target = Target {
         lang: match a.lang {
             Some(LangArg::Wgsl) => Lang::Wgsl,
@@ -94,15 +89,14 @@ pub fn run(a: Args) -> Result<()> {
         simplify: a.simplify,
         sampling: a.sampling,
     };
-    if let (true, Some(s)) = (a.sampling, scene.as_ref()) {
-        // The samplers' tables are designed and measured per material: seconds, not instants.
-        normfit::say_err!(
-            "normfit codegen: designing and measuring the samplers of {} materials (about a second each)",
-            s.materials.len() + s.textured.len()
-        );
-    }
     let src = codegen::generate_for(&fits, scene.as_ref(), a.module.as_deref(), target)?;
     super::write_output(&a.out, &src)?;
+    // Warnings only once the code is written: a refusal stays one line.
+    for f in &fits {
+        if let Some(w) = normfit::accuracy::large_error_warning(&f.fit.name, f.max_energy_error) {
+            normfit::say_err!("normfit codegen: {w}");
+        }
+    }
     if a.out.as_os_str() != "-" {
         normfit::say_err!("normfit codegen: wrote {}", a.out.display());
     }
