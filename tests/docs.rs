@@ -289,7 +289,7 @@ fn every_fenced_command_of_the_readme_and_guide_runs_as_shown_and_leaves_the_tra
         program(&root.join("fits/paper_low.json"))
     );
     let tokens = |t: String| -> Vec<String> {
-        t.split(|c: char| c == '(' || c == ')' || c == ',' || c == ' ')
+        t.split(['(', ')', ',', ' '])
             .filter(|w| !w.is_empty())
             .map(str::to_string)
             .collect()
