@@ -11,31 +11,10 @@ use std::path::{Path, PathBuf};
 /// The `normfit ...` command lines of the shell blocks of a Markdown file (continuations joined,
 /// comments dropped).
 fn commands(markdown: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut in_sh = false;
-    let mut pending = String::new();
-    for line in markdown.lines() {
-        let t = line.trim_start();
-        if t.starts_with("```") {
-            in_sh = !in_sh && (t == "```sh" || t == "```bash");
-            continue;
-        }
-        if !in_sh {
-            continue;
-        }
-        let code = t.split(" #").next().unwrap_or("").trim_end();
-        if let Some(head) = code.strip_suffix('\\') {
-            pending.push_str(head);
-            pending.push(' ');
-            continue;
-        }
-        pending.push_str(code);
-        let full = std::mem::take(&mut pending);
-        if let Some(rest) = full.trim().strip_prefix("normfit ") {
-            out.push(rest.trim().to_string());
-        }
-    }
-    out
+    shell_lines(markdown)
+        .into_iter()
+        .filter_map(|l| l.strip_prefix("normfit ").map(|r| r.trim().to_string()))
+        .collect()
 }
 
 fn help(sub: &str, cache: &mut BTreeMap<String, String>) -> String {
