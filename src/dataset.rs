@@ -400,7 +400,17 @@ impl Dataset {
         target: Option<&str>,
         weight: Option<&str>,
     ) -> Result<Dataset> {
-        let table = Table::read_csv(path)?;
+        Dataset::from_table(path, Table::read_csv(path)?, features, target, weight)
+    }
+
+    /// A dataset of a table read from `path` (and perhaps completed: [`crate::record::Fit::complete_inputs`]).
+    pub fn from_table(
+        path: &Path,
+        table: Table,
+        features: Option<&[String]>,
+        target: Option<&str>,
+        weight: Option<&str>,
+    ) -> Result<Dataset> {
         let selection = table.select(features, target, weight)?;
         Ok(Dataset {
             path: path.to_path_buf(),

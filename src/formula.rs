@@ -26,6 +26,10 @@ pub struct Formula {
     pub ops: usize,
     /// Operations in the program.
     pub ops_program: usize,
+    /// For a family's fit: operations computing the derived inputs it reads (`alpha =
+    /// roughness^2`: 1), beside `ops`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ops_inputs: Option<usize>,
     /// Largest `|formula - program| / |program|` over the points.
     pub max_rel_diff: f64,
     /// Points compared: the training rows and the random domain points.
@@ -72,12 +76,32 @@ pub fn formula(fit: &Fit) -> Result<Formula> {
         .map(|f| fit.range(f).unwrap_or((f64::NEG_INFINITY, f64::INFINITY)))
         .collect();
     let s = simplify::simplify(&fit.program, &domain);
-    let (mut pts, _) = fit.training_data()?;
-    pts.extend(fit.random_points(RANDOM_POINTS, SEED));
-    // The feature columns once, for the program and the formula.
-    let cols = fit.feature_columns(&pts)?;
-    let want = Evaluator::new().eval(&fit.program, Columns::new(&cols, pts.len())?);
-    let got = (0..pts.len()).map(|i| {
+    // The feature columns once, for the program and the formula: the training rows and random
+    // points of the domain (of the material, or of the family's parameters).
+    let (cols, count, ops_inputs) = match fit.family() {
+        None => {
+            let (mut pts, _) = fit.training_data()?;
+            pts.extend(fit.random_points(RANDOM_POINTS, SEED));
+            (fit.feature_columns(&pts)?, pts.len(), None)
+        }
+        Some(fam) => {
+            let f = fam.family();
+            let (mut pts, _) = fit.family_training(f)?;
+            pts.extend(fit.family_random(f, RANDOM_POINTS, SEED));
+            let inputs = fit
+                .record
+                .columns
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| s.expr.reads(*i))
+                .filter_map(|(_, c)| f.derived_named(c))
+                .map(|d| d.ops())
+                .sum();
+            (fit.family_columns(f, &pts)?, pts.len(), Some(inputs))
+        }
+    };
+    let want = Evaluator::new().eval(&fit.program, Columns::new(&cols, count)?);
+    let got = (0..count).map(|i| {
         let row: Vec<f64> = cols.iter().map(|c| c[i]).collect();
         s.expr.eval(&row)
     });
@@ -97,7 +121,8 @@ pub fn formula(fit: &Fit) -> Result<Formula> {
         ops: s.ops,
         ops_program: s.ops_program,
         max_rel_diff: worst,
-        points: pts.len(),
+        points: count,
+        ops_inputs,
         legend,
         note: s.gave_up.then(|| {
             "the algebra stopped at its work budget (proportional to the program's size): \

@@ -65,6 +65,7 @@ pub mod accuracy;
 pub mod bench;
 pub mod codegen;
 pub mod dataset;
+pub mod family;
 pub mod derived;
 pub mod error;
 pub mod formula;

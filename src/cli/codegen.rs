@@ -79,13 +79,42 @@ pub fn run(a: Args) -> Result<()> {
             Some(Fixed::Fit) | None => FixedValue::Fit,
         };
     }
+    let lang = match a.lang {
+        Some(LangArg::Wgsl) => Lang::Wgsl,
+        Some(LangArg::Glsl) => Lang::Glsl,
+        Some(LangArg::Rust) | None => Lang::Rust,
+    };
+    // The fits of another integral family than the lobe: their own functions.
+    let loaded = a
+        .fits
+        .iter()
+        .map(|p| normfit::record::Fit::load(p))
+        .collect::<Result<Vec<_>>>()?;
+    if loaded.iter().any(|f| f.family().is_some()) {
+        for (flag, given) in [
+            ("scene", a.scene.is_some()),
+            ("sampling", a.sampling),
+            ("fixed", a.fixed.is_some()),
+            ("module", a.module.is_some()),
+        ] {
+            if given {
+                return Err(normfit::Error::param(
+                    flag,
+                    "given",
+                    "none for a family's fits (scenes are materials of the lobe)",
+                ));
+            }
+        }
+        let (src, _) = codegen::family::generate(&loaded, lang)?;
+        super::write_output(&a.out, &src)?;
+        if a.out.as_os_str() != "-" {
+            normfit::say_err!("normfit codegen: wrote {}", a.out.display());
+        }
+        return Ok(());
+    }
     let fits = codegen::load_fits(&a.fits)?;
     let target = Target {
-        lang: match a.lang {
-            Some(LangArg::Wgsl) => Lang::Wgsl,
-            Some(LangArg::Glsl) => Lang::Glsl,
-            Some(LangArg::Rust) | None => Lang::Rust,
-        },
+        lang,
         simplify: a.simplify,
         sampling: a.sampling,
     };

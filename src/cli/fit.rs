@@ -31,6 +31,15 @@ pub struct Args {
     /// more, without sample weights or --polish-relative; else absolute).
     #[arg(long, value_enum, default_value_t = ResidualsArg::Auto)]
     residuals: ResidualsArg,
+    /// The integral family the data tabulates (lobe, ggx-dfg, ggx-albedo, ggx-albedo-avg);
+    /// default: the family whose parameters are columns of the data and whose output is the
+    /// target (the lobe when none is). A family's outputs are energies: auto residuals are
+    /// absolute for them.
+    #[arg(long)]
+    family: Option<String>,
+    /// The family's masking-shadowing term (as `grid --visibility`; default: the family's).
+    #[arg(long, value_enum)]
+    visibility: Option<super::VisibilityArg>,
 }
 
 /// `--residuals`.
@@ -46,19 +55,40 @@ pub fn run(a: Args) -> Result<()> {
     if a.pareto_max_length.is_some() {
         params.pareto = true;
     }
-    let opts = RecordOptions {
-        domain: a.domain.unwrap_or_default(),
-        pareto_max_length: a.pareto_max_length,
-    };
     let to_stdout = a.out.as_os_str() == "-";
     if !to_stdout {
         normfit::io::check_writable(&a.out)?;
     }
     let src = a.data.load(None, false)?;
+    let given = match (&a.family, a.visibility) {
+        (Some(name), v) => Some(normfit::family::FamilyRef::new(
+            normfit::family::by_name(name)?,
+            v.map(Into::into),
+        )?),
+        (None, Some(v)) => {
+            let target = src.selection.target.map_or("", |t| src.table.names[t].as_str());
+            let f = normfit::family::Family::of_columns(&src.table.names, target).ok_or_else(
+                || Error::param("visibility", "given", "only with a family's data (or --family)"),
+            )?;
+            Some(normfit::family::FamilyRef::new(f, Some(v.into()))?)
+        }
+        (None, None) => None,
+    };
+    let target = src.selection.target.map_or("", |t| src.table.names[t].as_str());
+    let family = record::family_of(&src.table, target, given)?;
+    if let Some(f) = &family {
+        normfit::say_err!("normfit: fitting {} of family {}", target, f.text());
+    }
+    let opts = RecordOptions {
+        domain: a.domain.unwrap_or_default(),
+        pareto_max_length: a.pareto_max_length,
+        family,
+    };
     let polish_relative = params.polish.is_some_and(|p| p.relative);
     let residuals = match a.residuals {
         ResidualsArg::Absolute => Residuals::Absolute,
         ResidualsArg::Relative => Residuals::Relative,
+        ResidualsArg::Auto if opts.family.is_some() => Residuals::Absolute,
         ResidualsArg::Auto => normfit::presets::residuals_for(
             a.gp.preset_given(),
             src.target_values().unwrap_or(&[]),

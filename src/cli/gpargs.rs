@@ -61,8 +61,14 @@ impl DataArgs {
             .sample_weight
             .clone()
             .or_else(|| r_scored.and_then(|r| r.sample_weight.clone()));
-        let src = Dataset::open(
+        // A fit's inputs the file lacks are computed from the parameters it holds.
+        let mut table = normfit::dataset::Table::read_csv(&path)?;
+        if let (Some(f), None) = (fit, &self.features) {
+            f.complete_inputs(&mut table)?;
+        }
+        let src = Dataset::from_table(
             &path,
+            table,
             features.as_deref(),
             target.as_deref(),
             weight.as_deref(),

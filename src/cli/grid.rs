@@ -1,10 +1,24 @@
-//! `normfit grid [--range low|high] [--n LIST] [--k LIST] [--q LIST] [--detail] [--out FILE]`
+//! `normfit grid [--range low|high] [--n LIST] [--k LIST] [--q LIST] [--detail] [--out FILE]`;
+//! `normfit grid --family NAME [--levels PARAM=LIST ...] [--random N --seed S] --out F.csv` for
+//! another integral family ([`normfit::family`]).
 
 use normfit::grid::{self, Range, Spec};
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
+    /// The integral family: lobe (the paper's coef, the default), ggx-dfg (the split sum's A and
+    /// B), ggx-albedo (E), ggx-albedo-avg (E_avg). Columns: its parameters, then its outputs.
+    #[arg(long)]
+    family: Option<String>,
+    /// Levels of one parameter of the family, PARAM=LIST (comma-separated); repeatable. Default:
+    /// the family's levels (ggx-dfg: n_dot_v 0.02..1 in 50, roughness 0.05..1 in 39).
+    #[arg(long, allow_hyphen_values = true)]
+    levels: Vec<String>,
+    /// The family's masking-shadowing term: schlick (UE4's k = alpha/2, ggx-dfg's default) or
+    /// smith-correlated (Filament's and Bevy's; the albedo families' default).
+    #[arg(long, value_enum)]
+    visibility: Option<super::VisibilityArg>,
     /// Which of the paper's Q ranges: low (Q = 0.1..0.4) or high (Q = 0.5..0.9).
     #[arg(long, value_enum)]
     range: Option<RangeArg>,
@@ -23,7 +37,8 @@ pub struct Args {
     /// Also write the integral and its error bound (columns int, int_err).
     #[arg(long)]
     detail: bool,
-    /// Also write derived per-material columns before coef: a, a2, s, lnq, acos_k, w_rel.
+    /// Also write derived per-material columns before coef: a, a2, s, lnq, acos_k, w_rel (with
+    /// --family, the family's derived inputs after its parameters: alpha, one_minus_mu).
     #[arg(long)]
     derived: bool,
     /// The coefficient's use: phong and microfacet take the paper's (column coef, the default),
@@ -52,6 +67,27 @@ enum RangeArg {
 }
 
 pub fn run(a: Args) -> normfit::Result<()> {
+    let family = match a.family.as_deref() {
+        None => None,
+        Some(name) => Some(normfit::family::by_name(name)?),
+    };
+    if let Some(f) = family.filter(|f| f.name != "lobe") {
+        return run_family(f, &a);
+    }
+    if let Some(l) = a.levels.first() {
+        return Err(normfit::Error::param(
+            "levels",
+            normfit::io::short(l),
+            "none for the lobe (its lists are --n, --k, --q)",
+        ));
+    }
+    if a.visibility.is_some() {
+        return Err(normfit::Error::param(
+            "visibility",
+            "given",
+            "none for the lobe (it has no visibility term)",
+        ));
+    }
     if let Some(count) = a.random {
         grid::check_count("random", count as u128)?;
         let range = |name: &str, text: &Option<String>| -> normfit::Result<Option<(f64, f64)>> {
@@ -146,6 +182,66 @@ fn write_points(points: &[normfit::Material], a: &Args, out: PathBuf) -> normfit
     super::write_output(&out, &grid::to_csv_with(&rows, a.detail, a.derived)?)?;
     if out.as_os_str() != "-" {
         normfit::say_err!("normfit: wrote {} rows to {}", rows.len(), out.display());
+    }
+    Ok(())
+}
+
+/// `grid --family NAME` for a family other than the lobe.
+fn run_family(f: &'static normfit::family::Family, a: &Args) -> normfit::Result<()> {
+    for (flag, given) in [
+        ("range", a.range.is_some()),
+        ("n", a.n.is_some()),
+        ("k", a.k.is_some()),
+        ("q", a.q.is_some()),
+        ("use", a.use_.is_some()),
+    ] {
+        if given {
+            return Err(normfit::Error::param(
+                flag,
+                "given",
+                &format!("none with --family {} (its parameters take --levels)", f.name),
+            ));
+        }
+    }
+    let fam = normfit::family::FamilyRef::new(f, a.visibility.map(|v| v.into()))?;
+    let points = match a.random {
+        Some(count) => {
+            if !a.levels.is_empty() {
+                return Err(normfit::Error::param(
+                    "levels",
+                    "given",
+                    "none with --random (the points are drawn over the family's domain)",
+                ));
+            }
+            normfit::family::random_points(f, count, a.seed)?
+        }
+        None => {
+            let levels = a
+                .levels
+                .iter()
+                .map(|l| {
+                    let (name, list) = l.split_once('=').ok_or_else(|| {
+                        normfit::Error::param("levels", normfit::io::short(l), "PARAM=LIST")
+                    })?;
+                    Ok((name.trim().to_string(), grid::parse_list("levels", list)?))
+                })
+                .collect::<normfit::Result<Vec<_>>>()?;
+            normfit::family::grid_points(f, &levels)?
+        }
+    };
+    let values = normfit::family::compute(&fam, &points)?;
+    let out = a.out.clone().unwrap_or_else(|| "-".into());
+    super::write_output(
+        &out,
+        &normfit::family::to_csv(f, &points, &values, a.detail, a.derived),
+    )?;
+    if out.as_os_str() != "-" {
+        normfit::say_err!(
+            "normfit: wrote {} rows of {} to {}",
+            points.len(),
+            fam.text(),
+            out.display()
+        );
     }
     Ok(())
 }

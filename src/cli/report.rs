@@ -49,6 +49,22 @@ fn zone_level(v: f64) -> Result<f64> {
 }
 
 pub fn run(a: Args) -> Result<()> {
+    // The fits of another integral family than the lobe: their own report.
+    let loaded = a
+        .fits
+        .iter()
+        .map(|p| normfit::record::Fit::load(p))
+        .collect::<Result<Vec<_>>>()?;
+    if loaded.iter().any(|f| f.family().is_some()) {
+        normfit::say_err!("normfit report: measuring the fits against the exact integrals");
+        let rep = normfit::report::family::compute(&loaded)?;
+        normfit::report::family::write(&rep, &a.out)?;
+        normfit::say_err!(
+            "normfit report: wrote {}",
+            a.out.join("report.md").display()
+        );
+        return Ok(());
+    }
     let d = Options::default();
     let opts = Options {
         zone_level: a.zone_level.unwrap_or(d.zone_level),

@@ -14,6 +14,7 @@
 
 mod dag;
 mod emit;
+pub mod family;
 mod kernel;
 mod quantities;
 mod sampling;

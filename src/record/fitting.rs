@@ -19,13 +19,58 @@ pub struct RecordOptions {
     pub domain: DomainSpec,
     /// With `pareto`: the record's program is the front's best of at most this length.
     pub pareto_max_length: Option<usize>,
+    /// The integral family the data tabulates (with its options); `None`: the family whose
+    /// parameters the data's columns hold and whose output is the target, else the lobe.
+    pub family: Option<crate::family::FamilyRef>,
+}
+
+/// The family of a fit on `table` with target `target`: `given` (its parameters must be
+/// columns of the data and the target one of its outputs), else the one the columns name
+/// ([`crate::family::Family::of_columns`]); `None` for the lobe.
+pub fn family_of(
+    table: &Table,
+    target: &str,
+    given: Option<crate::family::FamilyRef>,
+) -> Result<Option<crate::family::FamilyRef>> {
+    let Some(fam) = given else {
+        return crate::family::Family::of_columns(&table.names, target)
+            .map(|f| crate::family::FamilyRef::new(f, None))
+            .transpose();
+    };
+    let f = fam.family();
+    if f.name == "lobe" {
+        return Ok(None);
+    }
+    if f.output_index(target).is_none() {
+        return Err(Error::param(
+            "target",
+            crate::io::short(target),
+            &format!("an output of family {} ({})", f.name, f.outputs.join(", ")),
+        ));
+    }
+    for p in f.params {
+        table.index(p.name).map_err(|_| {
+            Error::data(
+                &table.origin,
+                format!("no column '{}' (a parameter of family {})", p.name, f.name),
+            )
+        })?;
+    }
+    Ok(Some(fam))
 }
 
 /// The data columns whose training range a record keeps: the features' and `n`, `k`, `Q` (which
-/// a fit over derived features still takes as inputs).
+/// a fit over derived features still takes as inputs), or the parameters of the data's family.
 fn input_columns(table: &Table, sel: &Selection) -> Vec<usize> {
     let mut cols = sel.features.clone();
-    for name in ["n", "k", "Q"] {
+    let family = sel
+        .target
+        .and_then(|t| crate::family::Family::of_columns(&table.names, &table.names[t]));
+    let params: Vec<&str> = match family {
+        Some(f) => f.params.iter().map(|p| p.name).collect(),
+        None => vec!["n", "k", "Q"],
+    };
+    for name in params {
         if let Ok(j) = table.index(name)
             && !cols.contains(&j)
         {
@@ -274,12 +319,14 @@ impl FitRecord {
             _ => None,
         };
         let f = Some(features.as_slice());
+        let family = family_of(table, &table.names[target], opts.family)?;
         let rec = FitRecord {
             columns,
             data: absolute(&src.path)?.display().to_string(),
             depth: program.depth(),
             domain: data_domain(table, sel, &opts.domain)?,
             engine: "normfit".into(),
+            family,
             features: features.clone(),
             format: FORMAT,
             front: params.pareto.then(|| {

@@ -21,13 +21,14 @@
 //! fit ([`Fit`]: its domain, its samples, its value at materials); `paths` resolves the record's
 //! paths.
 
+mod family_view;
 mod fitting;
 mod paths;
 mod view;
 
 pub use fitting::{
     MAX_LEVELS, RecordOptions, check_domain_values, check_request, check_target_scale,
-    distinct_levels, fit,
+    distinct_levels, family_of, fit,
 };
 pub use paths::{absolute, shown_path};
 use paths::{normalize, relative_to};
@@ -38,7 +39,7 @@ use crate::error::{Error, Result};
 use crate::gp::program::{check_feature_names, check_positional_names};
 use crate::gp::{GenLog, Params, Program, check_features};
 use crate::integral::Normalization;
-use crate::io::finite_or_text;
+use crate::io::{finite_or_text, fmt_f64};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -71,6 +72,10 @@ pub struct FitRecord {
     pub domain: BTreeMap<String, [f64; 2]>,
     /// The engine that produced it (`normfit`).
     pub engine: String,
+    /// The integral family the fit approximates ([`crate::family`]) and its options; absent for
+    /// the paper's lobe.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub family: Option<crate::family::FamilyRef>,
     /// Feature names as the program uses them, in program order.
     pub features: Vec<String>,
     /// Record format ([`FORMAT`]).
@@ -307,7 +312,54 @@ impl FitRecord {
             .map_err(|e| Error::data("field 'settings'", e))?;
         check_domain_values(&self.domain, &self.features, &self.columns, &|name| {
             format!("field 'domain.{name}'")
-        })
+        })?;
+        self.check_family()
+    }
+
+    /// A family fit's features are the family's inputs, its target one of its outputs, and its
+    /// domain inside the family's.
+    fn check_family(&self) -> Result<()> {
+        let Some(fam) = self.family else {
+            return Ok(());
+        };
+        let f = fam.family();
+        if f.output_index(&self.target).is_none() {
+            return Err(Error::param(
+                "field 'target'",
+                crate::io::short(&self.target),
+                &format!("an output of family {} ({})", f.name, f.outputs.join(", ")),
+            ));
+        }
+        for (feature, column) in self.features.iter().zip(&self.columns) {
+            if !f.is_input(column) && !f.is_input(feature) {
+                return Err(Error::param(
+                    "field 'columns'",
+                    crate::io::short(column),
+                    &format!(
+                        "an input of family {}: {}",
+                        f.name,
+                        f.params
+                            .iter()
+                            .map(|p| p.name)
+                            .chain(f.derived.iter().map(|d| d.name()))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                ));
+            }
+        }
+        for p in f.params {
+            if let Some([lo, hi]) = self.domain.get(p.name) {
+                if !(p.contains(*lo) && p.contains(*hi)) {
+                    return Err(Error::param(
+                        &format!("field 'domain.{}'", p.name),
+                        format!("[{}, {}]", fmt_f64(*lo), fmt_f64(*hi)),
+                        &p.allowed(),
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// The program, parsed in the record's feature names.

@@ -11,6 +11,7 @@
 mod charts;
 mod csv_out;
 mod markdown;
+pub mod family;
 pub mod model;
 #[cfg(feature = "plots")]
 mod plots;

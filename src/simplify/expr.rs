@@ -71,6 +71,13 @@ impl Expr {
         }
     }
 
+    /// Whether it reads feature `i`.
+    pub fn reads(&self, i: usize) -> bool {
+        let mut found = false;
+        self.visit(&mut |e| found |= matches!(e, Expr::Var(j) if *j == i));
+        found
+    }
+
     /// The kept engine functions, each once, in order of first use.
     pub fn functions(&self) -> Vec<Function> {
         let mut out = Vec::new();

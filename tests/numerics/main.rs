@@ -4,5 +4,6 @@
 mod common;
 
 mod coef_and_grid;
+mod families;
 mod furnace;
 mod integral;

@@ -1,0 +1,498 @@
+//! Code for the fits of an integral family ([`crate::family`]) other than the lobe: one f32
+//! function per output, named after the family and the output (`ggx_dfg_a(n_dot_v,
+//! roughness)`), computing the derived inputs it reads (`alpha = roughness * roughness`) and
+//! then the fit's simplified formula ([`crate::formula`], checked against the program); for
+//! `ggx-dfg` with both outputs, `F_AB(perceptual_roughness, NoV) -> vec2<f32>` in the shape of
+//! Bevy's `F_AB`, so it drops in where Karis's approximation was.
+//!
+//! Each function's comment states its error against the exact integral over the part of the
+//! family's report domain its fit covers ([`crate::family::measure`]): the formula in f64 and
+//! as written in f32 (evaluated here in IEEE f32 operations, as a GPU does; a GPU's `sqrt` may
+//! differ by an ulp). Names in the code are the family's own (static); a fit's file name
+//! appears only in comments, escaped ([`super::emit::doc_text`]).
+
+use super::emit::doc_text;
+use super::syntax::{Lang, literal32};
+use crate::error::{Error, Result};
+use crate::family::measure::{Errors, Sample};
+use crate::family::{FamilyRef, Op};
+use crate::formula::{self, Formula};
+use crate::gp::Function;
+use crate::io::fmt_f64;
+use crate::record::Fit;
+use crate::simplify::Expr;
+
+/// Grid levels per parameter on which generated code states its error.
+pub const CODEGEN_GRID: usize = 33;
+
+/// One fit of the family, with its formula and its errors.
+#[derive(Debug, Clone)]
+pub struct Served {
+    /// The fit.
+    pub fit: Fit,
+    /// Its output's position in the family.
+    pub output: usize,
+    /// Its simplified formula.
+    pub formula: Formula,
+    /// Its error in f64.
+    pub f64_errors: Errors,
+    /// Its error as written in f32.
+    pub f32_errors: Errors,
+}
+
+/// The family the fits share, refused unless they all name the same one (with the same
+/// options) and each a different output.
+pub fn family_of(fits: &[Fit]) -> Result<FamilyRef> {
+    let first = fits
+        .first()
+        .and_then(Fit::family)
+        .ok_or_else(|| Error::param("fits", "none of a family", "fits of one family"))?;
+    let mut seen = Vec::new();
+    for f in fits {
+        if f.family() != Some(first) {
+            return Err(Error::data(
+                f.path.display(),
+                format!(
+                    "family {} where the first fit's is {}: one family per file",
+                    f.family().map_or("lobe".into(), |x| x.text()),
+                    first.text()
+                ),
+            ));
+        }
+        if seen.contains(&f.record.target) {
+            return Err(Error::data(
+                f.path.display(),
+                format!(
+                    "a second fit of output {}: one fit per output",
+                    f.record.target
+                ),
+            ));
+        }
+        seen.push(f.record.target.clone());
+    }
+    Ok(first)
+}
+
+/// The f32 value of `e` at inputs `x`, with gplearn's protected functions in f32.
+pub fn eval_f32(e: &Expr, x: &[f32]) -> f32 {
+    let ev = |a: &Expr| eval_f32(a, x);
+    match e {
+        Expr::Const(c) => *c as f32,
+        Expr::Var(i) => x.get(*i).copied().unwrap_or(f32::NAN),
+        Expr::Add(a, b) => ev(a) + ev(b),
+        Expr::Sub(a, b) => ev(a) - ev(b),
+        Expr::Mul(a, b) => ev(a) * ev(b),
+        Expr::Div(a, b) => ev(a) / ev(b),
+        Expr::Pow(a, n) => {
+            let v = ev(a);
+            (1..*n).fold(v, |acc, _| acc * v)
+        }
+        Expr::Neg(a) => -ev(a),
+        Expr::Func(g, args) => {
+            let a = args.first().map_or(f32::NAN, &ev);
+            let b = args.get(1).map_or(0.0, &ev);
+            match g {
+                Function::Div => {
+                    if b.abs() > 0.001 {
+                        a / b
+                    } else {
+                        1.0
+                    }
+                }
+                Function::Sqrt => a.abs().sqrt(),
+                Function::Log => {
+                    if a.abs() > 0.001 {
+                        a.abs().ln()
+                    } else {
+                        0.0
+                    }
+                }
+                Function::Inv => {
+                    if a.abs() > 0.001 {
+                        1.0 / a
+                    } else {
+                        0.0
+                    }
+                }
+                Function::Abs => a.abs(),
+                Function::Neg => -a,
+                Function::Max => a.max(b),
+                Function::Min => a.min(b),
+                Function::Sin => a.sin(),
+                Function::Cos => a.cos(),
+                Function::Tan => a.tan(),
+                Function::Add => a + b,
+                Function::Sub => a - b,
+                Function::Mul => a * b,
+                _ => f32::NAN,
+            }
+        }
+    }
+}
+
+/// The fit's inputs at a point in f32, as the generated function computes them.
+fn inputs_f32(fit: &Fit, fam: &FamilyRef, point: &[f64]) -> Vec<f32> {
+    let f = fam.family();
+    let p32: Vec<f32> = point.iter().map(|v| *v as f32).collect();
+    fit.record
+        .columns
+        .iter()
+        .map(|c| {
+            if let Some(i) = f.param_index(c) {
+                return p32[i];
+            }
+            match f.derived_named(c).map(|d| d.definition(f)) {
+                Some((Op::Mul, a, b)) => {
+                    let get = |n: &str| f.param_index(n).map_or(f32::NAN, |i| p32[i]);
+                    get(a) * get(b)
+                }
+                Some((Op::OneMinus, a, _)) => 1.0 - f.param_index(a).map_or(f32::NAN, |i| p32[i]),
+                None => f32::NAN,
+            }
+        })
+        .collect()
+}
+
+/// The part of the family's report domain every fit covers.
+pub fn common_domain(fam: &FamilyRef, fits: &[&Fit]) -> Vec<(f64, f64)> {
+    let f = fam.family();
+    (0..f.params.len())
+        .map(|i| {
+            let (mut lo, mut hi) = f
+                .report_domain
+                .get(i)
+                .copied()
+                .unwrap_or((f.params[i].lo, f.params[i].hi));
+            for fit in fits {
+                let (a, b) = fit.param_range(f, i);
+                lo = lo.max(a);
+                hi = hi.min(b);
+            }
+            (lo, hi.max(lo))
+        })
+        .collect()
+}
+
+/// Each fit served: its formula (checked against its program) and its errors on `sample`.
+pub fn serve(fits: &[Fit], fam: &FamilyRef, sample: &Sample) -> Result<Vec<Served>> {
+    let f = fam.family();
+    fits.iter()
+        .map(|fit| {
+            let output = f.output_index(&fit.record.target).ok_or_else(|| {
+                Error::data(fit.path.display(), "its target is not an output of its family")
+            })?;
+            let formula = formula::formula(fit)?;
+            formula.check(fit)?;
+            let f64_values = fit.family_eval(f, &sample.points)?;
+            let f32_values: Vec<f64> = sample
+                .points
+                .iter()
+                .map(|p| f64::from(eval_f32(&formula.expr, &inputs_f32(fit, fam, p))))
+                .collect();
+            Ok(Served {
+                fit: fit.clone(),
+                output,
+                f64_errors: sample.errors(&f64_values, output),
+                f32_errors: sample.errors(&f32_values, output),
+                formula,
+            })
+        })
+        .collect()
+}
+
+/// A target language's spelling of what the functions need.
+struct Spell {
+    lang: Lang,
+}
+
+impl Spell {
+    fn lit(&self, v: f64) -> Result<String> {
+        literal32(v)
+    }
+
+    fn call(&self, name: &str, args: &[String]) -> String {
+        let a = args.join(", ");
+        match self.lang {
+            Lang::Rust => match name {
+                "abs" | "sqrt" | "max" | "min" | "sin" | "cos" | "tan" => format!("f32::{name}({a})"),
+                _ => format!("{name}({a})"),
+            },
+            Lang::Wgsl | Lang::Glsl => format!("{name}({a})"),
+        }
+    }
+
+    fn local(&self, name: &str, value: &str) -> String {
+        match self.lang {
+            Lang::Rust | Lang::Wgsl => format!("    let {name} = {value};\n"),
+            Lang::Glsl => format!("    float {name} = {value};\n"),
+        }
+    }
+
+    fn signature(&self, name: &str, params: &[&str], ret: &str) -> String {
+        let list = match self.lang {
+            Lang::Rust | Lang::Wgsl => params
+                .iter()
+                .map(|p| format!("{p}: f32"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            Lang::Glsl => params
+                .iter()
+                .map(|p| format!("float {p}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+        };
+        match self.lang {
+            Lang::Rust => format!("#[allow(unused_variables)]\npub fn {name}({list}) -> {ret} {{\n"),
+            Lang::Wgsl => format!("fn {name}({list}) -> {ret} {{\n"),
+            Lang::Glsl => format!("{ret} {name}({list}) {{\n"),
+        }
+    }
+
+    fn ret(&self, value: &str) -> String {
+        match self.lang {
+            Lang::Rust => format!("    {value}\n}}\n"),
+            Lang::Wgsl | Lang::Glsl => format!("    return {value};\n}}\n"),
+        }
+    }
+
+    fn scalar(&self) -> &'static str {
+        match self.lang {
+            Lang::Rust | Lang::Wgsl => "f32",
+            Lang::Glsl => "float",
+        }
+    }
+
+    /// The protected helpers, each a small function.
+    fn helper(&self, func: Function) -> String {
+        let (name, params, body): (&str, &[&str], [&str; 3]) = match func {
+            // [rust, wgsl, glsl]
+            Function::Div => (
+                "normfit_pdiv",
+                &["a", "b"],
+                [
+                    "if b.abs() > 0.001 { a / b } else { 1.0 }",
+                    "select(1.0, a / b, abs(b) > 0.001)",
+                    "abs(b) > 0.001 ? a / b : 1.0",
+                ],
+            ),
+            Function::Log => (
+                "normfit_plog",
+                &["a"],
+                [
+                    "if a.abs() > 0.001 { a.abs().ln() } else { 0.0 }",
+                    "select(0.0, log(abs(a)), abs(a) > 0.001)",
+                    "abs(a) > 0.001 ? log(abs(a)) : 0.0",
+                ],
+            ),
+            Function::Inv => (
+                "normfit_pinv",
+                &["a"],
+                [
+                    "if a.abs() > 0.001 { 1.0 / a } else { 0.0 }",
+                    "select(0.0, 1.0 / a, abs(a) > 0.001)",
+                    "abs(a) > 0.001 ? 1.0 / a : 0.0",
+                ],
+            ),
+            _ => return String::new(),
+        };
+        let i = match self.lang {
+            Lang::Rust => 0,
+            Lang::Wgsl => 1,
+            Lang::Glsl => 2,
+        };
+        let sig = self.signature(name, params, self.scalar());
+        let sig = sig.replace("#[allow(unused_variables)]\npub fn", "fn");
+        format!("{sig}{}", self.ret(body[i]))
+    }
+}
+
+/// Prints `e` over input names `names`; powers of a compound base get a local each.
+fn print(
+    e: &Expr,
+    names: &[String],
+    sp: &Spell,
+    locals: &mut Vec<(String, String)>,
+) -> Result<String> {
+    let p = |a: &Expr, locals: &mut Vec<(String, String)>| print(a, names, sp, locals);
+    Ok(match e {
+        Expr::Const(c) => sp.lit(*c)?,
+        Expr::Var(i) => names
+            .get(*i)
+            .cloned()
+            .ok_or_else(|| Error::data("codegen", "a feature the fit does not have"))?,
+        Expr::Add(a, b) => format!("({} + {})", p(a, locals)?, p(b, locals)?),
+        Expr::Sub(a, b) => format!("({} - {})", p(a, locals)?, p(b, locals)?),
+        Expr::Mul(a, b) => format!("({} * {})", p(a, locals)?, p(b, locals)?),
+        Expr::Div(a, b) => format!("({} / {})", p(a, locals)?, p(b, locals)?),
+        Expr::Neg(a) => format!("(-{})", p(a, locals)?),
+        Expr::Pow(a, n) => {
+            let base = match a.as_ref() {
+                Expr::Var(_) => p(a, locals)?,
+                _ => {
+                    let v = p(a, locals)?;
+                    let name = format!("t{}", locals.len());
+                    locals.push((name.clone(), v));
+                    name
+                }
+            };
+            format!("({})", vec![base; *n as usize].join(" * "))
+        }
+        Expr::Func(g, args) => {
+            let a: Vec<String> = args
+                .iter()
+                .map(|x| p(x, locals))
+                .collect::<Result<_>>()?;
+            match g {
+                Function::Div => sp.call("normfit_pdiv", &a),
+                Function::Log => sp.call("normfit_plog", &a),
+                Function::Inv => sp.call("normfit_pinv", &a),
+                Function::Sqrt => sp.call("sqrt", &[sp.call("abs", &a)]),
+                Function::Neg => format!("(-{})", a.first().cloned().unwrap_or_default()),
+                Function::Abs | Function::Max | Function::Min => sp.call(g.name(), &a),
+                Function::Sin | Function::Cos | Function::Tan => sp.call(g.name(), &a),
+                Function::Add | Function::Sub | Function::Mul => {
+                    let op = match g {
+                        Function::Add => "+",
+                        Function::Sub => "-",
+                        _ => "*",
+                    };
+                    format!("({} {op} {})", a[0], a.get(1).cloned().unwrap_or_default())
+                }
+                other => {
+                    return Err(Error::data(
+                        "codegen",
+                        format!(
+                            "the function {} has no code for a family's fit",
+                            other.name()
+                        ),
+                    ));
+                }
+            }
+        }
+    })
+}
+
+/// The function name of output `output` of the family: `ggx_dfg_a`.
+pub fn function_name(fam: &FamilyRef, output: usize) -> String {
+    let f = fam.family();
+    format!(
+        "{}_{}",
+        f.name.replace('-', "_"),
+        f.outputs[output].to_ascii_lowercase()
+    )
+}
+
+fn range_text(fam: &FamilyRef, domain: &[(f64, f64)]) -> String {
+    fam.family()
+        .params
+        .iter()
+        .zip(domain)
+        .map(|(p, (lo, hi))| format!("{} in [{}, {}]", p.name, fmt_f64(*lo), fmt_f64(*hi)))
+        .collect::<Vec<_>>()
+        .join(" x ")
+}
+
+/// The source of the family fits `fits` in `lang`.
+pub fn generate(fits: &[Fit], lang: Lang) -> Result<(String, Vec<Served>)> {
+    let fam = family_of(fits)?;
+    let f = fam.family();
+    let refs: Vec<&Fit> = fits.iter().collect();
+    let domain = common_domain(&fam, &refs);
+    let sample = Sample::new(fam, domain.clone(), CODEGEN_GRID, 0)?;
+    let served = serve(fits, &fam, &sample)?;
+    let sp = Spell { lang };
+    let mut helpers: Vec<Function> = Vec::new();
+    let mut body = String::new();
+    for s in &served {
+        let names: Vec<String> = s.fit.record.columns.clone();
+        let mut locals = Vec::new();
+        let expr = print(&s.formula.expr, &names, &sp, &mut locals)?;
+        for g in s.formula.expr.functions() {
+            if matches!(g, Function::Div | Function::Log | Function::Inv) && !helpers.contains(&g) {
+                helpers.push(g);
+            }
+        }
+        let params: Vec<&str> = f.params.iter().map(|p| p.name).collect();
+        let name = function_name(&fam, s.output);
+        let inputs_ops = s.formula.ops_inputs.unwrap_or(0);
+        let doc = [
+            format!(
+                "{}: {} of {}, from {}.",
+                name,
+                f.outputs[s.output],
+                fam.text(),
+                doc_text(&s.fit.shown_path())
+            ),
+            format!(
+                "{} operations ({} in the formula, {} for its derived inputs).",
+                s.formula.ops + inputs_ops,
+                s.formula.ops,
+                inputs_ops
+            ),
+            format!(
+                "Largest |error| against the exact integral over {} ({} x {} grid): {} in f64, {} as written in f32 (at {}, {}).",
+                range_text(&fam, &domain),
+                sample.grid,
+                if domain.len() == 2 { sample.grid } else { 1 },
+                fmt_err(s.f64_errors.max_abs),
+                fmt_err(s.f32_errors.max_abs),
+                fmt_f64(s.f32_errors.at[0]),
+                fmt_f64(s.f32_errors.at[1]),
+            ),
+        ];
+        for line in doc {
+            body += &format!("// {line}\n");
+        }
+        body += &sp.signature(&name, &params, sp.scalar());
+        for (i, c) in names.iter().enumerate() {
+            if !s.formula.expr.reads(i) {
+                continue;
+            }
+            if let Some(d) = f.derived_named(c) {
+                let v = match d.definition(f) {
+                    (Op::Mul, a, b) => format!("{a} * {b}"),
+                    (Op::OneMinus, a, _) => format!("1.0 - {a}"),
+                };
+                body += &sp.local(c, &v);
+            }
+        }
+        for (n, v) in &locals {
+            body += &sp.local(n, v);
+        }
+        body += &sp.ret(&expr);
+        body.push('\n');
+    }
+    // The split sum in the shape of Bevy's F_AB.
+    if f.name == "ggx-dfg" && served.len() == 2 {
+        let (a, b) = (function_name(&fam, 0), function_name(&fam, 1));
+        body += "// The split sum's scale and bias (F0 * A + B), in the shape of Bevy's F_AB.\n";
+        body += &match lang {
+            Lang::Rust => format!(
+                "#[allow(non_snake_case)]\npub fn F_AB(perceptual_roughness: f32, NoV: f32) -> [f32; 2] {{\n    [{a}(NoV, perceptual_roughness), {b}(NoV, perceptual_roughness)]\n}}\n"
+            ),
+            Lang::Wgsl => format!(
+                "fn F_AB(perceptual_roughness: f32, NoV: f32) -> vec2<f32> {{\n    return vec2<f32>({a}(NoV, perceptual_roughness), {b}(NoV, perceptual_roughness));\n}}\n"
+            ),
+            Lang::Glsl => format!(
+                "vec2 F_AB(float perceptual_roughness, float NoV) {{\n    return vec2({a}(NoV, perceptual_roughness), {b}(NoV, perceptual_roughness));\n}}\n"
+            ),
+        };
+    }
+    let mut out = format!(
+        "// Generated by normfit codegen ({}): {}, {}.\n// Do not edit; regenerate with normfit codegen.\n\n",
+        lang.name(),
+        fam.text(),
+        f.about
+    );
+    for g in helpers {
+        out += &sp.helper(g);
+        out.push('\n');
+    }
+    out += body.trim_end();
+    out.push('\n');
+    Ok((out, served))
+}
+
+fn fmt_err(v: f64) -> String {
+    format!("{v:.3e}")
+}

@@ -1,0 +1,634 @@
+//! Integral families: each a definition of named parameters (with their domains and default
+//! levels), one or more outputs, derived inputs a fit may take, and the exact values with an
+//! error bound. Every command serves a family through this one definition: `grid --family`
+//! tabulates it, a fit's record names it, and `eval-program`, `formula`, `report` and `codegen`
+//! take its parameters, derived inputs and outputs from here.
+//!
+//! * `lobe`: the paper's `coef(n, k, Q)` ([`crate::integral`]); its grids, records and reports
+//!   are the ones normfit has always written (a record without a `family` key is a lobe fit).
+//! * `ggx-dfg`: the split-sum environment BRDF's `A` and `B` ([`ggx`]);
+//! * `ggx-albedo`: the directional albedo `E(mu, roughness)` of GGX with `F = 1`;
+//! * `ggx-albedo-avg`: its cosine-weighted average `E_avg(roughness)`.
+
+pub mod ggx;
+pub mod lut;
+pub mod measure;
+
+use crate::error::{Error, Result};
+use crate::io::fmt_f64;
+pub use crate::quadrature::Estimate;
+pub use ggx::Visibility;
+use serde::{Deserialize, Serialize};
+
+/// One parameter of a family.
+#[derive(Debug, Clone, Copy)]
+pub struct ParamDef {
+    /// Its name (a CSV column, a generated function's argument).
+    pub name: &'static str,
+    /// Lower end of its domain.
+    pub lo: f64,
+    /// Whether `lo` itself is excluded.
+    pub lo_open: bool,
+    /// Upper end (included).
+    pub hi: f64,
+    /// The levels `grid` tabulates by default.
+    pub levels: fn() -> Vec<f64>,
+    /// What it is.
+    pub about: &'static str,
+}
+
+impl ParamDef {
+    /// Whether `v` lies in the domain.
+    pub fn contains(&self, v: f64) -> bool {
+        v.is_finite() && (v > self.lo || (!self.lo_open && v == self.lo)) && v <= self.hi
+    }
+
+    /// The domain in words: `0 < n_dot_v <= 1`.
+    pub fn allowed(&self) -> String {
+        format!(
+            "{} {} {} <= {}",
+            fmt_f64(self.lo),
+            if self.lo_open { "<" } else { "<=" },
+            self.name,
+            fmt_f64(self.hi)
+        )
+    }
+
+    /// A typed error unless `v` lies in the domain.
+    pub fn check(&self, v: f64) -> Result<f64> {
+        if self.contains(v) {
+            Ok(v)
+        } else {
+            Err(Error::param(self.name, fmt_f64(v), &self.allowed()))
+        }
+    }
+}
+
+/// An input a fit may take beside the parameters, computed from them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Derived {
+    /// `alpha = roughness^2` (GGX's own roughness).
+    Alpha,
+    /// `1 - x` of the first parameter (`1 - n_dot_v`).
+    OneMinus,
+}
+
+impl Derived {
+    /// Its column name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Derived::Alpha => "alpha",
+            Derived::OneMinus => "one_minus_mu",
+        }
+    }
+
+    /// Operations it costs.
+    pub fn ops(self) -> usize {
+        1
+    }
+
+    /// Its value at a point of the family's parameters.
+    pub fn value(self, family: &Family, point: &[f64]) -> f64 {
+        let rough = family
+            .param_index("roughness")
+            .map_or(f64::NAN, |i| point[i]);
+        match self {
+            Derived::Alpha => rough * rough,
+            Derived::OneMinus => 1.0 - point[0],
+        }
+    }
+
+    /// Its definition in the family's parameter names (`roughness * roughness`).
+    pub fn definition(self, family: &Family) -> (Op, &'static str, &'static str) {
+        match self {
+            Derived::Alpha => (Op::Mul, "roughness", "roughness"),
+            Derived::OneMinus => (Op::OneMinus, family.params[0].name, ""),
+        }
+    }
+}
+
+/// The operation of a derived input, for code generation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Op {
+    /// `x * y`.
+    Mul,
+    /// `1 - x`.
+    OneMinus,
+}
+
+/// A published approximation of a family's outputs, to compare fits against.
+#[derive(Debug, Clone, Copy)]
+pub struct Published {
+    /// Who and where.
+    pub name: &'static str,
+    /// Scalar operations it takes (as counted for the fits: `+ - * /`, min, exp2 each one).
+    pub ops: usize,
+    /// Its values of the outputs at a point.
+    pub eval: fn(&[f64]) -> Vec<f64>,
+    /// The visibility it was made for.
+    pub visibility: Visibility,
+}
+
+/// Which integral an output is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Lobe,
+    Dfg,
+    Albedo,
+    AlbedoAvg,
+}
+
+/// An integral family.
+#[derive(Debug, Clone, Copy)]
+pub struct Family {
+    /// Its name (`ggx-dfg`).
+    pub name: &'static str,
+    /// What it is, one line.
+    pub about: &'static str,
+    /// Its parameters, in the order generated functions take them.
+    pub params: &'static [ParamDef],
+    /// Its outputs (CSV columns after the parameters).
+    pub outputs: &'static [&'static str],
+    /// Inputs a fit may take beside the parameters.
+    pub derived: &'static [Derived],
+    /// Its default visibility (`None` where it has none).
+    pub visibility: Option<Visibility>,
+    /// A published approximation, where one exists.
+    pub published: Option<Published>,
+    /// The points over which `report` measures a fit: the domain renderers use.
+    pub report_domain: &'static [(f64, f64)],
+    kind: Kind,
+}
+
+fn lin(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    // The last level is `hi` itself, not its rounding.
+    (0..n)
+        .map(|i| {
+            if i + 1 == n {
+                hi
+            } else {
+                lo + (hi - lo) * i as f64 / (n - 1) as f64
+            }
+        })
+        .collect()
+}
+
+const NOV: ParamDef = ParamDef {
+    name: "n_dot_v",
+    lo: 0.0,
+    lo_open: true,
+    hi: 1.0,
+    levels: || lin(0.02, 1.0, 50),
+    about: "cosine of the view angle, NoV",
+};
+const MU: ParamDef = ParamDef {
+    name: "mu",
+    about: "cosine of the view angle",
+    ..NOV
+};
+const ROUGHNESS: ParamDef = ParamDef {
+    name: "roughness",
+    lo: 0.0,
+    lo_open: false,
+    hi: 1.0,
+    levels: || lin(0.05, 1.0, 39),
+    about: "perceptual roughness (alpha = roughness^2)",
+};
+const ROUGHNESS_FINE: ParamDef = ParamDef {
+    levels: || lin(0.05, 1.0, 96),
+    ..ROUGHNESS
+};
+
+fn lobe_param(name: &'static str, lo: f64, hi: f64, levels: fn() -> Vec<f64>) -> ParamDef {
+    ParamDef {
+        name,
+        lo,
+        lo_open: true,
+        hi,
+        levels,
+        about: "",
+    }
+}
+
+/// The families, `lobe` first.
+pub fn all() -> &'static [Family] {
+    static ALL: std::sync::OnceLock<Vec<Family>> = std::sync::OnceLock::new();
+    ALL.get_or_init(|| {
+        static LOBE_PARAMS: std::sync::OnceLock<[ParamDef; 3]> = std::sync::OnceLock::new();
+        let lobe = LOBE_PARAMS.get_or_init(|| {
+            [
+                lobe_param("n", 0.0, f64::MAX, || crate::grid::PAPER_N.to_vec()),
+                lobe_param("k", 0.0, f64::MAX, || crate::grid::PAPER_K.to_vec()),
+                lobe_param("Q", 0.0, 1.0, || {
+                    crate::grid::LOW_Q
+                        .iter()
+                        .chain(&crate::grid::HIGH_Q)
+                        .copied()
+                        .collect()
+                }),
+            ]
+        });
+        vec![
+            Family {
+                name: "lobe",
+                about: "the paper's coef(n, k, Q) of the lobe cos^k(a x)",
+                params: lobe,
+                outputs: &["coef"],
+                derived: &[],
+                visibility: None,
+                published: None,
+                report_domain: &[],
+                kind: Kind::Lobe,
+            },
+            Family {
+                name: "ggx-dfg",
+                about: "the split-sum environment BRDF of GGX: F0 A + B (Karis 2013)",
+                params: &[NOV, ROUGHNESS],
+                outputs: &["A", "B"],
+                derived: &[Derived::Alpha, Derived::OneMinus],
+                visibility: Some(Visibility::Schlick),
+                published: Some(Published {
+                    name: "Karis 2014 (EnvBRDFApprox, Physically Based Shading on Mobile)",
+                    ops: 18,
+                    eval: |p| ggx::karis_2014(p[0], p[1]).to_vec(),
+                    visibility: Visibility::Schlick,
+                }),
+                report_domain: &[(0.02, 1.0), (0.05, 1.0)],
+                kind: Kind::Dfg,
+            },
+            Family {
+                name: "ggx-albedo",
+                about: "the directional albedo E(mu, roughness) of GGX with F = 1",
+                params: &[MU, ROUGHNESS],
+                outputs: &["E"],
+                derived: &[Derived::Alpha, Derived::OneMinus],
+                visibility: Some(Visibility::SmithCorrelated),
+                published: None,
+                report_domain: &[(0.02, 1.0), (0.05, 1.0)],
+                kind: Kind::Albedo,
+            },
+            Family {
+                name: "ggx-albedo-avg",
+                about: "the average albedo E_avg(roughness) = 2 int_0^1 E(mu) mu dmu of GGX",
+                params: &[ROUGHNESS_FINE],
+                outputs: &["E_avg"],
+                derived: &[Derived::Alpha],
+                visibility: Some(Visibility::SmithCorrelated),
+                published: None,
+                report_domain: &[(0.05, 1.0)],
+                kind: Kind::AlbedoAvg,
+            },
+        ]
+    })
+}
+
+/// The family named `name`; a typed error lists the names.
+pub fn by_name(name: &str) -> Result<&'static Family> {
+    all().iter().find(|f| f.name == name).ok_or_else(|| {
+        Error::param(
+            "family",
+            crate::io::short(name),
+            &all().iter().map(|f| f.name).collect::<Vec<_>>().join(", "),
+        )
+    })
+}
+
+/// How precisely [`FamilyRef::values_to`] integrates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Tolerance {
+    /// Relative 1e-12 per level (1e-9 for `E_avg`): training grids and references.
+    Grid,
+    /// Relative 1e-8 per level (1e-7 for `E_avg`): measuring a fit's error, which is 1e-4 or
+    /// more.
+    Measure,
+}
+
+/// What a fit record says of its family: its name and options (absent for a lobe fit).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FamilyRef {
+    /// The family's name.
+    pub name: FamilyName,
+    /// Its visibility term, where it has one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub visibility: Option<Visibility>,
+}
+
+/// A family's name, checked when read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FamilyName(pub &'static Family);
+
+impl Serialize for FamilyName {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(self.0.name)
+    }
+}
+
+impl<'de> Deserialize<'de> for FamilyName {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        by_name(&s)
+            .map(FamilyName)
+            .map_err(serde::de::Error::custom)
+    }
+}
+
+impl PartialEq for Family {
+    fn eq(&self, other: &Family) -> bool {
+        self.name == other.name
+    }
+}
+impl Eq for Family {}
+
+impl FamilyRef {
+    /// The family with its options: `visibility` where it has one (its default unless given;
+    /// refused for a family without one).
+    pub fn new(family: &'static Family, visibility: Option<Visibility>) -> Result<FamilyRef> {
+        if visibility.is_some() && family.visibility.is_none() {
+            return Err(Error::param(
+                "visibility",
+                visibility.map_or("", |v| v.name()),
+                &format!("none for family {} (it has no visibility term)", family.name),
+            ));
+        }
+        Ok(FamilyRef {
+            name: FamilyName(family),
+            visibility: visibility.or(family.visibility),
+        })
+    }
+
+    /// The family.
+    pub fn family(&self) -> &'static Family {
+        self.name.0
+    }
+
+    /// `ggx-dfg (visibility schlick)`.
+    pub fn text(&self) -> String {
+        match self.visibility {
+            Some(v) => format!("{} (visibility {})", self.family().name, v.name()),
+            None => self.family().name.to_string(),
+        }
+    }
+
+    /// The exact outputs at a point (each with its error bound), the point checked.
+    pub fn values(&self, point: &[f64]) -> Result<Vec<Estimate>> {
+        self.values_to(point, Tolerance::Grid)
+    }
+
+    /// [`FamilyRef::values`] to a tolerance.
+    pub fn values_to(&self, point: &[f64], tol: Tolerance) -> Result<Vec<Estimate>> {
+        let (t, t_avg) = match tol {
+            Tolerance::Grid => (1e-12, 1e-9),
+            Tolerance::Measure => (1e-8, 1e-7),
+        };
+        let f = self.family();
+        if point.len() != f.params.len() {
+            return Err(Error::param(
+                "point",
+                point.len(),
+                &format!("{} values", f.params.len()),
+            ));
+        }
+        for (p, v) in f.params.iter().zip(point) {
+            p.check(*v)?;
+        }
+        let vis = self.visibility.unwrap_or(Visibility::Schlick);
+        let est = |value: f64, err: f64| Estimate {
+            value,
+            err,
+            evals: 0,
+        };
+        Ok(match f.kind {
+            Kind::Lobe => {
+                let c = crate::integral::coef(point[0], point[1], point[2])?;
+                vec![est(c.coef, c.coef_err)]
+            }
+            Kind::Dfg => {
+                let alpha = point[1] * point[1];
+                vec![
+                    ggx::dfg_to(point[0], alpha, vis, ggx::Weight::Scale, t),
+                    ggx::dfg_to(point[0], alpha, vis, ggx::Weight::Bias, t),
+                ]
+            }
+            Kind::Albedo => vec![ggx::dfg_to(
+                point[0],
+                point[1] * point[1],
+                vis,
+                ggx::Weight::One,
+                t,
+            )],
+            Kind::AlbedoAvg => vec![ggx::albedo_avg_to(point[0] * point[0], vis, t_avg)],
+        })
+    }
+}
+
+impl Family {
+    /// The position of parameter `name`.
+    pub fn param_index(&self, name: &str) -> Option<usize> {
+        self.params.iter().position(|p| p.name == name)
+    }
+
+    /// The position of output `name`.
+    pub fn output_index(&self, name: &str) -> Option<usize> {
+        self.outputs.iter().position(|p| *p == name)
+    }
+
+    /// The derived input named `name`.
+    pub fn derived_named(&self, name: &str) -> Option<Derived> {
+        self.derived.iter().copied().find(|d| d.name() == name)
+    }
+
+    /// Whether `name` is a parameter or a derived input of the family.
+    pub fn is_input(&self, name: &str) -> bool {
+        self.param_index(name).is_some() || self.derived_named(name).is_some()
+    }
+
+    /// The value of input `name` (a parameter or a derived input) at `point`.
+    pub fn input(&self, name: &str, point: &[f64]) -> Option<f64> {
+        if let Some(i) = self.param_index(name) {
+            return Some(point[i]);
+        }
+        self.derived_named(name).map(|d| d.value(self, point))
+    }
+
+    /// Inputs and outputs in words, for `--help` and refusals.
+    pub fn columns_text(&self) -> String {
+        let mut v: Vec<&str> = self.params.iter().map(|p| p.name).collect();
+        v.extend(self.outputs);
+        v.join(",")
+    }
+
+    /// The family whose parameters are all among `columns` and whose outputs include `target`
+    /// (a lobe fit when none is).
+    pub fn of_columns(columns: &[String], target: &str) -> Option<&'static Family> {
+        all().iter().skip(1).find(|f| {
+            f.output_index(target).is_some()
+                && f.params.iter().all(|p| columns.iter().any(|c| c == p.name))
+        })
+    }
+}
+
+/// Largest number of grid points of a family (each costs up to ~10^5 integrand evaluations).
+pub const MAX_FAMILY_POINTS: usize = 1_000_000;
+
+/// The points of a family's grid: the product of the levels of each parameter (its default
+/// levels where `levels` has none), first parameter slowest.
+pub fn grid_points(family: &Family, levels: &[(String, Vec<f64>)]) -> Result<Vec<Vec<f64>>> {
+    for (name, _) in levels {
+        if family.param_index(name).is_none() {
+            return Err(Error::param(
+                "levels",
+                crate::io::short(name),
+                &format!(
+                    "PARAM=LIST with PARAM one of {}",
+                    family
+                        .params
+                        .iter()
+                        .map(|p| p.name)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            ));
+        }
+    }
+    let axes: Vec<Vec<f64>> = family
+        .params
+        .iter()
+        .map(|p| {
+            let v = levels
+                .iter()
+                .rev()
+                .find(|(n, _)| n == p.name)
+                .map_or_else(|| (p.levels)(), |(_, v)| v.clone());
+            v.iter().map(|x| p.check(*x)).collect::<Result<Vec<f64>>>()
+        })
+        .collect::<Result<_>>()?;
+    let count = axes
+        .iter()
+        .try_fold(1usize, |acc, a| acc.checked_mul(a.len()))
+        .filter(|c| *c <= MAX_FAMILY_POINTS)
+        .ok_or_else(|| {
+            Error::param(
+                "levels",
+                "their product",
+                &format!("at most {MAX_FAMILY_POINTS} points"),
+            )
+        })?;
+    let mut out = Vec::with_capacity(count);
+    let mut idx = vec![0usize; axes.len()];
+    if axes.iter().any(|a| a.is_empty()) {
+        return Ok(out);
+    }
+    loop {
+        out.push(idx.iter().zip(&axes).map(|(i, a)| a[*i]).collect());
+        let mut d = axes.len();
+        loop {
+            if d == 0 {
+                return Ok(out);
+            }
+            d -= 1;
+            idx[d] += 1;
+            if idx[d] < axes[d].len() {
+                break;
+            }
+            idx[d] = 0;
+        }
+    }
+}
+
+/// `count` random points, each parameter uniform over its report domain (its full domain
+/// where the family states none), reproducibly from `seed`.
+pub fn random_points(family: &Family, count: usize, seed: u64) -> Result<Vec<Vec<f64>>> {
+    use rand::{Rng as _, SeedableRng as _};
+    if count > MAX_FAMILY_POINTS {
+        return Err(Error::param(
+            "random",
+            count,
+            &format!("1 ..= {MAX_FAMILY_POINTS} points"),
+        ));
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    Ok((0..count)
+        .map(|_| {
+            family
+                .params
+                .iter()
+                .enumerate()
+                .map(|(i, p)| {
+                    let (lo, hi) = family.report_domain.get(i).copied().unwrap_or((p.lo, p.hi));
+                    rng.random_range(lo..=hi)
+                })
+                .collect()
+        })
+        .collect())
+}
+
+/// The exact outputs at every point, in parallel, each with its error bound; progress on
+/// stderr for long grids.
+pub fn compute(fam: &FamilyRef, points: &[Vec<f64>]) -> Result<Vec<Vec<(f64, f64)>>> {
+    compute_to(fam, points, Tolerance::Grid)
+}
+
+/// [`compute`] to a tolerance.
+pub fn compute_to(
+    fam: &FamilyRef,
+    points: &[Vec<f64>],
+    tol: Tolerance,
+) -> Result<Vec<Vec<(f64, f64)>>> {
+    use rayon::prelude::*;
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let started = std::time::Instant::now();
+    let last = std::sync::Mutex::new(0u64);
+    points
+        .par_iter()
+        .map(|p| {
+            let v = fam.values_to(p, tol)?;
+            let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            let secs = started.elapsed().as_secs();
+            if secs >= 5 && secs % 5 == 0 {
+                if let Ok(mut l) = last.lock() {
+                    if secs > *l {
+                        *l = secs;
+                        crate::say_err!("normfit: {} of {} points", d, points.len());
+                    }
+                }
+            }
+            Ok(v.into_iter().map(|e| (e.value, e.err)).collect())
+        })
+        .collect()
+}
+
+/// The grid as CSV: the parameters, then (with `derived`) the family's derived inputs, then the
+/// outputs (with `detail`, each output's error bound after it as `<output>_err`).
+pub fn to_csv(
+    family: &Family,
+    points: &[Vec<f64>],
+    values: &[Vec<(f64, f64)>],
+    detail: bool,
+    derived: bool,
+) -> String {
+    let extra: &[Derived] = if derived { family.derived } else { &[] };
+    let mut head: Vec<String> = family.params.iter().map(|p| p.name.to_string()).collect();
+    head.extend(extra.iter().map(|d| d.name().to_string()));
+    for o in family.outputs {
+        head.push(o.to_string());
+        if detail {
+            head.push(format!("{o}_err"));
+        }
+    }
+    let mut s = head.join(",");
+    s.push('\n');
+    for (p, v) in points.iter().zip(values) {
+        let mut row: Vec<String> = p.iter().map(|x| fmt_f64(*x)).collect();
+        row.extend(extra.iter().map(|d| fmt_f64(d.value(family, p))));
+        for (value, err) in v {
+            row.push(fmt_f64(*value));
+            if detail {
+                row.push(fmt_f64(*err));
+            }
+        }
+        s.push_str(&row.join(","));
+        s.push('\n');
+    }
+    s
+}

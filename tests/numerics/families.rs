@@ -1,0 +1,229 @@
+//! The integral families beyond the lobe: the GGX integrals against the independent scipy
+//! reference (`scripts/reference_ggx.py`, `data/reference_ggx.csv`), `grid --family`, a family
+//! fit's record, and every consumer computing its derived inputs from the family's parameters.
+
+use crate::common::{assert_usage_error, normfit, stdout, temp_dir};
+use normfit::family::{self, FamilyRef, Visibility};
+
+fn s(p: &std::path::Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[test]
+fn the_ggx_families_are_within_1e_6_of_the_independent_reference_wherever_it_converged() {
+    let text = std::fs::read_to_string("data/reference_ggx.csv").unwrap();
+    let mut checked = 0;
+    let mut worst = 0.0f64;
+    for line in text.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        if f[7] != "1" {
+            continue;
+        }
+        let fam = family::by_name(f[0]).unwrap();
+        let vis = match f[1] {
+            "schlick" => Visibility::Schlick,
+            _ => Visibility::SmithCorrelated,
+        };
+        let r = FamilyRef::new(fam, Some(vis)).unwrap();
+        let point: Vec<f64> = f[2..2 + fam.params.len()]
+            .iter()
+            .map(|v| v.parse().unwrap())
+            .collect();
+        let want: f64 = f[5].parse().unwrap();
+        let got = r.values(&point).unwrap()[fam.output_index(f[4]).unwrap()];
+        let d = (got.value - want).abs();
+        assert!(d <= 1e-6, "{line}: normfit {got:?}");
+        // The stated bound covers the difference (beyond the reference's own 1e-9).
+        assert!(d <= got.err + 2e-9, "{line}: normfit {got:?}, off by {d:e}");
+        worst = worst.max(d);
+        checked += 1;
+    }
+    // Grazing NoV = 0.02 and roughness 0.05 are among them.
+    assert!(text.contains("ggx-dfg,schlick,0.02,0.05,A"));
+    assert!(checked >= 300, "{checked} converged reference values");
+    assert!(worst < 1e-8, "largest difference {worst:e}");
+}
+
+#[test]
+fn grid_family_writes_the_parameters_then_the_outputs_and_names_a_bad_level() {
+    let o = normfit(&[
+        "grid",
+        "--family",
+        "ggx-dfg",
+        "--levels",
+        "n_dot_v=0.5,1",
+        "--levels",
+        "roughness=0,0.5",
+    ]);
+    assert!(o.status.success(), "{o:?}");
+    let text = stdout(&o);
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("n_dot_v,roughness,A,B"));
+    // At roughness 0 the mirror reflects Schlick's Fresnel weight exactly: B = (1 - NoV)^5.
+    assert_eq!(lines.next(), Some("0.5,0,0.96875,0.03125"));
+    assert_eq!(text.lines().count(), 5);
+    let o = normfit(&["grid", "--family", "ggx-dfg", "--levels", "n_dot_v=0"]);
+    assert_usage_error(&o, "n_dot_v");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("0 < n_dot_v <= 1"));
+    let o = normfit(&["grid", "--family", "ggx-dfg", "--levels", "k=1"]);
+    assert_usage_error(&o, "levels");
+    let o = normfit(&["grid", "--family", "beckmann"]);
+    assert_usage_error(&o, "ggx-dfg");
+    let o = normfit(&["grid", "--family", "ggx-dfg", "--n", "1,2"]);
+    assert_usage_error(&o, "--levels");
+    // The lobe's grid is the one it always was.
+    let lobe = normfit(&["grid", "--family", "lobe", "--n", "2,50", "--k", "1", "--q", "0.3"]);
+    let plain = normfit(&["grid", "--n", "2,50", "--k", "1", "--q", "0.3"]);
+    assert_eq!(lobe.stdout, plain.stdout);
+    let avg = stdout(&normfit(&[
+        "grid",
+        "--family",
+        "ggx-albedo-avg",
+        "--levels",
+        "roughness=0",
+    ]));
+    assert_eq!(avg, "roughness,E_avg\n0,1\n");
+}
+
+/// A small fit of `target` over `features` on a small ggx-dfg grid, in `dir`.
+fn small_fit(dir: &std::path::Path, target: &str) -> std::path::PathBuf {
+    let data = dir.join("dfg.csv");
+    if !data.exists() {
+        let o = normfit(&[
+            "grid",
+            "--family",
+            "ggx-dfg",
+            "--derived",
+            "--levels",
+            "n_dot_v=0.05,0.2,0.5,0.8,1",
+            "--levels",
+            "roughness=0.1,0.4,0.7,1",
+            "--out",
+            s(&data),
+        ]);
+        assert!(o.status.success(), "{o:?}");
+    }
+    let out = dir.join(format!("{target}.json"));
+    let o = normfit(&[
+        "fit",
+        "--data",
+        s(&data),
+        "--features",
+        "n_dot_v,roughness,alpha",
+        "--target",
+        target,
+        "--population-size",
+        "300",
+        "--generations",
+        "6",
+        "--function-set",
+        "add,sub,mul,div,sqrt",
+        "--random-state",
+        "3",
+        "--verbose",
+        "0",
+        "--out",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{o:?}");
+    out
+}
+
+#[test]
+fn a_family_fit_records_its_family_and_every_consumer_computes_its_derived_inputs() {
+    let dir = temp_dir("family-fit");
+    let a = small_fit(&dir, "A");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&a).unwrap()).unwrap();
+    assert_eq!(v["family"]["name"], "ggx-dfg");
+    assert_eq!(v["family"]["visibility"], "schlick");
+    assert_eq!(v["domain"]["roughness"], serde_json::json!([0.1, 1.0]));
+    // Predictions from a CSV of the parameters only equal those on the training data.
+    let params = dir.join("params.csv");
+    let grid = std::fs::read_to_string(dir.join("dfg.csv")).unwrap();
+    let only: String = grid
+        .lines()
+        .map(|l| l.split(',').take(2).collect::<Vec<_>>().join(","))
+        .collect::<Vec<_>>()
+        .join("\n");
+    std::fs::write(&params, only + "\n").unwrap();
+    let full = stdout(&normfit(&["eval-program", "--fit", s(&a)]));
+    let from_params = normfit(&["eval-program", "--fit", s(&a), "--data", s(&params)]);
+    assert!(from_params.status.success(), "{from_params:?}");
+    assert_eq!(stdout(&from_params), full);
+    // A file with neither the input nor the parameters to compute it from is refused by name.
+    let bad = dir.join("bad.csv");
+    std::fs::write(&bad, "n_dot_v\n0.5\n").unwrap();
+    let o = normfit(&["eval-program", "--fit", s(&a), "--data", s(&bad)]);
+    assert_usage_error(&o, "roughness");
+    // formula counts the derived inputs it reads beside its own operations.
+    let f: serde_json::Value =
+        serde_json::from_slice(&normfit(&["formula", "--fit", s(&a), "--json"]).stdout).unwrap();
+    assert!(f["ops_inputs"].as_u64().unwrap() <= 1, "{f}");
+    // The lobe's fit on a CSV of n, k, Q: its derived inputs a2 and s computed from them.
+    let nkq = dir.join("nkq.csv");
+    std::fs::write(&nkq, "n,k,Q\n50,3,0.3\n").unwrap();
+    let o = normfit(&["eval-program", "--fit", "fits/best_full.json", "--data", s(&nkq)]);
+    assert!(o.status.success(), "{o:?}");
+    let c: f64 = stdout(&o).trim().parse().unwrap();
+    assert!((c - 8.8487).abs() < 1e-3, "{c}");
+}
+
+#[test]
+fn a_record_naming_an_unknown_family_or_an_input_outside_it_is_refused() {
+    let dir = temp_dir("family-bad");
+    let a = small_fit(&dir, "B");
+    let text = std::fs::read_to_string(&a).unwrap();
+    for (from, to, needle) in [
+        ("\"name\": \"ggx-dfg\"", "\"name\": \"ggx-nope\"", "family"),
+        ("\"target\": \"B\"", "\"target\": \"coef\"", "target"),
+        // Every mention: the features, the columns and the program.
+        ("alpha", "beta", "columns"),
+    ] {
+        assert!(text.contains(from), "{from}");
+        let bad = dir.join("bad.json");
+        std::fs::write(&bad, text.replace(from, to)).unwrap();
+        let o = normfit(&["formula", "--fit", s(&bad)]);
+        assert_usage_error(&o, needle);
+    }
+}
+
+#[test]
+fn family_code_validates_and_compiles_and_states_its_error_in_f64_and_f32() {
+    let dir = temp_dir("family-code");
+    let (a, b) = (small_fit(&dir, "A"), small_fit(&dir, "B"));
+    for lang in ["wgsl", "glsl", "rust"] {
+        let out = dir.join(format!("dfg.{lang}"));
+        let o = normfit(&[
+            "codegen", "--fits", s(&a), s(&b), "--lang", lang, "--out", s(&out),
+        ]);
+        assert!(o.status.success(), "{o:?}");
+        let src = std::fs::read_to_string(&out).unwrap();
+        assert!(src.contains("ggx_dfg_a(n_dot_v"), "{src}");
+        assert!(src.contains("F_AB(perceptual_roughness"), "{src}");
+        match lang {
+            "wgsl" => {
+                assert!(src.contains("-> vec2<f32>"));
+                crate::common::shaders::validate_wgsl(&src);
+            }
+            "glsl" => crate::common::shaders::validate_glsl(&src, "F_AB(0.5, 0.5), 0.0, 1.0"),
+            _ => crate::common::assert_clippy_clean_crate(&dir, "dfg_code", &src),
+        }
+        // Each function states its error in f64 and as written in f32.
+        let line = src
+            .lines()
+            .find(|l| l.contains("Largest |error|"))
+            .unwrap()
+            .to_string();
+        let nums: Vec<f64> = line
+            .split(|c: char| c == ':' || c == ',' || c == ' ')
+            .filter_map(|w| w.parse::<f64>().ok())
+            .collect();
+        assert!(nums.len() >= 2, "{line}");
+    }
+    // A lobe fit and a family fit never share a file.
+    let o = normfit(&[
+        "codegen", "--fits", s(&a), "fits/paper_low.json", "--out", s(&dir.join("x.rs")),
+    ]);
+    assert_usage_error(&o, "family");
+}
