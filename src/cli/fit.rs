@@ -66,15 +66,26 @@ pub fn run(a: Args) -> Result<()> {
             v.map(Into::into),
         )?),
         (None, Some(v)) => {
-            let target = src.selection.target.map_or("", |t| src.table.names[t].as_str());
-            let f = normfit::family::Family::of_columns(&src.table.names, target).ok_or_else(
-                || Error::param("visibility", "given", "only with a family's data (or --family)"),
-            )?;
+            let target = src
+                .selection
+                .target
+                .map_or("", |t| src.table.names[t].as_str());
+            let f =
+                normfit::family::Family::of_columns(&src.table.names, target).ok_or_else(|| {
+                    Error::param(
+                        "visibility",
+                        "given",
+                        "only with a family's data (or --family)",
+                    )
+                })?;
             Some(normfit::family::FamilyRef::new(f, Some(v.into()))?)
         }
         (None, None) => None,
     };
-    let target = src.selection.target.map_or("", |t| src.table.names[t].as_str());
+    let target = src
+        .selection
+        .target
+        .map_or("", |t| src.table.names[t].as_str());
     let family = record::family_of(&src.table, target, given)?;
     if let Some(f) = &family {
         normfit::say_err!("normfit: fitting {} of family {}", target, f.text());

@@ -199,7 +199,10 @@ fn run_family(f: &'static normfit::family::Family, a: &Args) -> normfit::Result<
             return Err(normfit::Error::param(
                 flag,
                 "given",
-                &format!("none with --family {} (its parameters take --levels)", f.name),
+                &format!(
+                    "none with --family {} (its parameters take --levels)",
+                    f.name
+                ),
             ));
         }
     }

@@ -179,7 +179,10 @@ pub fn serve(fits: &[Fit], fam: &FamilyRef, sample: &Sample) -> Result<Vec<Serve
     fits.iter()
         .map(|fit| {
             let output = f.output_index(&fit.record.target).ok_or_else(|| {
-                Error::data(fit.path.display(), "its target is not an output of its family")
+                Error::data(
+                    fit.path.display(),
+                    "its target is not an output of its family",
+                )
             })?;
             let formula = formula::formula(fit)?;
             formula.check(fit)?;
@@ -200,6 +203,27 @@ pub fn serve(fits: &[Fit], fam: &FamilyRef, sample: &Sample) -> Result<Vec<Serve
         .collect()
 }
 
+/// `s` without the parentheses the printer put around the whole of it: a call's
+/// argument, a `let`'s value or a return value needs none (Rust's `unused_parens`).
+fn bare(s: &str) -> &str {
+    let Some(inner) = s.strip_prefix('(').and_then(|r| r.strip_suffix(')')) else {
+        return s;
+    };
+    // The outer pair encloses the whole text only if the depth never returns to 0 inside.
+    let mut depth = 0i32;
+    for c in inner.chars() {
+        match c {
+            '(' => depth += 1,
+            ')' => depth -= 1,
+            _ => {}
+        }
+        if depth < 0 {
+            return s;
+        }
+    }
+    inner
+}
+
 /// A target language's spelling of what the functions need.
 struct Spell {
     lang: Lang,
@@ -211,10 +235,12 @@ impl Spell {
     }
 
     fn call(&self, name: &str, args: &[String]) -> String {
-        let a = args.join(", ");
+        let a = args.iter().map(|s| bare(s)).collect::<Vec<_>>().join(", ");
         match self.lang {
             Lang::Rust => match name {
-                "abs" | "sqrt" | "max" | "min" | "sin" | "cos" | "tan" => format!("f32::{name}({a})"),
+                "abs" | "sqrt" | "max" | "min" | "sin" | "cos" | "tan" => {
+                    format!("f32::{name}({a})")
+                }
                 _ => format!("{name}({a})"),
             },
             Lang::Wgsl | Lang::Glsl => format!("{name}({a})"),
@@ -223,8 +249,8 @@ impl Spell {
 
     fn local(&self, name: &str, value: &str) -> String {
         match self.lang {
-            Lang::Rust | Lang::Wgsl => format!("    let {name} = {value};\n"),
-            Lang::Glsl => format!("    float {name} = {value};\n"),
+            Lang::Rust | Lang::Wgsl => format!("    let {name} = {};\n", bare(value)),
+            Lang::Glsl => format!("    float {name} = {};\n", bare(value)),
         }
     }
 
@@ -242,13 +268,16 @@ impl Spell {
                 .join(", "),
         };
         match self.lang {
-            Lang::Rust => format!("#[allow(unused_variables)]\npub fn {name}({list}) -> {ret} {{\n"),
+            Lang::Rust => {
+                format!("#[allow(unused_variables)]\npub fn {name}({list}) -> {ret} {{\n")
+            }
             Lang::Wgsl => format!("fn {name}({list}) -> {ret} {{\n"),
             Lang::Glsl => format!("{ret} {name}({list}) {{\n"),
         }
     }
 
     fn ret(&self, value: &str) -> String {
+        let value = bare(value);
         match self.lang {
             Lang::Rust => format!("    {value}\n}}\n"),
             Lang::Wgsl | Lang::Glsl => format!("    return {value};\n}}\n"),
@@ -338,10 +367,7 @@ fn print(
             format!("({})", vec![base; *n as usize].join(" * "))
         }
         Expr::Func(g, args) => {
-            let a: Vec<String> = args
-                .iter()
-                .map(|x| p(x, locals))
-                .collect::<Result<_>>()?;
+            let a: Vec<String> = args.iter().map(|x| p(x, locals)).collect::<Result<_>>()?;
             match g {
                 Function::Div => sp.call("normfit_pdiv", &a),
                 Function::Log => sp.call("normfit_plog", &a),

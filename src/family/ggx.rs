@@ -125,7 +125,11 @@ fn ring(omega: f64, a2: f64) -> (f64, f64) {
 fn omega_at(c: f64, a2: f64) -> f64 {
     let c2 = c * c;
     let d = 1.0 - c2 + a2 * c2;
-    if d <= 0.0 { 1.0 } else { (a2 * c2 / d).min(1.0) }
+    if d <= 0.0 {
+        1.0
+    } else {
+        (a2 * c2 / d).min(1.0)
+    }
 }
 
 /// `cos phi_max` of the ring `(c, s)` seen from `(sin theta_v, NoV)` (may lie outside [-1, 1]).
@@ -228,7 +232,10 @@ pub fn dfg_to(nov: f64, alpha: f64, vis: Visibility, w: Weight, tol: f64) -> Est
     let sv = ((1.0 - nov) * (1.0 + nov)).max(0.0).sqrt();
     // The rings where every phi, and where no phi, reflects above the horizon.
     let (c_full, c_none) = if sv == 0.0 {
-        (std::f64::consts::FRAC_1_SQRT_2, std::f64::consts::FRAC_1_SQRT_2)
+        (
+            std::f64::consts::FRAC_1_SQRT_2,
+            std::f64::consts::FRAC_1_SQRT_2,
+        )
     } else {
         (crossing(-1.0, sv, nov), crossing(1.0, sv, nov))
     };

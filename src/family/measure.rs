@@ -75,7 +75,13 @@ impl Sample {
         points.extend((0..held_out).map(|_| {
             domain
                 .iter()
-                .map(|&(lo, hi)| if hi > lo { rng.random_range(lo..=hi) } else { lo })
+                .map(|&(lo, hi)| {
+                    if hi > lo {
+                        rng.random_range(lo..=hi)
+                    } else {
+                        lo
+                    }
+                })
                 .collect::<Vec<f64>>()
         }));
         let exact = compute_to(&family, &points, Tolerance::Measure)?

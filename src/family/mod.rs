@@ -348,7 +348,10 @@ impl FamilyRef {
             return Err(Error::param(
                 "visibility",
                 visibility.map_or("", |v| v.name()),
-                &format!("none for family {} (it has no visibility term)", family.name),
+                &format!(
+                    "none for family {} (it has no visibility term)",
+                    family.name
+                ),
             ));
         }
         Ok(FamilyRef {
@@ -585,13 +588,13 @@ pub fn compute_to(
             let v = fam.values_to(p, tol)?;
             let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             let secs = started.elapsed().as_secs();
-            if secs >= 5 && secs % 5 == 0 {
-                if let Ok(mut l) = last.lock() {
-                    if secs > *l {
-                        *l = secs;
-                        crate::say_err!("normfit: {} of {} points", d, points.len());
-                    }
-                }
+            if secs >= 5
+                && secs.is_multiple_of(5)
+                && let Ok(mut l) = last.lock()
+                && secs > *l
+            {
+                *l = secs;
+                crate::say_err!("normfit: {} of {} points", d, points.len());
             }
             Ok(v.into_iter().map(|e| (e.value, e.err)).collect())
         })

@@ -80,7 +80,13 @@ impl Fit {
             .map(|_| {
                 ranges
                     .iter()
-                    .map(|&(lo, hi)| if hi > lo { rng.random_range(lo..=hi) } else { lo })
+                    .map(|&(lo, hi)| {
+                        if hi > lo {
+                            rng.random_range(lo..=hi)
+                        } else {
+                            lo
+                        }
+                    })
                     .collect()
             })
             .collect()
@@ -105,20 +111,20 @@ impl Fit {
                 Some(fam) => {
                     let f = fam.family();
                     let name = if f.is_input(column) { column } else { feature };
-                    let params: Vec<&Vec<f64>> = f
-                        .params
-                        .iter()
-                        .map(|p| {
-                            table
-                                .index(p.name)
-                                .map(|j| &table.columns[j])
-                                .map_err(|_| missing(&format!("family {}'s parameters", f.name)))
-                        })
-                        .collect::<Result<_>>()?;
+                    let params: Vec<&Vec<f64>> =
+                        f.params
+                            .iter()
+                            .map(|p| {
+                                table.index(p.name).map(|j| &table.columns[j]).map_err(|_| {
+                                    missing(&format!("family {}'s parameters", f.name))
+                                })
+                            })
+                            .collect::<Result<_>>()?;
                     (0..table.n_rows())
                         .map(|i| {
                             let p: Vec<f64> = params.iter().map(|c| c[i]).collect();
-                            f.input(name, &p).ok_or_else(|| missing("an input of its family"))
+                            f.input(name, &p)
+                                .ok_or_else(|| missing("an input of its family"))
                         })
                         .collect::<Result<_>>()?
                 }

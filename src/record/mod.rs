@@ -349,14 +349,14 @@ impl FitRecord {
             }
         }
         for p in f.params {
-            if let Some([lo, hi]) = self.domain.get(p.name) {
-                if !(p.contains(*lo) && p.contains(*hi)) {
-                    return Err(Error::param(
-                        &format!("field 'domain.{}'", p.name),
-                        format!("[{}, {}]", fmt_f64(*lo), fmt_f64(*hi)),
-                        &p.allowed(),
-                    ));
-                }
+            if let Some([lo, hi]) = self.domain.get(p.name)
+                && !(p.contains(*lo) && p.contains(*hi))
+            {
+                return Err(Error::param(
+                    &format!("field 'domain.{}'", p.name),
+                    format!("[{}, {}]", fmt_f64(*lo), fmt_f64(*hi)),
+                    &p.allowed(),
+                ));
             }
         }
         Ok(())

@@ -194,12 +194,21 @@ pub fn write(r: &FamilyReport, out: &Path) -> Result<()> {
     for (name, grid) in &r.grid_errors {
         // Every fourth level: a readable 9 x 9 map of the 33 x 33 grid.
         let pick = |v: &[f64]| -> Vec<f64> { v.iter().step_by(4).copied().collect() };
-        let rows_at: Vec<String> = pick(&r.levels[0]).iter().map(|v| format!("{v:.3}")).collect();
+        let rows_at: Vec<String> = pick(&r.levels[0])
+            .iter()
+            .map(|v| format!("{v:.3}"))
+            .collect();
         let values: Vec<Vec<f64>> = grid.iter().step_by(4).map(|row| pick(row)).collect();
         let (cols_at, names) = if r.levels.len() == 2 {
             (
-                pick(&r.levels[1]).iter().map(|v| format!("{v:.3}")).collect(),
-                r.domain.split(" x ").map(|p| p.split(' ').next().unwrap_or("")).collect::<Vec<_>>(),
+                pick(&r.levels[1])
+                    .iter()
+                    .map(|v| format!("{v:.3}"))
+                    .collect(),
+                r.domain
+                    .split(" x ")
+                    .map(|p| p.split(' ').next().unwrap_or(""))
+                    .collect::<Vec<_>>(),
             )
         } else {
             (vec![String::new()], vec!["", ""])
@@ -218,7 +227,10 @@ pub fn write(r: &FamilyReport, out: &Path) -> Result<()> {
             &rows_at,
             &cols_at,
             &values,
-            (names.first().copied().unwrap_or(""), names.get(1).copied().unwrap_or("")),
+            (
+                names.first().copied().unwrap_or(""),
+                names.get(1).copied().unwrap_or(""),
+            ),
             "absolute error",
         )?;
     }

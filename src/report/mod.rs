@@ -10,8 +10,8 @@
 #[cfg(feature = "plots")]
 mod charts;
 mod csv_out;
-mod markdown;
 pub mod family;
+mod markdown;
 pub mod model;
 #[cfg(feature = "plots")]
 mod plots;

@@ -72,7 +72,9 @@ fn grid_family_writes_the_parameters_then_the_outputs_and_names_a_bad_level() {
     let o = normfit(&["grid", "--family", "ggx-dfg", "--n", "1,2"]);
     assert_usage_error(&o, "--levels");
     // The lobe's grid is the one it always was.
-    let lobe = normfit(&["grid", "--family", "lobe", "--n", "2,50", "--k", "1", "--q", "0.3"]);
+    let lobe = normfit(&[
+        "grid", "--family", "lobe", "--n", "2,50", "--k", "1", "--q", "0.3",
+    ]);
     let plain = normfit(&["grid", "--n", "2,50", "--k", "1", "--q", "0.3"]);
     assert_eq!(lobe.stdout, plain.stdout);
     let avg = stdout(&normfit(&[
@@ -133,8 +135,7 @@ fn small_fit(dir: &std::path::Path, target: &str) -> std::path::PathBuf {
 fn a_family_fit_records_its_family_and_every_consumer_computes_its_derived_inputs() {
     let dir = temp_dir("family-fit");
     let a = small_fit(&dir, "A");
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&a).unwrap()).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&a).unwrap()).unwrap();
     assert_eq!(v["family"]["name"], "ggx-dfg");
     assert_eq!(v["family"]["visibility"], "schlick");
     assert_eq!(v["domain"]["roughness"], serde_json::json!([0.1, 1.0]));
@@ -163,7 +164,13 @@ fn a_family_fit_records_its_family_and_every_consumer_computes_its_derived_input
     // The lobe's fit on a CSV of n, k, Q: its derived inputs a2 and s computed from them.
     let nkq = dir.join("nkq.csv");
     std::fs::write(&nkq, "n,k,Q\n50,3,0.3\n").unwrap();
-    let o = normfit(&["eval-program", "--fit", "fits/best_full.json", "--data", s(&nkq)]);
+    let o = normfit(&[
+        "eval-program",
+        "--fit",
+        "fits/best_full.json",
+        "--data",
+        s(&nkq),
+    ]);
     assert!(o.status.success(), "{o:?}");
     let c: f64 = stdout(&o).trim().parse().unwrap();
     assert!((c - 8.8487).abs() < 1e-3, "{c}");
@@ -195,12 +202,22 @@ fn family_code_validates_and_compiles_and_states_its_error_in_f64_and_f32() {
     for lang in ["wgsl", "glsl", "rust"] {
         let out = dir.join(format!("dfg.{lang}"));
         let o = normfit(&[
-            "codegen", "--fits", s(&a), s(&b), "--lang", lang, "--out", s(&out),
+            "codegen",
+            "--fits",
+            s(&a),
+            s(&b),
+            "--lang",
+            lang,
+            "--out",
+            s(&out),
         ]);
         assert!(o.status.success(), "{o:?}");
         let src = std::fs::read_to_string(&out).unwrap();
-        assert!(src.contains("ggx_dfg_a(n_dot_v"), "{src}");
-        assert!(src.contains("F_AB(perceptual_roughness"), "{src}");
+        // Named after the family and output, parameters first; F_AB in Bevy's shape.
+        let signature = |f: &str| src.lines().find(|l| l.contains(f)).unwrap_or_default();
+        assert!(signature("ggx_dfg_a(").contains("n_dot_v"), "{src}");
+        assert!(signature("ggx_dfg_b(").contains("roughness"), "{src}");
+        assert!(signature("F_AB(").contains("perceptual_roughness"), "{src}");
         match lang {
             "wgsl" => {
                 assert!(src.contains("-> vec2<f32>"));
@@ -216,14 +233,19 @@ fn family_code_validates_and_compiles_and_states_its_error_in_f64_and_f32() {
             .unwrap()
             .to_string();
         let nums: Vec<f64> = line
-            .split(|c: char| c == ':' || c == ',' || c == ' ')
+            .split([':', ',', ' '])
             .filter_map(|w| w.parse::<f64>().ok())
             .collect();
         assert!(nums.len() >= 2, "{line}");
     }
     // A lobe fit and a family fit never share a file.
     let o = normfit(&[
-        "codegen", "--fits", s(&a), "fits/paper_low.json", "--out", s(&dir.join("x.rs")),
+        "codegen",
+        "--fits",
+        s(&a),
+        "fits/paper_low.json",
+        "--out",
+        s(&dir.join("x.rs")),
     ]);
     assert_usage_error(&o, "family");
 }
