@@ -9,6 +9,7 @@ mod formula;
 mod furnace;
 mod gpargs;
 mod grid;
+mod kulla_conty;
 mod report;
 mod reproduce;
 mod sample;
@@ -37,6 +38,9 @@ enum Command {
     Coef(coef::Args),
     /// The white-furnace test: the directional albedo of the normalized lobe as a BRDF.
     Furnace(furnace::Args),
+    /// The white furnace of GGX with Kulla-Conty compensation from fits of E and E_avg.
+    #[command(name = "kulla-conty")]
+    KullaConty(kulla_conty::Args),
     /// Directions from the lobe's exact importance sampler, with their density.
     Sample(sample::Args),
     /// Fit a program with the native gplearn-compatible SymbolicRegressor.
@@ -107,6 +111,7 @@ pub fn run(args: impl IntoIterator<Item = OsString>) -> i32 {
         Command::Coef(a) => coef::run(a),
         Command::Fit(a) => fit::run(*a),
         Command::Furnace(a) => furnace::run(a),
+        Command::KullaConty(a) => kulla_conty::run(a),
         Command::Sample(a) => sample::run(a),
         Command::EvalProgram(a) => evalprog::run(a),
         Command::Score(a) => score::run(a),

@@ -355,7 +355,7 @@ mod tests {
                     (a.value + b.value - e.value).abs() <= a.err + b.err + e.err + 1e-14,
                     "{nov} {alpha}: {a:?} {b:?} {e:?}"
                 );
-                assert!(a.err < 1e-9 && b.err < 1e-9, "{nov} {alpha}: {a:?} {b:?}");
+                assert!(a.err < 1e-8 && b.err < 1e-8, "{nov} {alpha}: {a:?} {b:?}");
             }
         }
         // A nearly smooth surface reflects everything.

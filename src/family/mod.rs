@@ -11,6 +11,7 @@
 //! * `ggx-albedo-avg`: its cosine-weighted average `E_avg(roughness)`.
 
 pub mod ggx;
+pub mod kulla_conty;
 pub mod lut;
 pub mod measure;
 

@@ -249,3 +249,43 @@ fn family_code_validates_and_compiles_and_states_its_error_in_f64_and_f32() {
     ]);
     assert_usage_error(&o, "family");
 }
+
+#[test]
+fn kulla_conty_furnace_of_the_committed_albedo_fits_is_measured_and_wrong_files_are_refused() {
+    let o = normfit(&[
+        "kulla-conty",
+        "--e",
+        "fits/albedo/e.json",
+        "--e-avg",
+        "fits/albedo/e_avg.json",
+        "--levels",
+        "5",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{o:?}");
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 25);
+    // The worst row is the row farthest from 1, and the single scattering loses energy.
+    let dev = |r: &serde_json::Value| (r["compensated"].as_f64().unwrap() - 1.0).abs();
+    let worst = rows.iter().map(dev).fold(0.0, f64::max);
+    assert_eq!(worst, dev(&v["worst"]));
+    assert!(v["worst_loss"].as_f64().unwrap() > 0.3, "{v}");
+    // Compensation brings the albedo closer to 1 than the single scattering everywhere it loses
+    // more than the fits' error.
+    for r in rows {
+        let single = r["single"].as_f64().unwrap();
+        if 1.0 - single > 0.1 {
+            assert!(dev(r) < 1.0 - single, "{r}");
+        }
+    }
+    // The files swapped: each is named with the family it should be.
+    let o = normfit(&[
+        "kulla-conty",
+        "--e",
+        "fits/albedo/e_avg.json",
+        "--e-avg",
+        "fits/albedo/e.json",
+    ]);
+    assert_usage_error(&o, "ggx-albedo");
+}

@@ -1,0 +1,252 @@
+//! The white furnace of GGX with Kulla-Conty multiple-scattering compensation (Kulla and Conty,
+//! "Revisiting Physically Based Shading at Imageworks", 2017), built from fits of the directional
+//! albedo E(mu, roughness) (`ggx-albedo`) and its average E_avg(roughness) (`ggx-albedo-avg`):
+//! the check that the fits serve their use.
+//!
+//! The compensation lobe is `f_ms(mu_o, mu_i) = (1 - E(mu_o)) (1 - E(mu_i)) / (pi (1 - E_avg))`.
+//! Under a white furnace with F = 1, the light reflected towards mu_o is the single-scattering
+//! albedo of the real BRDF, exact (the integral, not a fit), plus the compensation's albedo:
+//!
+//! `albedo(mu_o) = E_exact(mu_o) + (1 - E_fit(mu_o)) (1 - 2 int_0^1 E_fit(mu) mu dmu) / (1 - E_avg_fit)`
+//!
+//! which is 1 when the fits are exact. The integral over mu uses the fitted E as a renderer
+//! would, by composite Simpson's rule on 1024 intervals of the fit's mu range; below the fit's
+//! lowest mu (where the fit was never trained), E is held at its value there, as a renderer
+//! clamps NoV. Every point measured lies in both fits' domains.
+
+use super::{FamilyRef, Tolerance, compute_to};
+use crate::error::{Error, Result};
+use crate::record::Fit;
+
+/// One point of the furnace.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Row {
+    /// Perceptual roughness (alpha = roughness^2).
+    pub roughness: f64,
+    /// The cosine of the view angle.
+    pub mu: f64,
+    /// The exact single-scattering albedo E(mu) (F = 1).
+    pub single: f64,
+    /// The compensated albedo with the fitted E and E_avg (1 when they are exact).
+    pub compensated: f64,
+}
+
+/// The furnace over a grid of roughness and mu.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Furnace {
+    /// The points, roughness slowest.
+    pub rows: Vec<Row>,
+    /// The largest `|compensated - 1|` and where.
+    pub worst: Row,
+    /// The largest energy loss of the uncompensated BRDF, `1 - E_exact`.
+    pub worst_loss: f64,
+}
+
+/// Simpson's rule intervals for the integral over mu.
+const INTERVALS: usize = 1024;
+
+fn range_of(fit: &Fit, family: &FamilyRef, name: &str) -> Result<(f64, f64)> {
+    let f = family.family();
+    let i = f.param_index(name).ok_or_else(|| {
+        Error::data(
+            fit.path.display(),
+            format!("family {}: no parameter '{name}'", f.name),
+        )
+    })?;
+    Ok(fit.param_range(f, i))
+}
+
+fn expect_family(fit: &Fit, name: &str) -> Result<FamilyRef> {
+    match fit.family() {
+        Some(f) if f.family().name == name => Ok(f),
+        other => Err(Error::data(
+            fit.path.display(),
+            format!(
+                "field 'family': {} (expected {name})",
+                other.map_or("none (a lobe fit)".to_string(), |f| f.text())
+            ),
+        )),
+    }
+}
+
+/// The compensated white furnace at `levels` x `levels` points of roughness and mu inside both
+/// fits' domains.
+pub fn furnace(e: &Fit, e_avg: &Fit, levels: usize) -> Result<Furnace> {
+    let fe = expect_family(e, "ggx-albedo")?;
+    let fa = expect_family(e_avg, "ggx-albedo-avg")?;
+    let (mu_lo, mu_hi) = range_of(e, &fe, "mu")?;
+    let (r_lo_e, r_hi_e) = range_of(e, &fe, "roughness")?;
+    let (r_lo_a, r_hi_a) = range_of(e_avg, &fa, "roughness")?;
+    let (r_lo, r_hi) = (r_lo_e.max(r_lo_a), r_hi_e.min(r_hi_a));
+    if r_lo >= r_hi || mu_hi < 1.0 {
+        return Err(Error::data(
+            e.path.display(),
+            format!(
+                "field 'domain': the fits share no roughness range with mu up to 1 (roughness [{r_lo}, {r_hi}], mu [{mu_lo}, {mu_hi}])"
+            ),
+        ));
+    }
+    let grid = Grid {
+        mu: (mu_lo, mu_hi),
+        roughness: (r_lo, r_hi),
+        levels: levels.clamp(2, 200),
+        intervals: INTERVALS,
+    };
+    compensated(
+        &fe,
+        &grid,
+        |p| e.family_eval(fe.family(), p),
+        |p| e_avg.family_eval(fa.family(), p),
+    )
+}
+
+/// Where the furnace is measured.
+#[derive(Debug, Clone, Copy)]
+pub struct Grid {
+    /// The range of mu (the fitted E is held at its value at the lower end below it).
+    pub mu: (f64, f64),
+    /// The range of roughness.
+    pub roughness: (f64, f64),
+    /// Levels of each.
+    pub levels: usize,
+    /// Simpson's intervals over mu (even).
+    pub intervals: usize,
+}
+
+/// The furnace of any E and E_avg: `e` gives E at points `[mu, roughness]`, `e_avg` gives
+/// E_avg at points `[roughness]`; `fe` is the ggx-albedo family whose exact E is the single
+/// scattering.
+pub fn compensated(
+    fe: &FamilyRef,
+    grid: &Grid,
+    e: impl Fn(&[Vec<f64>]) -> Result<Vec<f64>>,
+    e_avg: impl Fn(&[Vec<f64>]) -> Result<Vec<f64>>,
+) -> Result<Furnace> {
+    let Grid {
+        mu: (mu_lo, mu_hi),
+        roughness: (r_lo, r_hi),
+        levels,
+        intervals,
+    } = *grid;
+    let intervals = (intervals.max(2) / 2) * 2;
+    let level = |lo: f64, hi: f64, i: usize| {
+        if i + 1 == levels {
+            hi
+        } else {
+            lo + (hi - lo) * i as f64 / (levels - 1) as f64
+        }
+    };
+    let roughness: Vec<f64> = (0..levels).map(|i| level(r_lo, r_hi, i)).collect();
+    let mus: Vec<f64> = (0..levels).map(|i| level(mu_lo, mu_hi, i)).collect();
+    // The exact single-scattering albedo at every point.
+    let points: Vec<Vec<f64>> = roughness
+        .iter()
+        .flat_map(|&r| mus.iter().map(move |&m| vec![m, r]))
+        .collect();
+    let exact = compute_to(fe, &points, Tolerance::Measure)?;
+    // The fitted E at the points and at Simpson's nodes; the fitted E_avg per roughness.
+    let e_at = e(&points)?;
+    let h = (mu_hi - mu_lo) / intervals as f64;
+    let nodes: Vec<Vec<f64>> = roughness
+        .iter()
+        .flat_map(|&r| (0..=intervals).map(move |j| vec![mu_lo + h * j as f64, r]))
+        .collect();
+    let e_nodes = e(&nodes)?;
+    let avg_points: Vec<Vec<f64>> = roughness.iter().map(|&r| vec![r]).collect();
+    let e_avg_at = e_avg(&avg_points)?;
+    let mut rows = Vec::with_capacity(points.len());
+    for (ri, &r) in roughness.iter().enumerate() {
+        let ev = &e_nodes[ri * (intervals + 1)..(ri + 1) * (intervals + 1)];
+        let simpson: f64 = ev
+            .iter()
+            .enumerate()
+            .map(|(j, &v)| {
+                let w = if j == 0 || j == intervals {
+                    1.0
+                } else if j % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
+                w * v * (mu_lo + h * j as f64)
+            })
+            .sum::<f64>()
+            * h
+            / 3.0;
+        // Held at its value at mu_lo below the fit's range: int_0^mu_lo E(mu_lo) mu dmu.
+        let below = ev[0] * mu_lo * mu_lo / 2.0;
+        let escaped = 1.0 - 2.0 * (simpson + below);
+        let lost_avg = 1.0 - e_avg_at[ri];
+        for (mi, &mu) in mus.iter().enumerate() {
+            let k = ri * levels + mi;
+            let single = exact[k][0].0;
+            let compensated = single + (1.0 - e_at[k]) * escaped / lost_avg;
+            rows.push(Row {
+                roughness: r,
+                mu,
+                single,
+                compensated,
+            });
+        }
+    }
+    let worst = rows
+        .iter()
+        .copied()
+        .max_by(|a, b| {
+            (a.compensated - 1.0)
+                .abs()
+                .total_cmp(&(b.compensated - 1.0).abs())
+        })
+        .ok_or_else(|| Error::data("kulla-conty", "no points"))?;
+    let worst_loss = rows.iter().map(|r| 1.0 - r.single).fold(0.0, f64::max);
+    Ok(Furnace {
+        rows,
+        worst,
+        worst_loss,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::family::{Visibility, by_name};
+
+    #[test]
+    fn exact_albedos_pass_the_compensated_furnace() {
+        let fe = FamilyRef::new(
+            by_name("ggx-albedo").unwrap(),
+            Some(Visibility::SmithCorrelated),
+        )
+        .unwrap();
+        let fa = FamilyRef::new(
+            by_name("ggx-albedo-avg").unwrap(),
+            Some(Visibility::SmithCorrelated),
+        )
+        .unwrap();
+        let exact = |f: &FamilyRef, p: &[Vec<f64>]| -> Result<Vec<f64>> {
+            Ok(compute_to(f, p, Tolerance::Measure)?
+                .into_iter()
+                .map(|v| v[0].0)
+                .collect())
+        };
+        let grid = Grid {
+            mu: (1e-3, 1.0),
+            roughness: (0.3, 1.0),
+            levels: 2,
+            intervals: 64,
+        };
+        let f = compensated(&fe, &grid, |p| exact(&fe, p), |p| exact(&fa, p)).unwrap();
+        // The uncompensated BRDF loses energy; compensated with exact tables it loses none.
+        assert!(f.worst_loss > 0.3, "{f:?}");
+        assert!((f.worst.compensated - 1.0).abs() < 1e-3, "{f:?}");
+        // A wrong E_avg (10% too high) breaks the balance: the check can fail.
+        let wrong = compensated(
+            &fe,
+            &grid,
+            |p| exact(&fe, p),
+            |p| Ok(exact(&fa, p)?.into_iter().map(|v| v * 1.1).collect()),
+        )
+        .unwrap();
+        assert!((wrong.worst.compensated - 1.0).abs() > 1e-2, "{wrong:?}");
+    }
+}
