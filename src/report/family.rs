@@ -165,7 +165,7 @@ pub fn markdown(r: &FamilyReport) -> String {
     s += "| approximation | output | ops | bytes | max abs error | max rel error | rms | max abs error, f32 | worst at |\n|---|---|---|---|---|---|---|---|---|\n";
     for row in &r.rows {
         s += &format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | ({}, {}) |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | ({}) |\n",
             row.name,
             row.output,
             row.ops.map_or("-".into(), |o| o.to_string()),
@@ -174,8 +174,12 @@ pub fn markdown(r: &FamilyReport) -> String {
             e3(row.errors.max_rel),
             e3(row.errors.rms),
             row.f32_errors.map_or("-".into(), |e| e3(e.max_abs)),
-            fmt_f64(row.errors.at[0]),
-            fmt_f64(row.errors.at[1]),
+            // The point's coordinates, one per parameter of the family, to 4 digits.
+            row.errors.at[..r.levels.len().min(2)]
+                .iter()
+                .map(|v| format!("{v:.4}"))
+                .collect::<Vec<_>>()
+                .join(", "),
         );
     }
     for (name, _) in &r.grid_errors {

@@ -289,3 +289,28 @@ fn kulla_conty_furnace_of_the_committed_albedo_fits_is_measured_and_wrong_files_
     ]);
     assert_usage_error(&o, "ggx-albedo");
 }
+
+#[test]
+fn the_committed_dfg_code_is_what_codegen_writes_from_the_committed_fits() {
+    let dir = temp_dir("family-golden");
+    for ext in ["wgsl", "glsl", "rs"] {
+        let out = dir.join(format!("dfg.{ext}"));
+        let lang = if ext == "rs" { "rust" } else { ext };
+        let o = normfit(&[
+            "codegen",
+            "--fits",
+            "fits/dfg/a.json",
+            "fits/dfg/b.json",
+            "--lang",
+            lang,
+            "--out",
+            s(&out),
+        ]);
+        assert!(o.status.success(), "{o:?}");
+        assert_eq!(
+            std::fs::read_to_string(&out).unwrap(),
+            std::fs::read_to_string(format!("fits/dfg/dfg.{ext}")).unwrap(),
+            "fits/dfg/dfg.{ext} is stale: regenerate it with the command above"
+        );
+    }
+}
