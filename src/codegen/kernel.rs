@@ -365,7 +365,7 @@ macro_rules! float_impl {
     };
 }
 // f32 is what the shading languages run (with normfit_expm1), f64 what the Rust runs.
-float_impl!(f32, super::shader::expm1_f32);
+float_impl!(f32, super::ir::expm1_f32);
 float_impl!(f64, f64::exp_m1);
 
 #[derive(Debug, Clone, Copy)]

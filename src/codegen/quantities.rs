@@ -1,11 +1,11 @@
 //! The derived quantities' statements in generated code, printed from their one definition
 //! ([`crate::derived::QUANTITIES`]): Rust text directly, shaders through the lowered form
-//! ([`super::shader::Sx`]) that the f32 evaluation also runs. A quantity is computed only when
+//! ([`super::ir::Sx`]) that the f32 evaluation also runs. A quantity is computed only when
 //! the formula reads it or a quantity it reads needs it, each step once, in
 //! [`Table::schedule`]'s order; a fixed parameter is a literal.
 
 use super::emit;
-use super::shader::{Op, Sx};
+use super::ir::{Op, Sx};
 use crate::derived::{Expr, Param, Table};
 use std::collections::BTreeSet;
 

@@ -14,7 +14,7 @@
 //! the lowest energy error at the material (against the exact coefficient; over a 5-point grid
 //! of each range for a textured material) serves it, and a comment says which and why.
 
-use super::FitInfo;
+use super::fitinfo::FitInfo;
 use crate::error::{Error, Result};
 use crate::furnace::Use;
 use crate::io::fmt_f64;
@@ -197,7 +197,7 @@ fn material(v: &Value, origin: &str, list: &str, ranges: bool) -> Result<SceneMa
             ));
         }
     };
-    let ident = super::ident(&name, "material name").map_err(|e| {
+    let ident = super::names::ident(&name, "material name").map_err(|e| {
         Error::data(
             origin,
             format!("material '{}': {e}", crate::io::short(&name)),
