@@ -73,6 +73,7 @@ pub mod furnace;
 pub mod grid;
 pub mod integral;
 pub mod io;
+pub mod kulla_conty;
 pub mod lobe;
 pub mod material;
 pub mod paper;

@@ -2,8 +2,8 @@
 //! of GGX with Kulla-Conty compensation built from fits of ggx-albedo and ggx-albedo-avg.
 
 use normfit::Result;
-use normfit::family::kulla_conty;
 use normfit::io::fmt_f64;
+use normfit::kulla_conty;
 use normfit::record::Fit;
 use std::path::{Path, PathBuf};
 

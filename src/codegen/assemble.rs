@@ -3,7 +3,7 @@
 
 use super::dag::{Dag, Input};
 use super::doc::*;
-use super::emit::{self, Helper, body};
+use super::emit::{Helper, body};
 use super::fitinfo::*;
 use super::names::*;
 use super::scene::{FixedValue, Scene, SceneMaterial};
@@ -251,7 +251,7 @@ pub fn generate_for(
     }
     let sources: Vec<String> = fits
         .iter()
-        .map(|f| format!("`{}`", emit::doc_text(&f.fit.shown_path())))
+        .map(|f| format!("`{}`", doc_text(&f.fit.shown_path())))
         .collect();
     let mut header = if syn.is_f32() {
         shader_header(syn)
@@ -496,9 +496,9 @@ fn dispatcher(fits: &[FitInfo]) -> String {
                     let lo = if p == "n" && f.needs_n_above_k() {
                         "k + 1.0".to_string()
                     } else {
-                        emit::literal(lo)
+                        literal(lo)
                     };
-                    format!("within({v}, {lo}, {})", emit::literal(hi))
+                    format!("within({v}, {lo}, {})", literal(hi))
                 })
             })
             .collect();

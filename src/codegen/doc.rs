@@ -1,8 +1,8 @@
 //! The doc text of generated code: the file header, the valid uses of a coefficient, and each
 //! function's figures (R^2, energy error, operations, f32 error).
 
-use super::emit::{self, wrap};
 use super::fitinfo::*;
+use super::names::{doc_text, wrap};
 use crate::integral::Normalization;
 use std::fmt::Write as _;
 
@@ -84,8 +84,8 @@ pub(super) fn fit_doc(info: &FitInfo, ops_before: usize, fig: &Figures) -> Strin
     let _ = writeln!(
         d,
         "/// Source: `{}` (engine {}, random_state {}, population {}, {}).",
-        emit::doc_text(&f.shown_path()),
-        emit::doc_text(&f.record.engine),
+        doc_text(&f.shown_path()),
+        doc_text(&f.record.engine),
         f.record.random_state.map_or("?".into(), |s| s.to_string()),
         f.record.settings.population_size,
         f.generations_text()

@@ -9,9 +9,9 @@
 //! family's report domain its fit covers ([`crate::family::measure`]): the formula in f64 and
 //! as written in f32 (evaluated here in IEEE f32 operations, as a GPU does; a GPU's `sqrt` may
 //! differ by an ulp). Names in the code are the family's own (static); a fit's file name
-//! appears only in comments, escaped ([`super::emit::doc_text`]).
+//! appears only in comments, escaped ([`super::names::doc_text`]).
 
-use super::emit::doc_text;
+use super::names::doc_text;
 use super::syntax::{Lang, literal32};
 use crate::error::{Error, Result};
 use crate::family::measure::{Errors, Sample};

@@ -4,8 +4,8 @@
 //! the formula reads it or a quantity it reads needs it, each step once, in
 //! [`Table::schedule`]'s order; a fixed parameter is a literal.
 
-use super::emit;
 use super::ir::{Op, Sx};
+use super::names;
 use crate::derived::{Expr, Param, Table};
 use std::collections::BTreeSet;
 
@@ -68,10 +68,10 @@ fn rust_expr(e: &Expr, fixed: [Option<f64>; 3]) -> String {
     };
     match e {
         Expr::Param(p) => match fixed[p.index()] {
-            Some(v) => emit::literal(v),
+            Some(v) => names::literal(v),
             None => p.name().to_string(),
         },
-        Expr::Lit(v) => emit::literal(*v),
+        Expr::Lit(v) => names::literal(*v),
         Expr::Ref(r) => (*r).to_string(),
         Expr::Ln(x) => method(x, "ln"),
         Expr::Expm1(x) => method(x, "exp_m1"),

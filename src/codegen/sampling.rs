@@ -848,7 +848,7 @@ impl MaterialSampler {
              outgoing direction reflect(i, h) has the density pdf / (4 |i.h|) \
              (normfit_reflected_pdf)"
         };
-        let name = super::emit::doc_text(&m.name);
+        let name = super::names::doc_text(&m.name);
         let mut paras = Vec::new();
         if sample {
             paras.push(format!(

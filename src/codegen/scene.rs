@@ -466,7 +466,7 @@ pub fn fixed_constant(
     let exact = crate::integral::coef_for(n, k, q, m.use_.normalization())?.coef;
     let head = format!(
         "/// `{}`: n = {}, k = {}, Q = {} ({} use)",
-        super::emit::doc_text(&m.name),
+        super::names::doc_text(&m.name),
         fmt_f64(n),
         fmt_f64(k),
         fmt_f64(q),
@@ -544,7 +544,7 @@ pub fn textured_doc(m: &SceneMaterial, choice: &Choice<'_>, fit_doc: &str) -> St
     let _ = writeln!(
         s,
         "/// Normalization coefficient of the textured material `{}`: n = {}, k = {}, Q = {}\n/// ({} use; ranges are the arguments, fixed values are folded in). Only meaningful inside\n/// those ranges, which the fit `{}` covers; served by it as {}.\n///",
-        super::emit::doc_text(&m.name),
+        super::names::doc_text(&m.name),
         m.n.text(),
         m.k.text(),
         m.q.text(),

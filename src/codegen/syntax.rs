@@ -269,7 +269,7 @@ impl Syntax for RustSyntax {
         true
     }
     fn literal(&self, v: f64) -> Result<String> {
-        Ok(super::emit::literal(v))
+        Ok(super::names::literal(v))
     }
     fn unary(&self, f: Un) -> String {
         let name = match f {

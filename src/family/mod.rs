@@ -11,7 +11,6 @@
 //! * `ggx-albedo-avg`: its cosine-weighted average `E_avg(roughness)`.
 
 pub mod ggx;
-pub mod kulla_conty;
 pub mod lut;
 pub mod measure;
 

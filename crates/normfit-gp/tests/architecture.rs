@@ -2,105 +2,17 @@
 //! imports the loop), and nothing in it names normfit or a BRDF module (it is built without
 //! them: its `Cargo.toml` has no such dependency).
 
+mod modgraph;
+
+use modgraph::{Graph, cycle};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 /// Each module of `src/` with the sibling modules its code (not its comments, not its tests)
-/// refers to through `super::` or `crate::`.
+/// refers to through `super::` or `crate::` ([`modgraph`], the reader normfit's own
+/// architecture test shares).
 fn imports() -> BTreeMap<String, BTreeSet<String>> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    let mut names = BTreeSet::new();
-    let mut texts = BTreeMap::new();
-    for e in std::fs::read_dir(&dir).unwrap() {
-        let p = e.unwrap().path();
-        let stem = p.file_stem().unwrap().to_str().unwrap().to_string();
-        if stem == "lib" {
-            continue;
-        }
-        let text = std::fs::read_to_string(&p).unwrap();
-        let code: String = text
-            .split("#[cfg(test)]")
-            .next()
-            .unwrap()
-            .lines()
-            .filter(|l| !l.trim_start().starts_with("//"))
-            .collect::<Vec<_>>()
-            .join("\n");
-        names.insert(stem.clone());
-        texts.insert(stem, code);
-    }
-    let mut out = BTreeMap::new();
-    for (m, code) in &texts {
-        let mut deps = BTreeSet::new();
-        for prefix in ["super::", "crate::"] {
-            for (i, _) in code.match_indices(prefix) {
-                let rest = &code[i + prefix.len()..];
-                // `super::{a, b::c}` or `super::name`.
-                let words: Vec<&str> = if let Some(inner) = rest.strip_prefix('{') {
-                    inner
-                        .split('}')
-                        .next()
-                        .unwrap()
-                        .split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
-                        .collect()
-                } else {
-                    vec![
-                        rest.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
-                            .next()
-                            .unwrap(),
-                    ]
-                };
-                for w in words {
-                    if names.contains(w) && w != m {
-                        deps.insert(w.to_string());
-                    }
-                }
-            }
-        }
-        out.insert(m.clone(), deps);
-    }
-    out
-}
-
-fn cycle(g: &BTreeMap<String, BTreeSet<String>>) -> Option<Vec<String>> {
-    fn visit(
-        u: &str,
-        g: &BTreeMap<String, BTreeSet<String>>,
-        state: &mut BTreeMap<String, u8>,
-        stack: &mut Vec<String>,
-    ) -> Option<Vec<String>> {
-        state.insert(u.to_string(), 1);
-        stack.push(u.to_string());
-        for v in &g[u] {
-            match state.get(v.as_str()).copied().unwrap_or(0) {
-                1 => {
-                    let at = stack.iter().position(|x| x == v).unwrap();
-                    let mut c = stack[at..].to_vec();
-                    c.push(v.clone());
-                    return Some(c);
-                }
-                0 => {
-                    if let Some(c) = visit(v, g, state, stack) {
-                        return Some(c);
-                    }
-                }
-                _ => {}
-            }
-        }
-        stack.pop();
-        state.insert(u.to_string(), 2);
-        None
-    }
-    let mut state = BTreeMap::new();
-    for m in g.keys() {
-        if state.get(m.as_str()).copied().unwrap_or(0) != 0 {
-            continue;
-        }
-        if let Some(c) = visit(m, g, &mut state, &mut Vec::new()) {
-            return Some(c);
-        }
-    }
-    None
+    Graph::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("src")).siblings("")
 }
 
 #[test]

@@ -14,8 +14,8 @@
 //! lowest mu (where the fit was never trained), E is held at its value there, as a renderer
 //! clamps NoV. Every point measured lies in both fits' domains.
 
-use super::{FamilyRef, Tolerance, compute_to};
 use crate::error::{Error, Result};
+use crate::family::{FamilyRef, Tolerance, compute_to};
 use crate::record::Fit;
 
 /// One point of the furnace.

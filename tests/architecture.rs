@@ -1,0 +1,107 @@
+//! normfit's shape: dependencies point one way. Within every module of `src/` its children
+//! import one another without a cycle; the integrals (the math) import nothing that uses them
+//! (records, reports, code generation, the CLI); code generation is a tree whose leaves (names
+//! and text, the lowered IR) import no other part of it. The graph is read by the engine's
+//! reader (`crates/normfit-gp/tests/modgraph`), shared by path.
+//!
+//! A child may use what its parent module defines (a record's views use `FitRecord`); only
+//! edges between siblings count, with re-exports followed to where a name comes from.
+
+#[path = "../crates/normfit-gp/tests/modgraph/mod.rs"]
+mod modgraph;
+
+use modgraph::{Graph, cycle};
+use std::path::Path;
+
+fn graph() -> Graph {
+    Graph::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("src"))
+}
+
+#[test]
+fn no_module_of_src_has_children_that_import_one_another_in_a_cycle() {
+    let g = graph();
+    let parents = g.parents();
+    for p in [
+        "", "codegen", "report", "record", "family", "cli", "simplify",
+    ] {
+        assert!(parents.contains(p), "{p} is not a parent: {parents:?}");
+    }
+    for p in &parents {
+        let s = g.siblings(p);
+        assert_eq!(
+            cycle(&s),
+            None,
+            "a cycle among the children of '{p}': {s:?}"
+        );
+    }
+}
+
+#[test]
+fn the_integrals_import_nothing_that_uses_them() {
+    let top = graph().siblings("");
+    let uses = [
+        "record",
+        "report",
+        "codegen",
+        "reproduce",
+        "bench",
+        "kulla_conty",
+        "formula",
+        "accuracy",
+        "cli",
+    ];
+    for math in [
+        "integral",
+        "quadrature",
+        "lobe",
+        "family",
+        "material",
+        "derived",
+        "grid",
+        "furnace",
+        "sampling",
+    ] {
+        let deps = &top[math];
+        for u in uses {
+            assert!(!deps.contains(u), "{math} imports {u}: {deps:?}");
+        }
+    }
+    // Nothing in the library imports the CLI (it lives in the binary).
+    for (m, deps) in &top {
+        assert!(!deps.contains("cli") || m == "cli", "{m} imports the CLI");
+    }
+}
+
+#[test]
+fn codegen_leaves_names_and_the_ir_import_no_other_part_of_codegen() {
+    let cg = graph().siblings("codegen");
+    assert!(cg.len() >= 12, "{cg:?}");
+    for leaf in ["names", "ir", "dag"] {
+        assert!(cg[leaf].is_empty(), "{leaf} imports {:?}", cg[leaf]);
+    }
+    // Quantities, shaders and kernels print the one IR; none of them assembles a module.
+    for printer in ["quantities", "shader", "kernel"] {
+        assert!(cg[printer].contains("ir"), "{printer}: {:?}", cg[printer]);
+        assert!(
+            !cg[printer].contains("assemble"),
+            "{printer} imports the assembly"
+        );
+    }
+    assert!(!cg["quantities"].contains("shader") || !cg["shader"].contains("quantities"));
+}
+
+#[test]
+fn the_cycle_check_finds_a_cycle_between_siblings_and_follows_re_exports() {
+    let g = graph();
+    let mut s = g.siblings("codegen");
+    s.get_mut("ir").unwrap().insert("shader".into());
+    assert!(cycle(&s).is_some());
+    // `crate::Material` is re-exported by lib.rs from `material`: the edge lands there.
+    assert!(
+        g.edges["derived"].contains("material"),
+        "{:?}",
+        g.edges["derived"]
+    );
+    // `super::FitInfo` in codegen::scene is re-exported from codegen::fitinfo.
+    assert!(g.edges["codegen::scene"].contains("codegen::fitinfo"));
+}
