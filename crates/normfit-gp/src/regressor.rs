@@ -144,6 +144,8 @@ impl SymbolicRegressor {
         }
     }
 
+    /// The run: its state (fresh or warm), the composed steps, the generations, then the final
+    /// steps on every row (the batch's best rescored, the Pareto front, the polish).
     fn evolve(&mut self, full: &Problem<'_>, hooks: Hooks<'_>) -> Result<()> {
         let p = self.params.clone();
         if let Some(polish) = p.polish {
@@ -160,9 +162,50 @@ impl SymbolicRegressor {
             _ => None,
         };
         let problem = sub.as_ref().unwrap_or(full);
-        let (x, y, sample_weight) = (problem.x(), problem.y(), problem.w());
         let start = Instant::now();
-        let mut state = match self.state.take() {
+        let mut state = self.start_state(&p)?;
+        state.threads = rayon::current_num_threads();
+        let mut steps = Steps::from_params(&p, problem.x().n_cols());
+        if let Some(customize) = hooks.steps {
+            customize(&mut steps);
+        }
+        if p.verbose > 0 && state.next_gen == 0 {
+            crate::text::stderr_text(&console::verbose_header());
+        }
+        let elapsed0 = state.elapsed;
+        let polish_estimate = p
+            .polish
+            .map(|pl| pl.estimate(full.n_rows(), p.max_length.unwrap_or(64) + 8, state.threads));
+        let (search_deadline, final_deadline) =
+            deadlines(start, elapsed0, p.max_time, polish_estimate);
+        let search_stop = Stop::new(hooks.stop, search_deadline);
+        let final_stop = Stop::new(hooks.stop, final_deadline);
+        let breeder = Breeder {
+            steps: &steps,
+            problem,
+            n_in: (p.max_samples * problem.n_rows() as f64) as usize,
+            seed: state.seed,
+            stop: &search_stop,
+        };
+        let clock = (start, elapsed0);
+        while state.next_gen < p.generations && !state.stopped_early {
+            if !self.generation(&p, &breeder, &mut state, clock, hooks) {
+                break;
+            }
+        }
+        if sub.is_some() {
+            rescore_best(&mut state, full, steps.evaluator);
+        }
+        let total = final_steps(&p, &mut state, full, start, &final_stop);
+        state.elapsed = elapsed0 + total;
+        self.state = Some(state);
+        Ok(())
+    }
+
+    /// The state a fit starts from: the previous fit's with `warm_start` (refused when it has
+    /// more generations than asked for, and kept), else a fresh one.
+    fn start_state(&mut self, p: &Params) -> Result<State> {
+        match self.state.take() {
             Some(s) if p.warm_start => {
                 if p.generations < s.next_gen {
                     let n = s.next_gen;
@@ -173,9 +216,9 @@ impl SymbolicRegressor {
                         &format!(">= the {n} generations already fitted (warm_start)"),
                     ));
                 }
-                s
+                Ok(s)
             }
-            _ => State {
+            _ => Ok(State {
                 seed: p.random_state.unwrap_or_else(clock_seed),
                 population: Vec::new(),
                 next_gen: 0,
@@ -189,190 +232,79 @@ impl SymbolicRegressor {
                 front: Vec::new(),
                 polished: None,
                 time: None,
-            },
-        };
-        state.threads = rayon::current_num_threads();
-        let mut steps = Steps::from_params(&p, x.n_cols());
-        if let Some(customize) = hooks.steps {
-            customize(&mut steps);
+            }),
         }
-        let scorer = steps.evaluator;
-        let n = x.n_rows();
-        let n_in = (p.max_samples * n as f64) as usize;
+    }
+
+    /// One generation: its children made in parallel, the parsimony coefficient and the
+    /// penalized fitness, its log (console, callback, archive), the stopping tests. Returns
+    /// whether the loop goes on.
+    fn generation(
+        &self,
+        p: &Params,
+        breeder: &Breeder<'_, '_>,
+        state: &mut State,
+        (start, elapsed0): (Instant, f64),
+        hooks: Hooks<'_>,
+    ) -> bool {
+        let t0 = Instant::now();
+        let generation = state.next_gen;
+        // The first generation keeps what it made when stopped (at least its first
+        // programs); a later one is dropped whole (the last complete one is the result).
+        let first = state.population.is_empty();
+        let made = breeder.generation(&state.population, generation, p.population_size);
+        let cut = made.iter().any(Option::is_none);
+        if cut && !first {
+            state.stopped_by = stop_reason(breeder.stop);
+            return false;
+        }
+        let mut pop: Vec<Individual> = made.into_iter().flatten().collect();
+        let c = match p.parsimony_coefficient {
+            Parsimony::Fixed(c) => c,
+            Parsimony::Auto => auto_parsimony(&pop),
+        };
         let metric = p.metric;
-        if p.verbose > 0 && state.next_gen == 0 {
-            crate::text::stderr_text(&console::verbose_header());
+        for ind in &mut pop {
+            ind.fitness = metric.penalized(ind.raw_fitness, c, ind.program.len());
         }
-        let elapsed0 = state.elapsed;
-        let polish_estimate = p
-            .polish
-            .map(|pl| pl.estimate(full.n_rows(), p.max_length.unwrap_or(64) + 8, state.threads));
-        let (search_deadline, final_deadline) =
-            deadlines(start, elapsed0, p.max_time, polish_estimate);
-        let search_stop = Stop::new(hooks.stop, search_deadline);
-        let final_stop = Stop::new(hooks.stop, final_deadline);
-        let mut generation = state.next_gen;
-        while generation < p.generations && !state.stopped_early {
-            let t0 = Instant::now();
-            let parents = &state.population;
-            let pen: Vec<f64> = parents.iter().map(|i| i.fitness).collect();
-            // The first generation keeps what it made when stopped (at least its first
-            // programs); a later one is dropped whole (the last complete one is the result).
-            let first = parents.is_empty();
-            let make = |b: &mut Buffers, i: usize| -> Option<Individual> {
-                if search_stop.now() && !(first && i < MIN_FIRST) {
-                    return None;
-                }
-                let mut rng = program_rng(state.seed, generation, i);
-                let (mut program, mut reuse, lineage) = if parents.is_empty() {
-                    (steps.creator.create(&mut rng), None, None)
-                } else {
-                    let c = steps.variation.breed(parents, &pen, &mut rng);
-                    (c.program, c.reuse, Some(c.lineage))
-                };
-                for step in &steps.local_search {
-                    if step.apply(&mut program, problem, &mut rng) {
-                        reuse = None;
-                    }
-                }
-                let mut child = match reuse {
-                    Some(parent) if n_in == n => Individual {
-                        program,
-                        raw_fitness: parent.raw_fitness,
-                        oob_fitness: None,
-                        fitness: 0.0,
-                        scale: parent.scale,
-                        lineage: None,
-                    },
-                    _ => {
-                        let s =
-                            scorer.score_bagged(b, &program, (x, y, sample_weight), n_in, &mut rng);
-                        Individual {
-                            program,
-                            raw_fitness: s.raw,
-                            oob_fitness: s.oob,
-                            fitness: 0.0,
-                            scale: s.scale,
-                            lineage: None,
-                        }
-                    }
-                };
-                child.lineage = lineage;
-                Some(child)
-            };
-            let made: Vec<Option<Individual>> = (0..p.population_size)
-                .into_par_iter()
-                .map_init(Buffers::default, make)
-                .collect();
-            let cut = made.iter().any(Option::is_none);
-            if cut && !first {
-                state.stopped_by = stop_reason(&search_stop);
-                break;
-            }
-            let mut pop: Vec<Individual> = made.into_iter().flatten().collect();
-            let c = match p.parsimony_coefficient {
-                Parsimony::Fixed(c) => c,
-                Parsimony::Auto => auto_parsimony(&pop),
-            };
-            for ind in &mut pop {
-                ind.fitness = metric.penalized(ind.raw_fitness, c, ind.program.len());
-            }
-            let best = best_index(&pop, metric);
-            let lengths: Vec<f64> = pop.iter().map(|i| i.program.len() as f64).collect();
-            let finite: Vec<f64> = pop
-                .iter()
-                .map(|i| i.raw_fitness)
-                .filter(|v| v.is_finite())
-                .collect();
-            let generation_time = t0.elapsed().as_secs_f64();
-            let elapsed_s = elapsed0 + start.elapsed().as_secs_f64();
-            let log = GenLog {
-                generation,
-                avg_length: np_sum(&lengths) / lengths.len() as f64,
-                avg_fitness: if finite.is_empty() {
-                    f64::NAN
-                } else {
-                    np_sum(&finite) / finite.len() as f64
-                },
-                best_length: pop[best].length(),
-                best_fitness: pop[best].raw_fitness,
-                best_oob_fitness: pop[best].oob_fitness,
-                best_program: pop[best]
-                    .scaled_program()
-                    .to_gplearn(p.feature_names.as_deref()),
-                parsimony_coefficient: c,
-                generation_time,
-                elapsed_s,
-            };
-            if p.verbose > 0 {
-                let by_generations =
-                    (p.generations.saturating_sub(generation + 1)) as f64 * generation_time;
-                let left = p.max_time.map_or(by_generations, |t| {
-                    by_generations.min((t - elapsed_s).max(0.0))
-                });
-                crate::text::stderr_text(&console::verbose_line(&log, left, p.max_samples < 1.0));
-            }
-            if let Some(cb) = hooks.on_generation {
-                cb(&log);
-            }
-            let bf = log.best_fitness;
-            if let Some(archive) = state.archive.as_mut() {
-                archive.observe(&pop, metric);
-            }
-            state.log.push(log);
-            state.population = pop;
-            state.best = best;
-            generation += 1;
-            state.next_gen = generation;
-            let reached = if metric.greater_is_better() {
-                bf >= p.stopping_criteria
-            } else {
-                bf <= p.stopping_criteria
-            };
-            if reached {
-                state.stopped_early = true;
-                state.stopped_by = StopReason::StoppingCriteria;
-            }
-            if cut || (search_stop.now() && generation < p.generations && !state.stopped_early) {
-                state.stopped_by = stop_reason(&search_stop);
-                break;
-            }
+        let best = best_index(&pop, metric);
+        let generation_time = t0.elapsed().as_secs_f64();
+        let elapsed_s = elapsed0 + start.elapsed().as_secs_f64();
+        let log = generation_log(p, &pop, best, generation, c, (generation_time, elapsed_s));
+        if p.verbose > 0 {
+            let by_generations =
+                (p.generations.saturating_sub(generation + 1)) as f64 * generation_time;
+            let left = p.max_time.map_or(by_generations, |t| {
+                by_generations.min((t - elapsed_s).max(0.0))
+            });
+            crate::text::stderr_text(&console::verbose_line(&log, left, p.max_samples < 1.0));
         }
-        if sub.is_some() {
-            rescore_best(&mut state, full, scorer);
+        if let Some(cb) = hooks.on_generation {
+            cb(&log);
         }
-        let search = start.elapsed().as_secs_f64();
-        if let Some(archive) = &state.archive {
-            state.front = archive.front(
-                full,
-                metric,
-                p.optimize_constants,
-                p.linear_scaling,
-                &final_stop,
-            );
+        let bf = log.best_fitness;
+        if let Some(archive) = state.archive.as_mut() {
+            archive.observe(&pop, metric);
         }
-        let front = start.elapsed().as_secs_f64() - search;
-        state.polished = match p.polish {
-            Some(polish) => {
-                let c = state.log.last().map_or(0.0, |l| l.parsimony_coefficient);
-                polish.run(&state.population, state.best, full, metric, c, &final_stop)
-            }
-            None => None,
+        state.log.push(log);
+        state.population = pop;
+        state.best = best;
+        state.next_gen = generation + 1;
+        let reached = if metric.greater_is_better() {
+            bf >= p.stopping_criteria
+        } else {
+            bf <= p.stopping_criteria
         };
-        let total = start.elapsed().as_secs_f64();
-        state.time = p.max_time.map(|budget| TimeSpent {
-            budget,
-            search,
-            front,
-            polish: total - search - front,
-            total,
-        });
-        if final_stop.interrupted() {
-            state.stopped_by = StopReason::Interrupted;
+        if reached {
+            state.stopped_early = true;
+            state.stopped_by = StopReason::StoppingCriteria;
         }
-        state.elapsed = elapsed0 + total;
-        self.state = Some(state);
-        Ok(())
+        let stop = breeder.stop;
+        if cut || (stop.now() && state.next_gen < p.generations && !state.stopped_early) {
+            state.stopped_by = stop_reason(stop);
+            return false;
+        }
+        true
     }
 
     /// The Pareto front of error against length (with `pareto`), shortest first.
@@ -481,6 +413,164 @@ fn best_index(pop: &[Individual], metric: Metric) -> usize {
         }
     }
     best
+}
+
+/// What a generation's slots are made from: the composed steps, the rows they are scored on
+/// (`n_in` of them in-bag), the run's seed and the search's stop.
+struct Breeder<'a, 'p> {
+    steps: &'a Steps,
+    problem: &'a Problem<'p>,
+    n_in: usize,
+    seed: u64,
+    stop: &'a Stop<'a>,
+}
+
+impl Breeder<'_, '_> {
+    /// Every slot of generation `generation` from `parents` (none for the first), in
+    /// parallel; `None` for a slot not made because the search was stopped.
+    fn generation(
+        &self,
+        parents: &[Individual],
+        generation: usize,
+        size: usize,
+    ) -> Vec<Option<Individual>> {
+        let pen: Vec<f64> = parents.iter().map(|i| i.fitness).collect();
+        (0..size)
+            .into_par_iter()
+            .map_init(Buffers::default, |b, i| {
+                self.child(b, parents, &pen, generation, i)
+            })
+            .collect()
+    }
+
+    /// Slot `i`: created (first generation) or bred, then the local-search steps, then scored
+    /// (or the parent's fitness kept when it is the parent on the same rows), from its own
+    /// random stream.
+    fn child(
+        &self,
+        b: &mut Buffers,
+        parents: &[Individual],
+        pen: &[f64],
+        generation: usize,
+        i: usize,
+    ) -> Option<Individual> {
+        let first = parents.is_empty();
+        if self.stop.now() && !(first && i < MIN_FIRST) {
+            return None;
+        }
+        let steps = self.steps;
+        let mut rng = program_rng(self.seed, generation, i);
+        let (mut program, mut reuse, lineage) = if first {
+            (steps.creator.create(&mut rng), None, None)
+        } else {
+            let c = steps.variation.breed(parents, pen, &mut rng);
+            (c.program, c.reuse, Some(c.lineage))
+        };
+        for step in &steps.local_search {
+            if step.apply(&mut program, self.problem, &mut rng) {
+                reuse = None;
+            }
+        }
+        let (x, y, w) = (self.problem.x(), self.problem.y(), self.problem.w());
+        let mut child = match reuse {
+            Some(parent) if self.n_in == x.n_rows() => Individual {
+                program,
+                raw_fitness: parent.raw_fitness,
+                oob_fitness: None,
+                fitness: 0.0,
+                scale: parent.scale,
+                lineage: None,
+            },
+            _ => {
+                let s = steps
+                    .evaluator
+                    .score_bagged(b, &program, (x, y, w), self.n_in, &mut rng);
+                Individual {
+                    program,
+                    raw_fitness: s.raw,
+                    oob_fitness: s.oob,
+                    fitness: 0.0,
+                    scale: s.scale,
+                    lineage: None,
+                }
+            }
+        };
+        child.lineage = lineage;
+        Some(child)
+    }
+}
+
+/// The log of a generation `pop` whose best is `best`, with its parsimony coefficient and
+/// (its time, the fit's time so far).
+fn generation_log(
+    p: &Params,
+    pop: &[Individual],
+    best: usize,
+    generation: usize,
+    c: f64,
+    (generation_time, elapsed_s): (f64, f64),
+) -> GenLog {
+    let lengths: Vec<f64> = pop.iter().map(|i| i.program.len() as f64).collect();
+    let finite: Vec<f64> = pop
+        .iter()
+        .map(|i| i.raw_fitness)
+        .filter(|v| v.is_finite())
+        .collect();
+    GenLog {
+        generation,
+        avg_length: np_sum(&lengths) / lengths.len() as f64,
+        avg_fitness: if finite.is_empty() {
+            f64::NAN
+        } else {
+            np_sum(&finite) / finite.len() as f64
+        },
+        best_length: pop[best].length(),
+        best_fitness: pop[best].raw_fitness,
+        best_oob_fitness: pop[best].oob_fitness,
+        best_program: pop[best]
+            .scaled_program()
+            .to_gplearn(p.feature_names.as_deref()),
+        parsimony_coefficient: c,
+        generation_time,
+        elapsed_s,
+    }
+}
+
+/// The final steps on every row of `full`, after the search: the Pareto front (with `pareto`),
+/// then the polish (with `polish`), each until `stop`; and with `max_time` how the time went.
+/// Returns the seconds since `start`.
+fn final_steps(
+    p: &Params,
+    state: &mut State,
+    full: &Problem<'_>,
+    start: Instant,
+    stop: &Stop<'_>,
+) -> f64 {
+    let metric = p.metric;
+    let search = start.elapsed().as_secs_f64();
+    if let Some(archive) = &state.archive {
+        state.front = archive.front(full, metric, p.optimize_constants, p.linear_scaling, stop);
+    }
+    let front = start.elapsed().as_secs_f64() - search;
+    state.polished = match p.polish {
+        Some(polish) => {
+            let c = state.log.last().map_or(0.0, |l| l.parsimony_coefficient);
+            polish.run(&state.population, state.best, full, metric, c, stop)
+        }
+        None => None,
+    };
+    let total = start.elapsed().as_secs_f64();
+    state.time = p.max_time.map(|budget| TimeSpent {
+        budget,
+        search,
+        front,
+        polish: total - search - front,
+        total,
+    });
+    if stop.interrupted() {
+        state.stopped_by = StopReason::Interrupted;
+    }
+    total
 }
 
 /// The best program of the last generation scored afresh on every row of `full` (after a search
