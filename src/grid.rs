@@ -93,7 +93,9 @@ pub fn check_count(name: &str, count: u128) -> Result<()> {
         return Err(Error::param(
             name,
             count,
-            "1 ..= 10000000 points (a grid's size is the product of its n, k and Q lists)",
+            &format!(
+                "1 ..= {MAX_POINTS} points (a grid's size is the product of its n, k and Q lists)"
+            ),
         ));
     }
     Ok(())

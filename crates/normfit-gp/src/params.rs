@@ -214,6 +214,24 @@ pub const MAX_GENERATIONS: usize = 10_000_000;
 /// has less available.
 pub const MAX_POPULATION_BYTES: u64 = 8 << 30;
 
+/// Deepest initial trees.
+pub const MAX_INIT_DEPTH: usize = 64;
+/// Most rows of a batch (10^9).
+pub const MAX_BATCH_ROWS: usize = 1_000_000_000;
+/// Most iterations of the constant optimizer.
+pub const MAX_OPTIMIZE_ITERATIONS: usize = 1000;
+/// Most threads.
+pub const MAX_JOBS: i64 = 4096;
+
+/// `v` in `1 ..= max`, or the error naming `name` and that range.
+fn check_count(name: &str, v: usize, max: usize) -> Result<()> {
+    if (1..=max).contains(&v) {
+        Ok(())
+    } else {
+        Err(Error::param(name, v, &format!("1 ..= {max}")))
+    }
+}
+
 /// Bytes of one program node.
 const NODE_BYTES: u64 = std::mem::size_of::<super::program::Node>() as u64;
 
@@ -224,27 +242,18 @@ impl Params {
             super::program::check_feature_names(names, "feature_names")?;
             super::program::check_positional_names(names, "feature_names")?;
         }
-        if !(1..=MAX_POPULATION).contains(&self.population_size) {
-            return Err(Error::param(
-                "population_size",
-                self.population_size,
-                "1 ..= 10000000",
-            ));
-        }
-        if !(1..=MAX_GENERATIONS).contains(&self.generations) {
-            return Err(Error::param(
-                "generations",
-                self.generations,
-                "1 ..= 10000000",
-            ));
-        }
-        if !(1..=MAX_POPULATION).contains(&self.tournament_size) {
-            return Err(Error::param(
-                "tournament_size",
-                self.tournament_size,
-                "1 ..= 10000000",
-            ));
-        }
+        self.check_sizes()?;
+        self.check_programs()?;
+        self.check_probabilities()?;
+        self.check_beyond_gplearn()?;
+        self.check_memory()
+    }
+
+    /// The population, generations, tournament and the stopping criterion.
+    fn check_sizes(&self) -> Result<()> {
+        check_count("population_size", self.population_size, MAX_POPULATION)?;
+        check_count("generations", self.generations, MAX_GENERATIONS)?;
+        check_count("tournament_size", self.tournament_size, MAX_POPULATION)?;
         if !self.stopping_criteria.is_finite() {
             return Err(Error::param(
                 "stopping_criteria",
@@ -252,6 +261,11 @@ impl Params {
                 "a finite number",
             ));
         }
+        Ok(())
+    }
+
+    /// What the programs are made of: constants, initial depths, functions.
+    fn check_programs(&self) -> Result<()> {
         if let Some((lo, hi)) = self.const_range
             && !(lo.is_finite() && hi.is_finite() && lo <= hi && (hi - lo).is_finite())
         {
@@ -273,11 +287,11 @@ impl Params {
                 "(min_depth, max_depth) in increasing order",
             ));
         }
-        if d1 > 64 {
+        if d1 > MAX_INIT_DEPTH {
             return Err(Error::param(
                 "init_depth",
                 format!("({d0}, {d1})"),
-                "max_depth <= 64",
+                &format!("max_depth <= {MAX_INIT_DEPTH}"),
             ));
         }
         if self.function_set.is_empty() {
@@ -287,6 +301,11 @@ impl Params {
                 "at least one function",
             ));
         }
+        Ok(())
+    }
+
+    /// The variation's probabilities, the bagging share and the parsimony coefficient.
+    fn check_probabilities(&self) -> Result<()> {
         for (name, p) in [
             ("p_crossover", self.p_crossover),
             ("p_subtree_mutation", self.p_subtree_mutation),
@@ -320,29 +339,26 @@ impl Params {
                 "a finite number or auto",
             ));
         }
-        if let Some(b) = self.batch_rows
-            && !(1..=1_000_000_000).contains(&b)
-        {
-            return Err(Error::param("batch_rows", b, "1 ..= 1000000000"));
+        Ok(())
+    }
+
+    /// The options beyond gplearn (each absent in the gplearn mode).
+    fn check_beyond_gplearn(&self) -> Result<()> {
+        if let Some(b) = self.batch_rows {
+            check_count("batch_rows", b, MAX_BATCH_ROWS)?;
         }
         if let Some(o) = self.optimize_constants {
             check_prob("optimize_probability", o.probability)?;
-            if o.iterations == 0 || o.iterations > 1000 {
-                return Err(Error::param(
-                    "optimize_iterations",
-                    o.iterations,
-                    "1 ..= 1000",
-                ));
-            }
+            check_count("optimize_iterations", o.iterations, MAX_OPTIMIZE_ITERATIONS)?;
         }
         if let Some(n) = self.n_jobs
             && n != -1
-            && !(1..=4096).contains(&n)
+            && !(1..=MAX_JOBS).contains(&n)
         {
             return Err(Error::param(
                 "n_jobs",
                 n,
-                "-1 (every core) or a count 1 ..= 4096",
+                &format!("-1 (every core) or a count 1 ..= {MAX_JOBS}"),
             ));
         }
         if let Some(m) = self.max_length
@@ -359,10 +375,10 @@ impl Params {
                 "a finite number of seconds > 0",
             ));
         }
-        if let Some(polish) = self.polish {
-            polish.validate()?;
+        match self.polish {
+            Some(polish) => polish.validate(),
+            None => Ok(()),
         }
-        self.check_memory()
     }
 
     /// The estimated memory of a generation's programs: two populations (parents and children)
