@@ -7,10 +7,53 @@ use crate::accuracy::fmt_level;
 use crate::io::fmt_f64;
 use std::fmt::Write as _;
 
+/// Links to the PNG charts, written only when they were drawn.
+#[derive(Clone, Copy)]
+struct Images {
+    charts: bool,
+}
+
+impl Images {
+    fn put(self, md: &mut String, alt: &str, file: &str) {
+        if self.charts {
+            let _ = writeln!(md, "![{alt}]({file})\n");
+        }
+    }
+}
+
 /// The markdown text of the report. `charts` says whether the PNG charts were drawn (they are
 /// only linked when they exist).
 pub fn render(r: &Report, charts: bool, out: &std::path::Path) -> String {
     let mut md = String::new();
+    let image = Images { charts };
+    intro(&mut md, r, charts);
+    summary(&mut md, r);
+    for f in &r.fits {
+        table2(&mut md, f);
+    }
+    if let Some(t1) = &r.table1 {
+        table1(&mut md, t1, r.options.zone_level);
+    }
+    residuals(&mut md, r, image);
+    furnace(&mut md, r);
+    image.put(&mut md, "white furnace", "furnace.png");
+    error_vs_time(&mut md, r, image);
+    if let Some(e) = &r.engines {
+        engines(&mut md, e, image);
+    }
+    if let Some(s) = &r.srbench {
+        srbench(&mut md, s);
+        image.put(&mut md, "Feynman problems", "srbench_solution_rate.png");
+    }
+    if let Some(rd) = &r.renders {
+        renders(&mut md, rd, out);
+    }
+    stability(&mut md, r);
+    md
+}
+
+/// The title, what the report measures, and what kind of run it comes from.
+fn intro(md: &mut String, r: &Report, charts: bool) {
     let _ = writeln!(md, "# normfit report\n");
     let _ = writeln!(
         md,
@@ -36,18 +79,10 @@ pub fn render(r: &Report, charts: bool, out: &std::path::Path) -> String {
             "(Charts were not drawn: this normfit was built without the `plots` feature.)\n"
         );
     }
-    summary(&mut md, r);
-    for f in &r.fits {
-        table2(&mut md, f);
-    }
-    if let Some(t1) = &r.table1 {
-        table1(&mut md, t1, r.options.zone_level);
-    }
-    let image = |md: &mut String, alt: &str, file: &str| {
-        if charts {
-            let _ = writeln!(md, "![{alt}]({file})\n");
-        }
-    };
+}
+
+/// Each fit's residual panels and heat map, and Fig. 9 where it applies.
+fn residuals(md: &mut String, r: &Report, image: Images) {
     let _ = writeln!(md, "## Residuals\n");
     for f in &r.fits {
         let n = &f.fit.name;
@@ -56,16 +91,8 @@ pub fn render(r: &Report, charts: bool, out: &std::path::Path) -> String {
             "`{n}`: relative residual (fit - coef) / coef against n, one panel per k, one line per Q; \
              and the max |relative residual| over the training rows of each (Q, k).\n"
         );
-        image(
-            &mut md,
-            &format!("residuals {n}"),
-            &format!("residuals_{n}.png"),
-        );
-        image(
-            &mut md,
-            &format!("heat map {n}"),
-            &format!("heatmap_{n}.png"),
-        );
+        image.put(md, &format!("residuals {n}"), &format!("residuals_{n}.png"));
+        image.put(md, &format!("heat map {n}"), &format!("heatmap_{n}.png"));
     }
     // Fig. 9 is the paper's point (k = 5, Q = 0.5): shown with --paper or when a fit covers it.
     if r.options.paper || r.fig9.len() > 1 {
@@ -73,13 +100,15 @@ pub fn render(r: &Report, charts: bool, out: &std::path::Path) -> String {
             md,
             "### Fig. 9: energy error over n in [6, 1000] at k = 5, Q = 0.5\n"
         );
-        image(&mut md, "Fig. 9", "fig9.png");
+        image.put(md, "Fig. 9", "fig9.png");
         for (name, why) in &r.fig9_absent {
             let _ = writeln!(md, "`{name}` is not in Fig. 9: {why}.\n");
         }
     }
-    furnace(&mut md, r);
-    image(&mut md, "white furnace", "furnace.png");
+}
+
+/// Each fit's error against its run's time, and every run's final error against its time.
+fn error_vs_time(md: &mut String, r: &Report, image: Images) {
     let _ = writeln!(
         md,
         "## Error against run time\n\nFor every fit: the best program's raw fitness, 1 - R^2 and max energy error \
@@ -87,8 +116,8 @@ pub fn render(r: &Report, charts: bool, out: &std::path::Path) -> String {
     );
     for f in &r.fits {
         let n = &f.fit.name;
-        image(
-            &mut md,
+        image.put(
+            md,
             &format!("error against time {n}"),
             &format!("error_vs_time_{n}.png"),
         );
@@ -105,32 +134,25 @@ pub fn render(r: &Report, charts: bool, out: &std::path::Path) -> String {
             String::new()
         }
     );
-    image(&mut md, "error against run time", "error_vs_time.png");
-    if let Some(e) = &r.engines {
+    image.put(md, "error against run time", "error_vs_time.png");
+}
+
+/// The engines compared on the full domain.
+fn engines(md: &mut String, e: &super::model::Engines, image: Images) {
+    let _ = writeln!(
+        md,
+        "## Engines on the full domain (`{}`)\n\n{}. Validation: 10^4 unseen random points; medians over seeds.\n\n| engine | threads | budget | runs | wall time (s) | validation R^2 | validation max energy error | best of the runs |\n|---|---|---|---|---|---|---|---|",
+        e.path, e.task
+    );
+    for g in &e.groups {
         let _ = writeln!(
             md,
-            "## Engines on the full domain (`{}`)\n\n{}. Validation: 10^4 unseen random points; medians over seeds.\n\n| engine | threads | budget | runs | wall time (s) | validation R^2 | validation max energy error | best of the runs |\n|---|---|---|---|---|---|---|---|",
-            e.path, e.task
+            "| {} | {} | {} | {} | {:.3} | {:.6} | {:.3e} | {:.3e} |",
+            g.engine, g.threads, g.budget, g.runs, g.wall_s, g.val_r2, g.val_err, g.best_err
         );
-        for g in &e.groups {
-            let _ = writeln!(
-                md,
-                "| {} | {} | {} | {} | {:.3} | {:.6} | {:.3e} | {:.3e} |",
-                g.engine, g.threads, g.budget, g.runs, g.wall_s, g.val_r2, g.val_err, g.best_err
-            );
-        }
-        let _ = writeln!(md);
-        image(&mut md, "engines", "engines_error_vs_time.png");
     }
-    if let Some(s) = &r.srbench {
-        srbench(&mut md, s);
-        image(&mut md, "Feynman problems", "srbench_solution_rate.png");
-    }
-    if let Some(rd) = &r.renders {
-        renders(&mut md, rd, out);
-    }
-    stability(&mut md, r);
-    md
+    let _ = writeln!(md);
+    image.put(md, "engines", "engines_error_vs_time.png");
 }
 
 fn srbench(md: &mut String, s: &super::model::Srbench) {
