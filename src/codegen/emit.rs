@@ -184,57 +184,8 @@ pub fn body(dag: &Dag, root: Id, params: &[&str]) -> Body {
             Function::Add | Function::Sub | Function::Mul | Function::Div => (x, y),
             _ => (bare(&x), bare(&y)),
         };
-        let expr = match f {
-            Function::Add => format!("{x} + {y}"),
-            Function::Sub => {
-                self_subtraction |= a == b;
-                format!("{x} - {y}")
-            }
-            Function::Mul => format!("{x} * {y}"),
-            Function::Div => match dag.nodes[b] {
-                // The DAG keeps a constant denominator only where |c| > 0.001.
-                Expr::Const(_) => format!("{x} / {y}"),
-                _ => {
-                    helpers.insert(Helper::Div);
-                    format!("pdiv({}, {})", bare(&x), bare(&y))
-                }
-            },
-            Function::Sqrt => match dag.nodes[a] {
-                Expr::Op(Function::Abs, ..) => format!("{x}.sqrt()"),
-                _ => format!("{x}.abs().sqrt()"),
-            },
-            Function::Log => {
-                helpers.insert(Helper::Log);
-                format!("plog({x})")
-            }
-            Function::Inv => {
-                helpers.insert(Helper::Inv);
-                format!("pinv({x})")
-            }
-            Function::Abs => format!("{x}.abs()"),
-            Function::Neg => format!("-{x}"),
-            Function::Max => {
-                helpers.insert(Helper::Max);
-                format!("pmax({x}, {y})")
-            }
-            Function::Min => {
-                helpers.insert(Helper::Min);
-                format!("pmin({x}, {y})")
-            }
-            Function::Sin => format!("{x}.sin()"),
-            Function::Cos => format!("{x}.cos()"),
-            Function::Tan => format!("{x}.tan()"),
-            Function::Exp => {
-                helpers.insert(Helper::Exp);
-                format!("pexp({x})")
-            }
-            Function::Pow => {
-                helpers.insert(Helper::Pow);
-                format!("ppow({x}, {y})")
-            }
-            // Refused before emission (codegen takes no registered function).
-            Function::Custom(_) => "f64::NAN".to_string(),
-        };
+        self_subtraction |= matches!(f, Function::Sub) && a == b;
+        let expr = call(f, &x, &y, (&dag.nodes[a], &dag.nodes[b]), &mut helpers);
         if i + 1 == order.len() {
             text += &format!("    {expr}\n");
         } else {
@@ -260,5 +211,65 @@ pub fn body(dag: &Dag, root: Id, params: &[&str]) -> Body {
         ops: order.len(),
         used_params,
         self_subtraction,
+    }
+}
+
+/// The Rust expression of `f` on the operands `x` and `y` (the printed operands, and the DAG
+/// nodes they are), noting in `helpers` the protected helpers it calls.
+fn call(
+    f: Function,
+    x: &str,
+    y: &str,
+    operands: (&Expr, &Expr),
+    helpers: &mut BTreeSet<Helper>,
+) -> String {
+    let bare = |s: &str| s.trim_start_matches('(').trim_end_matches(')').to_string();
+    match f {
+        Function::Add => format!("{x} + {y}"),
+        Function::Sub => format!("{x} - {y}"),
+        Function::Mul => format!("{x} * {y}"),
+        Function::Div => match operands.1 {
+            // The DAG keeps a constant denominator only where |c| > 0.001.
+            Expr::Const(_) => format!("{x} / {y}"),
+            _ => {
+                helpers.insert(Helper::Div);
+                format!("pdiv({}, {})", bare(x), bare(y))
+            }
+        },
+        Function::Sqrt => match operands.0 {
+            Expr::Op(Function::Abs, ..) => format!("{x}.sqrt()"),
+            _ => format!("{x}.abs().sqrt()"),
+        },
+        Function::Log => {
+            helpers.insert(Helper::Log);
+            format!("plog({x})")
+        }
+        Function::Inv => {
+            helpers.insert(Helper::Inv);
+            format!("pinv({x})")
+        }
+        Function::Abs => format!("{x}.abs()"),
+        Function::Neg => format!("-{x}"),
+        Function::Max => {
+            helpers.insert(Helper::Max);
+            format!("pmax({x}, {y})")
+        }
+        Function::Min => {
+            helpers.insert(Helper::Min);
+            format!("pmin({x}, {y})")
+        }
+        Function::Sin => format!("{x}.sin()"),
+        Function::Cos => format!("{x}.cos()"),
+        Function::Tan => format!("{x}.tan()"),
+        Function::Exp => {
+            helpers.insert(Helper::Exp);
+            format!("pexp({x})")
+        }
+        Function::Pow => {
+            helpers.insert(Helper::Pow);
+            format!("ppow({x}, {y})")
+        }
+        // Refused before emission (codegen takes no registered function).
+        Function::Custom(_) => "f64::NAN".to_string(),
     }
 }
