@@ -271,11 +271,14 @@ fn gplearn_time(population: usize, generations: usize, csv: &str) -> Result<f64>
             "missing: create it with python3 scripts/check_gplearn.py or the README's venv line",
         ));
     }
-    let code = format!(
-        "import numpy as np, time\nfrom gplearn.genetic import SymbolicRegressor\nd=np.loadtxt('{csv}', delimiter=',', skiprows=1)\nt=time.perf_counter()\nSymbolicRegressor(population_size={population}, generations={generations}, random_state=0).fit(d[:, :3], d[:, 3])\nprint(time.perf_counter()-t)\n"
-    );
     let out = std::process::Command::new(py)
-        .args(["-c", &code])
+        .arg("scripts/time_gplearn.py")
+        .arg("--population")
+        .arg(population.to_string())
+        .arg("--generations")
+        .arg(generations.to_string())
+        .arg("--csv")
+        .arg(csv)
         .output()
         .map_err(|e| Error::io(py, e))?;
     if !out.status.success() {
@@ -298,52 +301,15 @@ fn gplearn_generations(quick: bool) -> usize {
 /// Measures everything `opts` asks for; `progress` hears each step as it finishes.
 pub fn run(opts: Options, progress: &dyn Fn(&str)) -> Result<Report> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    // 1. Evaluation throughput by rows and threads.
-    let progs = programs(1000, 1);
-    let mean_length = progs.iter().map(|p| p.len()).sum::<usize>() as f64 / progs.len() as f64;
-    let sizes: Vec<usize> = if opts.quick {
-        vec![260, 10_000, 200_000]
-    } else {
-        vec![100, 260, 1_000, 10_000, 100_000, 200_000, 1_000_000]
-    };
     let min_secs = if opts.quick { 0.4 } else { 1.5 };
-    let threads: Vec<usize> = if cores >= 2 { vec![1, 2] } else { vec![1] };
-    let mut eval = Vec::new();
-    for &rows in &sizes {
-        let cols = columns(rows);
-        for &t in &threads {
-            let (rate, secs) = pool(t)?.install(|| eval_throughput(&progs, &cols, min_secs));
-            eval.push(EvalRow {
-                node_row_evals_per_s: rate,
-                rows,
-                seconds: secs,
-                threads: t,
-            });
-            progress(&format!("evaluated {rows} rows with {t} threads"));
-        }
-    }
-    // 2. Paper-settings fits.
+    let (eval, mean_length) = eval_rows(opts.quick, cores, min_secs, progress)?;
     let generations = if opts.quick {
         100
     } else {
         crate::paper::GENERATIONS
     };
-    let mut fits = Vec::new();
-    for range in [Range::Low, Range::High] {
-        let population = crate::paper::population(range);
-        let (wall, fitness) = paper_fit(range, population, generations)?;
-        fits.push(FitRow {
-            generations,
-            generations_per_s: generations as f64 / wall,
-            gplearn: None,
-            population_size: population,
-            range: range.name(),
-            raw_fitness: fitness,
-            wall_s: wall,
-        });
-        progress(&format!("fitted the {} range", range.name()));
-    }
-    // 3. The constant optimizer (beyond gplearn).
+    let mut fits = paper_fits(generations, progress)?;
+    // The constant optimizer (beyond gplearn).
     let constant_optimizer = lm_speed(min_secs)
         .map(|(calls, evals)| LmRow {
             calls_per_s: calls,
@@ -352,64 +318,10 @@ pub fn run(opts: Options, progress: &dyn Fn(&str)) -> Result<Report> {
         })
         .into_iter()
         .collect();
-    // 4. Integrals.
-    let pts: Vec<crate::material::Material> = Spec::paper(Range::Low)
-        .points()
-        .into_iter()
-        .chain(Spec::paper(Range::High).points())
-        .collect();
-    let real_k = grid::random_points(2000, 1);
-    let t0 = Instant::now();
-    let mut reps = 0;
-    while t0.elapsed().as_secs_f64() < min_secs {
-        grid::compute(&pts)?;
-        reps += 1;
-    }
-    let grid_per_s = (reps * pts.len()) as f64 / t0.elapsed().as_secs_f64();
-    let t0 = Instant::now();
-    grid::compute(&real_k)?;
-    let integrals = Integrals {
-        grid_per_s,
-        real_k_per_s: real_k.len() as f64 / t0.elapsed().as_secs_f64(),
-    };
-    // 5. Memory: population 1000 on 1e5 rows (not in quick mode).
-    let memory = if opts.quick {
-        None
-    } else {
-        let cols = columns(100_000);
-        let y: Vec<f64> = (0..100_000)
-            .map(|i| cols[0][i] * cols[1][i] + cols[2][i])
-            .collect();
-        let mut reg = SymbolicRegressor::new(Params {
-            population_size: 1000,
-            generations: 3,
-            random_state: Some(0),
-            ..Params::default()
-        });
-        let t0 = Instant::now();
-        reg.fit(Columns::new(&cols, y.len())?, &y, None)?;
-        Some(Memory {
-            peak_rss_mib: peak_rss_mib(),
-            population_size: 1000,
-            rows: 100_000,
-            seconds: t0.elapsed().as_secs_f64(),
-        })
-    };
-    // 6. gplearn, scaled down and extrapolated.
+    let integrals = integrals(min_secs)?;
+    let memory = if opts.quick { None } else { Some(memory()?) };
     if opts.with_gplearn {
-        let g = gplearn_generations(opts.quick);
-        for f in fits.iter_mut() {
-            let secs = gplearn_time(f.population_size, g, &format!("data/grid_{}.csv", f.range))?;
-            let extrapolated = secs * generations as f64 / g as f64;
-            f.gplearn = Some(GplearnTime {
-                extrapolated: true,
-                extrapolated_s: extrapolated,
-                generations_run: g,
-                seconds: secs,
-                speedup: extrapolated / f.wall_s,
-            });
-            progress(&format!("timed gplearn on the {} range", f.range));
-        }
+        time_gplearn(&mut fits, opts.quick, generations, progress)?;
     }
     Ok(Report {
         constant_optimizer,
@@ -425,6 +337,128 @@ pub fn run(opts: Options, progress: &dyn Fn(&str)) -> Result<Report> {
         mean_length,
         generations,
     })
+}
+
+/// Evaluation throughput by rows and threads, and the mean length of the programs timed.
+fn eval_rows(
+    quick: bool,
+    cores: usize,
+    min_secs: f64,
+    progress: &dyn Fn(&str),
+) -> Result<(Vec<EvalRow>, f64)> {
+    let progs = programs(1000, 1);
+    let mean_length = progs.iter().map(|p| p.len()).sum::<usize>() as f64 / progs.len() as f64;
+    let sizes: Vec<usize> = if quick {
+        vec![260, 10_000, 200_000]
+    } else {
+        vec![100, 260, 1_000, 10_000, 100_000, 200_000, 1_000_000]
+    };
+    let threads: Vec<usize> = if cores >= 2 { vec![1, 2] } else { vec![1] };
+    let mut eval = Vec::new();
+    for &rows in &sizes {
+        let cols = columns(rows);
+        for &t in &threads {
+            let (rate, secs) = pool(t)?.install(|| eval_throughput(&progs, &cols, min_secs));
+            eval.push(EvalRow {
+                node_row_evals_per_s: rate,
+                rows,
+                seconds: secs,
+                threads: t,
+            });
+            progress(&format!("evaluated {rows} rows with {t} threads"));
+        }
+    }
+    Ok((eval, mean_length))
+}
+
+/// The paper-settings fits of both ranges, `generations` generations each.
+fn paper_fits(generations: usize, progress: &dyn Fn(&str)) -> Result<Vec<FitRow>> {
+    let mut fits = Vec::new();
+    for range in [Range::Low, Range::High] {
+        let population = crate::paper::population(range);
+        let (wall, fitness) = paper_fit(range, population, generations)?;
+        fits.push(FitRow {
+            generations,
+            generations_per_s: generations as f64 / wall,
+            gplearn: None,
+            population_size: population,
+            range: range.name(),
+            raw_fitness: fitness,
+            wall_s: wall,
+        });
+        progress(&format!("fitted the {} range", range.name()));
+    }
+    Ok(fits)
+}
+
+/// Integrals per second: the paper's grids (repeated for `min_secs`) and 2000 random points
+/// with real k.
+fn integrals(min_secs: f64) -> Result<Integrals> {
+    let pts: Vec<crate::material::Material> = Spec::paper(Range::Low)
+        .points()
+        .into_iter()
+        .chain(Spec::paper(Range::High).points())
+        .collect();
+    let real_k = grid::random_points(2000, 1);
+    let t0 = Instant::now();
+    let mut reps = 0;
+    while t0.elapsed().as_secs_f64() < min_secs {
+        grid::compute(&pts)?;
+        reps += 1;
+    }
+    let grid_per_s = (reps * pts.len()) as f64 / t0.elapsed().as_secs_f64();
+    let t0 = Instant::now();
+    grid::compute(&real_k)?;
+    Ok(Integrals {
+        grid_per_s,
+        real_k_per_s: real_k.len() as f64 / t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// Memory of a fit with population 1000 on 10^5 rows.
+fn memory() -> Result<Memory> {
+    let cols = columns(100_000);
+    let y: Vec<f64> = (0..100_000)
+        .map(|i| cols[0][i] * cols[1][i] + cols[2][i])
+        .collect();
+    let mut reg = SymbolicRegressor::new(Params {
+        population_size: 1000,
+        generations: 3,
+        random_state: Some(0),
+        ..Params::default()
+    });
+    let t0 = Instant::now();
+    reg.fit(Columns::new(&cols, y.len())?, &y, None)?;
+    Ok(Memory {
+        peak_rss_mib: peak_rss_mib(),
+        population_size: 1000,
+        rows: 100_000,
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// gplearn's time on each fit's range, scaled down to a few generations and extrapolated to
+/// `generations`.
+fn time_gplearn(
+    fits: &mut [FitRow],
+    quick: bool,
+    generations: usize,
+    progress: &dyn Fn(&str),
+) -> Result<()> {
+    let g = gplearn_generations(quick);
+    for f in fits.iter_mut() {
+        let secs = gplearn_time(f.population_size, g, &format!("data/grid_{}.csv", f.range))?;
+        let extrapolated = secs * generations as f64 / g as f64;
+        f.gplearn = Some(GplearnTime {
+            extrapolated: true,
+            extrapolated_s: extrapolated,
+            generations_run: g,
+            seconds: secs,
+            speedup: extrapolated / f.wall_s,
+        });
+        progress(&format!("timed gplearn on the {} range", f.range));
+    }
+    Ok(())
 }
 
 impl Report {
