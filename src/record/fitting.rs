@@ -274,30 +274,7 @@ impl FitRecord {
         let params = &reg.params;
         let columns = table.feature_names(sel);
         let features = params.feature_names.clone().unwrap_or(columns.clone());
-        let best = reg.program()?;
-        if best.program.depth() > crate::gp::program::MAX_DEPTH {
-            return Err(Error::data(
-                "fit",
-                format!(
-                    "the fitted program is nested {} deep, beyond the {} a record holds (raise parsimony_coefficient)",
-                    best.program.depth(),
-                    crate::gp::program::MAX_DEPTH
-                ),
-            ));
-        }
-        let (program, raw_fitness, oob_fitness) = match opts.pareto_max_length {
-            Some(max_len) => {
-                let pick = reg
-                    .front()
-                    .iter()
-                    .rfind(|e| e.program.len() <= max_len)
-                    .ok_or_else(|| {
-                        Error::param("pareto_max_length", max_len, "a length the front reaches")
-                    })?;
-                (pick.program.clone(), pick.raw_fitness, None)
-            }
-            None => (best.scaled_program(), best.raw_fitness, best.oob_fitness),
-        };
+        let (program, raw_fitness, oob_fitness) = chosen_program(reg, opts)?;
         let slices = table.feature_slices(sel);
         let x = Columns::from_slices(&slices, table.n_rows())?;
         let target = sel
@@ -305,19 +282,7 @@ impl FitRecord {
             .ok_or_else(|| Error::param("target", "none", "a column to fit"))?;
         let y = &table.columns[target];
         let pred = Evaluator::new().eval(&program, x);
-        let n_minus_k_min = match (
-            table.index(column_for(&features, &columns, "n")),
-            table.index(column_for(&features, &columns, "k")),
-        ) {
-            (Ok(i), Ok(j)) => Some(
-                table.columns[i]
-                    .iter()
-                    .zip(&table.columns[j])
-                    .map(|(n, k)| n - k)
-                    .fold(f64::INFINITY, f64::min),
-            ),
-            _ => None,
-        };
+        let n_minus_k_min = n_minus_k_min(table, &features, &columns);
         let f = Some(features.as_slice());
         let family = family_of(table, &table.names[target], opts.family)?;
         let rec = FitRecord {
@@ -329,17 +294,7 @@ impl FitRecord {
             family,
             features: features.clone(),
             format: FORMAT,
-            front: params.pareto.then(|| {
-                reg.front()
-                    .iter()
-                    .map(|e| FrontRecord {
-                        length: e.program.len(),
-                        raw_fitness: e.raw_fitness,
-                        r2: e.r2,
-                        program: e.program.to_gplearn(f),
-                    })
-                    .collect()
-            }),
+            front: params.pareto.then(|| front_records(reg, f)),
             generations_run: reg.log().len(),
             infix: program.to_infix(f),
             interrupted,
@@ -351,24 +306,7 @@ impl FitRecord {
             oob_fitness,
             program: program.to_gplearn(f),
             program_x: program.to_gplearn(None),
-            polish: reg
-                .polished()
-                .filter(|_| opts.pareto_max_length.is_none())
-                .map(|p| PolishRecord {
-                    candidates: p.candidates,
-                    rank: p.rank,
-                    max_residual_before: p.max_residual_before,
-                    max_residual: p.max_residual,
-                    seconds: p.seconds,
-                    kept: Some(
-                        if p.max_residual < p.max_residual_before {
-                            "polished"
-                        } else {
-                            "search"
-                        }
-                        .into(),
-                    ),
-                }),
+            polish: polish_record(reg, opts),
             r2: r2_score(y, &pred, None),
             random_state: reg.seed(),
             raw_fitness,
@@ -387,4 +325,88 @@ impl FitRecord {
         rec.check()?;
         Ok(rec)
     }
+}
+
+/// The program a record keeps: the fit's (scaled) result, or with `pareto_max_length` the
+/// longest front entry within it; with its raw and out-of-bag fitness.
+fn chosen_program(
+    reg: &SymbolicRegressor,
+    opts: &RecordOptions,
+) -> Result<(crate::gp::Program, f64, Option<f64>)> {
+    let best = reg.program()?;
+    if best.program.depth() > crate::gp::program::MAX_DEPTH {
+        return Err(Error::data(
+            "fit",
+            format!(
+                "the fitted program is nested {} deep, beyond the {} a record holds (raise parsimony_coefficient)",
+                best.program.depth(),
+                crate::gp::program::MAX_DEPTH
+            ),
+        ));
+    }
+    let chosen = match opts.pareto_max_length {
+        Some(max_len) => {
+            let pick = reg
+                .front()
+                .iter()
+                .rfind(|e| e.program.len() <= max_len)
+                .ok_or_else(|| {
+                    Error::param("pareto_max_length", max_len, "a length the front reaches")
+                })?;
+            (pick.program.clone(), pick.raw_fitness, None)
+        }
+        None => (best.scaled_program(), best.raw_fitness, best.oob_fitness),
+    };
+    Ok(chosen)
+}
+
+/// The smallest `n - k` of the rows, where the table has both columns.
+fn n_minus_k_min(table: &Table, features: &[String], columns: &[String]) -> Option<f64> {
+    match (
+        table.index(column_for(features, columns, "n")),
+        table.index(column_for(features, columns, "k")),
+    ) {
+        (Ok(i), Ok(j)) => Some(
+            table.columns[i]
+                .iter()
+                .zip(&table.columns[j])
+                .map(|(n, k)| n - k)
+                .fold(f64::INFINITY, f64::min),
+        ),
+        _ => None,
+    }
+}
+
+/// The Pareto front as the record keeps it, with feature names `f`.
+fn front_records(reg: &SymbolicRegressor, f: Option<&[String]>) -> Vec<FrontRecord> {
+    reg.front()
+        .iter()
+        .map(|e| FrontRecord {
+            length: e.program.len(),
+            raw_fitness: e.raw_fitness,
+            r2: e.r2,
+            program: e.program.to_gplearn(f),
+        })
+        .collect()
+}
+
+/// What the polish did (absent when a front entry was picked instead of the result).
+fn polish_record(reg: &SymbolicRegressor, opts: &RecordOptions) -> Option<PolishRecord> {
+    reg.polished()
+        .filter(|_| opts.pareto_max_length.is_none())
+        .map(|p| PolishRecord {
+            candidates: p.candidates,
+            rank: p.rank,
+            max_residual_before: p.max_residual_before,
+            max_residual: p.max_residual,
+            seconds: p.seconds,
+            kept: Some(
+                if p.max_residual < p.max_residual_before {
+                    "polished"
+                } else {
+                    "search"
+                }
+                .into(),
+            ),
+        })
 }
