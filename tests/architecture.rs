@@ -105,3 +105,53 @@ fn the_cycle_check_finds_a_cycle_between_siblings_and_follows_re_exports() {
     // `super::FitInfo` in codegen::scene is re-exported from codegen::fitinfo.
     assert!(g.edges["codegen::scene"].contains("codegen::fitinfo"));
 }
+
+/// The longest a function may be, in lines.
+const MAX_FUNCTION_LINES: usize = 120;
+
+#[test]
+fn no_function_of_normfit_its_engine_or_its_python_crate_is_longer_than_120_lines() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for dir in ["src", "crates/normfit-gp/src", "python/rust"] {
+        let long = modgraph::long_functions(&root.join(dir), MAX_FUNCTION_LINES);
+        assert!(
+            long.is_empty(),
+            "functions over {MAX_FUNCTION_LINES} lines: {long:?}"
+        );
+    }
+    // The reader sees a long function (and not the braces of a string or a comment).
+    let text = format!(
+        "fn short() {{ let s = \"{{\"; }}\n// fn commented() {{\nfn long() {{\n{}}}\n",
+        "    let c = '{';\n".repeat(130)
+    );
+    let dir = std::env::temp_dir().join(format!("normfit-arch-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("x.rs"), text).unwrap();
+    let found = modgraph::long_functions(&dir, MAX_FUNCTION_LINES);
+    std::fs::remove_dir_all(&dir).unwrap();
+    assert_eq!(found.len(), 1, "{found:?}");
+    assert_eq!((found[0].0, found[0].2.as_str()), (132, "long"));
+}
+
+#[test]
+fn no_function_takes_so_many_arguments_that_clippy_must_be_silenced() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for dir in ["src", "crates/normfit-gp/src", "python/rust", "tests"] {
+        let mut stack = vec![root.join(dir)];
+        while let Some(d) = stack.pop() {
+            for e in std::fs::read_dir(&d).unwrap() {
+                let p = e.unwrap().path();
+                if p.is_dir() {
+                    stack.push(p);
+                } else if p.extension().is_some_and(|e| e == "rs") {
+                    let code = modgraph::code_only(&std::fs::read_to_string(&p).unwrap());
+                    assert!(
+                        !code.contains("too_many_arguments"),
+                        "{} silences clippy's too_many_arguments",
+                        p.display()
+                    );
+                }
+            }
+        }
+    }
+}

@@ -363,9 +363,7 @@ class SymbolicRegressor(RegressorMixin, BaseEstimator):
         engine = getattr(self, "_engine", None) if self.warm_start else None
         if engine is None:
             engine = _core.Engine()
-        interrupted = engine.fit(memoryview(X.reshape(-1)), X.shape[0], X.shape[1],
-                                 memoryview(y), None if w is None else memoryview(w),
-                                 json.dumps(settings))
+        interrupted = engine.fit(_training(X, y, w), json.dumps(settings))
         self._engine = engine
         self._take(json.loads(engine.result()), X.shape[1])
         self._train = (X, y, w)
@@ -447,8 +445,13 @@ class SymbolicRegressor(RegressorMixin, BaseEstimator):
         path = os.fspath(path)
         stem, _ = os.path.splitext(path)
         data = stem + ".data.csv"
-        self._engine.save(memoryview(X.reshape(-1)), X.shape[0], memoryview(y),
-                          None if w is None else memoryview(w), names, target, path, data)
+        self._engine.save(_training(X, y, w), names, target, path, data)
+
+
+def _training(X, y, w):
+    """The training data as the engine takes it: X row-major with its shape, y, w or None."""
+    return (memoryview(X.reshape(-1)), X.shape[0], X.shape[1], memoryview(y),
+            None if w is None else memoryview(w))
 
 
 def load(path):

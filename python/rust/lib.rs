@@ -32,6 +32,37 @@ fn bytes<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyBytes> {
     PyBytes::new(py, &raw)
 }
 
+/// The training data as Python passes it: `(X row-major, n_rows, n_features, y, w or None)`,
+/// each array a buffer of f64.
+#[derive(FromPyObject)]
+struct Training<'py>(
+    Bound<'py, PyAny>,
+    usize,
+    usize,
+    Bound<'py, PyAny>,
+    Option<Bound<'py, PyAny>>,
+);
+
+/// Training data read: the feature columns, the target and the weights.
+struct Read {
+    cols: Vec<Vec<f64>>,
+    n_rows: usize,
+    y: Vec<f64>,
+    w: Option<Vec<f64>>,
+}
+
+impl Training<'_> {
+    fn read(&self) -> PyResult<Read> {
+        let Training(x, n_rows, n_features, y, w) = self;
+        Ok(Read {
+            cols: columns(&floats(x)?, *n_rows, *n_features)?,
+            n_rows: *n_rows,
+            y: floats(y)?,
+            w: w.as_ref().map(floats).transpose()?,
+        })
+    }
+}
+
 /// Row-major `n_rows x n_cols` values as columns.
 fn columns(x: &[f64], n_rows: usize, n_cols: usize) -> PyResult<Vec<Vec<f64>>> {
     if n_rows.checked_mul(n_cols) != Some(x.len()) {
@@ -191,21 +222,10 @@ impl Engine {
     /// Fits on row-major `x` (`n_rows x n_features`), `y` and optional weights, with the
     /// parameters `settings`; a warm start continues the previous fit. Returns whether Ctrl-C
     /// stopped it (the caller raises KeyboardInterrupt after keeping the result).
-    #[allow(clippy::too_many_arguments)]
-    fn fit(
-        &mut self,
-        py: Python<'_>,
-        x: &Bound<'_, PyAny>,
-        n_rows: usize,
-        n_features: usize,
-        y: &Bound<'_, PyAny>,
-        w: Option<&Bound<'_, PyAny>>,
-        settings: &str,
-    ) -> PyResult<bool> {
+    fn fit(&mut self, py: Python<'_>, data: Training<'_>, settings: &str) -> PyResult<bool> {
         let p = params(settings)?;
-        let (x, y) = (floats(x)?, floats(y)?);
-        let w = w.map(floats).transpose()?;
-        let cols = columns(&x, n_rows, n_features)?;
+        let n_features = data.2;
+        let Read { cols, n_rows, y, w } = data.read()?;
         let mut reg = match self.reg.take() {
             Some(mut r) if p.warm_start && self.n_features == n_features => {
                 r.params = p;
@@ -330,13 +350,9 @@ impl Engine {
     /// Writes the fit record to `path` with its training data beside it (`data_path`, a CSV
     /// with the feature columns, the target and the weights), so that the CLI's `report`,
     /// `codegen`, `score` and `coef --fit` take it.
-    #[allow(clippy::too_many_arguments)]
     fn save(
         &self,
-        x: &Bound<'_, PyAny>,
-        n_rows: usize,
-        y: &Bound<'_, PyAny>,
-        w: Option<&Bound<'_, PyAny>>,
+        data: Training<'_>,
         columns_: Vec<String>,
         target: &str,
         path: &str,
@@ -346,9 +362,14 @@ impl Engine {
             .reg
             .as_ref()
             .ok_or_else(|| PyValueError::new_err("not fitted"))?;
-        let cols = columns(&floats(x)?, n_rows, columns_.len())?;
-        let y = floats(y)?;
-        let w = w.map(floats).transpose()?;
+        if data.2 != columns_.len() {
+            return Err(PyValueError::new_err(format!(
+                "{} feature names for {} features",
+                columns_.len(),
+                data.2
+            )));
+        }
+        let Read { cols, n_rows, y, w } = data.read()?;
         normfit::gp::program::check_feature_names(&columns_, "feature_names")
             .map_err(value_error)?;
         let mut header: Vec<&str> = columns_.iter().map(String::as_str).collect();

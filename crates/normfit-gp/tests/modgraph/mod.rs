@@ -260,3 +260,157 @@ pub fn cycle(g: &BTreeMap<String, BTreeSet<String>>) -> Option<Vec<String>> {
     }
     None
 }
+
+/// `text` with its comments and the insides of its string and char literals blanked (newlines
+/// kept), so that braces and `fn` are only the code's.
+pub fn code_only(text: &str) -> String {
+    let c: Vec<char> = text.chars().collect();
+    let mut out = String::with_capacity(text.len());
+    let mut i = 0;
+    let keep_lines = |s: &[char], out: &mut String| {
+        out.extend(s.iter().map(|&ch| if ch == '\n' { '\n' } else { ' ' }));
+    };
+    while i < c.len() {
+        let rest = &c[i..];
+        if rest.starts_with(&['/', '/']) {
+            let end = rest.iter().position(|&ch| ch == '\n').unwrap_or(rest.len());
+            keep_lines(&rest[..end], &mut out);
+            i += end;
+        } else if rest.starts_with(&['/', '*']) {
+            let mut depth = 0;
+            let mut j = 0;
+            while j < rest.len() {
+                if rest[j..].starts_with(&['/', '*']) {
+                    depth += 1;
+                    j += 2;
+                } else if rest[j..].starts_with(&['*', '/']) {
+                    depth -= 1;
+                    j += 2;
+                    if depth == 0 {
+                        break;
+                    }
+                } else {
+                    j += 1;
+                }
+            }
+            keep_lines(&rest[..j.min(rest.len())], &mut out);
+            i += j;
+        } else if rest[0] == 'r'
+            && (i == 0 || !(c[i - 1].is_ascii_alphanumeric() || c[i - 1] == '_'))
+            && rest.len() > 1
+            && (rest[1] == '"' || rest[1] == '#')
+        {
+            let hashes = rest[1..].iter().take_while(|&&ch| ch == '#').count();
+            if rest.get(1 + hashes) != Some(&'"') {
+                out.push(rest[0]);
+                i += 1;
+                continue;
+            }
+            let close: Vec<char> = std::iter::once('"')
+                .chain(std::iter::repeat_n('#', hashes))
+                .collect();
+            let body = 2 + hashes;
+            let end = (body..rest.len())
+                .find(|&j| rest[j..].starts_with(&close))
+                .map_or(rest.len(), |j| j + close.len());
+            out.push_str("\"\"");
+            keep_lines(&rest[2..end.saturating_sub(1)], &mut out);
+            i += end;
+        } else if rest[0] == '"' {
+            let mut j = 1;
+            while j < rest.len() && rest[j] != '"' {
+                j += if rest[j] == '\\' { 2 } else { 1 };
+            }
+            out.push_str("\"\"");
+            keep_lines(&rest[1..j.min(rest.len())], &mut out);
+            i += j + 1;
+        } else if rest[0] == '\'' {
+            // A char literal ('x', '\n', '\u{..}'), else a lifetime.
+            let len = if rest.get(1) == Some(&'\\') {
+                rest[2..].iter().position(|&ch| ch == '\'').map(|p| p + 3)
+            } else if rest.get(2) == Some(&'\'') {
+                Some(3)
+            } else {
+                None
+            };
+            match len {
+                Some(n) => {
+                    out.push_str("' '");
+                    i += n;
+                }
+                None => {
+                    out.push('\'');
+                    i += 1;
+                }
+            }
+        } else {
+            out.push(rest[0]);
+            i += 1;
+        }
+    }
+    out
+}
+
+/// Every function under `dir` longer than `limit` lines (from its `fn` line to its closing
+/// brace): `(lines, file, name)`.
+pub fn long_functions(dir: &Path, limit: usize) -> Vec<(usize, String, String)> {
+    let mut files = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|e| e == "rs") {
+                files.push(p);
+            }
+        }
+    }
+    let mut out = Vec::new();
+    for p in files {
+        let code = code_only(&std::fs::read_to_string(&p).unwrap());
+        let bytes = code.as_bytes();
+        for (at, _) in code.match_indices("fn ") {
+            if at > 0 && (bytes[at - 1].is_ascii_alphanumeric() || bytes[at - 1] == b'_') {
+                continue;
+            }
+            let after = &code[at + 3..];
+            let name_len = ident_end(after);
+            if name_len == 0 {
+                continue;
+            }
+            let Some(open) = after.find(['{', ';']) else {
+                continue;
+            };
+            if after.as_bytes()[open] == b';' {
+                continue;
+            }
+            let mut depth = 0usize;
+            let mut close = None;
+            for (j, b) in after[open..].bytes().enumerate() {
+                match b {
+                    b'{' => depth += 1,
+                    b'}' => {
+                        depth -= 1;
+                        if depth == 0 {
+                            close = Some(open + j);
+                            break;
+                        }
+                    }
+                    _ => {}
+                }
+            }
+            let Some(close) = close else { continue };
+            let lines = after[..close].matches('\n').count() + 1;
+            if lines > limit {
+                out.push((
+                    lines,
+                    p.display().to_string(),
+                    after[..name_len].to_string(),
+                ));
+            }
+        }
+    }
+    out.sort();
+    out
+}
