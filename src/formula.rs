@@ -139,12 +139,11 @@ impl Formula {
         if self.max_rel_diff <= MAX_REL_DIFF {
             return Ok(());
         }
-        Err(Error::data(
-            fit.path.display(),
-            format!(
-                "the simplified formula differs from the program by up to {:.3e} (relative) on {} points, more than {MAX_REL_DIFF:e}; --allow-diff prints it anyway",
-                self.max_rel_diff, self.points
-            ),
-        ))
+        Err(Error::FormulaDiffers {
+            record: fit.path.display().to_string(),
+            max_rel_diff: self.max_rel_diff,
+            points: self.points,
+            tolerance: MAX_REL_DIFF,
+        })
     }
 }

@@ -261,9 +261,67 @@ pub fn ensure_dir(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, format!("cannot create: {e}")))
 }
 
-pub use normfit_gp::text::{
-    NumberOrText, finite_or_text, fmt_f64, nullable_f64, short, stderr_text,
-};
+pub use normfit_gp::text::{NumberOrText, fmt_f64, nullable_f64, short, stderr_text};
+
+/// `eprintln!` that cannot panic ([`stderr_text`]).
+#[macro_export]
+macro_rules! say_err {
+    ($($t:tt)*) => {
+        $crate::io::stderr_text(&(format!($($t)*) + "\n"))
+    };
+}
+
+/// serde for an `f64` that may not be finite: a JSON number, or the strings `"NaN"`, `"inf"`,
+/// `"-inf"` (what Python's `float()` reads).
+pub mod finite_or_text {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    /// Writes a number, or its text when not finite.
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if v.is_finite() {
+            s.serialize_f64(*v)
+        } else {
+            s.serialize_str(&super::fmt_f64(*v))
+        }
+    }
+
+    /// Reads a number or `"NaN"`, `"inf"`, `"-inf"`.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        use super::NumberOrText;
+        match NumberOrText::deserialize(d)? {
+            NumberOrText::Num(v) => Ok(v),
+            NumberOrText::Text(t) => match t.as_str() {
+                "NaN" | "nan" => Ok(f64::NAN),
+                "inf" => Ok(f64::INFINITY),
+                "-inf" => Ok(f64::NEG_INFINITY),
+                _ => Err(serde::de::Error::custom(format!(
+                    "'{}' is not a number",
+                    super::short(&t)
+                ))),
+            },
+        }
+    }
+
+    /// The same for an optional value (`null` is `None`).
+    pub mod option {
+        use serde::{Deserialize, Deserializer, Serializer};
+
+        /// Writes `null`, a number, or its text when not finite.
+        pub fn serialize<S: Serializer>(v: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
+            match v {
+                Some(v) => super::serialize(v, s),
+                None => s.serialize_none(),
+            }
+        }
+
+        /// Reads `null`, a number or `"NaN"`, `"inf"`, `"-inf"`.
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+            #[derive(Deserialize)]
+            struct Wrap(#[serde(with = "super")] f64);
+            Ok(Option::<Wrap>::deserialize(d)?.map(|w| w.0))
+        }
+    }
+}
 
 #[cfg(test)]
 mod tests {

@@ -89,7 +89,6 @@ pub use error::{Error, Result};
 pub use material::Material;
 /// The engine, its own crate (`normfit-gp`): gplearn's `SymbolicRegressor` and the steps beyond it.
 pub use normfit_gp as gp;
-pub use normfit_gp::say_err;
 
 /// What a program using normfit usually needs, in one `use normfit::prelude::*`.
 pub mod prelude {

@@ -17,7 +17,8 @@ use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// A normfit error as Python's ValueError, in gplearn's words where gplearn has them.
-fn value_error(e: normfit::Error) -> PyErr {
+fn value_error(e: impl Into<normfit::Error>) -> PyErr {
+    let e: normfit::Error = e.into();
     PyValueError::new_err(wording::gplearn_wording(&e).unwrap_or_else(|| e.to_string()))
 }
 
@@ -243,7 +244,7 @@ impl Engine {
                         stop: Some(&stop),
                         ..Hooks::default()
                     };
-                    reg.fit_problem(&problem, hooks)
+                    Ok(reg.fit_problem(&problem, hooks)?)
                 });
                 // Signals are handled on this (the main) thread: look every 50 ms.
                 let mut interrupted = false;

@@ -2,47 +2,43 @@
 //! gplearn has one, and parameters read from the estimator's keywords with errors that name the
 //! keyword and what it takes (serde alone names a line and column).
 
-use normfit::error::{Error, Result};
+use normfit::error::{EngineError, Error, Named, Result};
 use normfit::gp::Params;
-use normfit::io::short;
+use normfit::io::{fmt_f64, short};
 
-/// gplearn's own `ValueError` text for a parameter error where gplearn has one (the Python
-/// package raises it; the checks are [`Params::validate`] and the names' parsers, once).
+/// gplearn's own `ValueError` text for an error where gplearn has one (the Python package
+/// raises it; the checks are [`Params::validate`] and the names' parsers, once). Matched by
+/// variant: no message text is read back.
 pub fn gplearn_wording(e: &Error) -> Option<String> {
-    let Error::Param {
-        name,
-        value,
-        allowed,
-    } = e
-    else {
+    let Error::Engine(e) = e else {
         return None;
     };
-    let value = value.trim_matches('\'');
-    Some(match name.as_str() {
-        "function_set" if value == "(empty)" => "No valid functions found in `function_set`.".into(),
-        "function_set" => format!("invalid function name {value} found in `function_set`."),
-        "metric" => format!("Unsupported metric: {value}"),
-        "init_method" => format!(
-            "Valid program initializations methods include \"grow\", \"full\" and \"half and half\". Given {value}."
-        ),
-        "p_crossover + p_subtree_mutation + p_hoist_mutation + p_point_mutation" => {
+    Some(match e {
+        EngineError::EmptyFunctionSet => "No valid functions found in `function_set`.".into(),
+        EngineError::UnknownName { what, name, .. } => match what {
+            Named::Function => format!("invalid function name {name} found in `function_set`."),
+            Named::Metric => format!("Unsupported metric: {name}"),
+            Named::InitMethod => format!(
+                "Valid program initializations methods include \"grow\", \"full\" and \"half and half\". Given {name}."
+            ),
+        },
+        EngineError::MethodTotal { .. } => {
             "The sum of p_crossover, p_subtree_mutation, p_hoist_mutation and p_point_mutation should total to 1.0 or less.".into()
         }
-        "init_depth" if allowed.contains("increasing") => {
+        EngineError::InitDepthOrder { .. } => {
             "init_depth should be in increasing numerical order: (min_depth, max_depth).".into()
         }
-        "const_range" => format!(
-            "const_range should be a tuple with length two, or None: two finite numbers lo <= hi whose difference is finite, got {value}."
+        EngineError::ConstRange { lo, hi } => format!(
+            "const_range should be a tuple with length two, or None: two finite numbers lo <= hi whose difference is finite, got ({}, {}).",
+            fmt_f64(*lo),
+            fmt_f64(*hi)
         ),
-        "generations" if allowed.contains("warm_start") => {
-            let done = allowed
-                .split_whitespace()
-                .find_map(|w| w.parse::<usize>().ok())
-                .unwrap_or(0);
-            format!(
-                "generations={value} must be larger or equal to len(_programs)={done} when warm_start==True"
-            )
-        }
+        EngineError::WarmStart {
+            generations,
+            fitted,
+        } => format!(
+            "generations={generations} must be larger or equal to len(_programs)={fitted} when warm_start==True"
+        ),
         _ => return None,
     })
 }

@@ -128,11 +128,26 @@ pub fn run(args: impl IntoIterator<Item = OsString>) -> i32 {
     }
 }
 
+/// `e` in the command line's words: the library's message, with the flag that changes the
+/// outcome where there is one.
+fn phrase(e: &Error) -> String {
+    match e {
+        Error::RecordData { record, message } => {
+            format!("{record}: its data (field 'data'; --data overrides): {message}")
+        }
+        Error::FormulaDiffers { .. } => format!("{e}; --allow-diff prints it anyway"),
+        Error::ModuleFor { module, .. } => format!(
+            "invalid module = {module}: allowed only with --lang rust (WGSL and GLSL have no modules)"
+        ),
+        Error::SamplingWithoutScene => "invalid sampling = (no scene): allowed --sampling with --scene (samplers are made for a scene's materials)".into(),
+        _ => e.to_string(),
+    }
+}
+
 /// Prints `e` as one line on stderr; returns exit status 2.
 fn fail(e: &Error) -> i32 {
     // One line whatever the input put into the message.
-    let text: String = e
-        .to_string()
+    let text: String = phrase(e)
         .chars()
         .map(|c| if c.is_control() { ' ' } else { c })
         .collect();

@@ -218,18 +218,13 @@ pub fn generate_for(
 ) -> Result<String> {
     let syn = target.lang.syntax();
     if !syn.has_modules() && module.is_some() {
-        return Err(Error::param(
-            "module",
-            module.unwrap_or_default(),
-            "only with --lang rust (WGSL and GLSL have no modules)",
-        ));
+        return Err(Error::ModuleFor {
+            module: module.unwrap_or_default().to_string(),
+            lang: target.lang.name().to_string(),
+        });
     }
     if target.sampling && scene.is_none() {
-        return Err(Error::param(
-            "sampling",
-            "(no scene)",
-            "--sampling with --scene (samplers are made for a scene's materials)",
-        ));
+        return Err(Error::SamplingWithoutScene);
     }
     let mut helpers = Helpers::default();
     let mut items = match scene {

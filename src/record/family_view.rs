@@ -50,11 +50,9 @@ impl Fit {
 
     /// The training rows as points of the family's parameters, and the target.
     pub fn family_training(&self, f: &Family) -> Result<(Vec<Vec<f64>>, Vec<f64>)> {
-        let table = Table::read_csv(self.data_path()).map_err(|e| {
-            Error::data(
-                self.path.display(),
-                format!("its data (field 'data'; --data overrides): {e}"),
-            )
+        let table = Table::read_csv(self.data_path()).map_err(|e| Error::RecordData {
+            record: self.path.display().to_string(),
+            message: e.to_string(),
         })?;
         let cols: Vec<&Vec<f64>> = f
             .params

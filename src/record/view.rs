@@ -341,12 +341,11 @@ impl Fit {
     /// The training data's points `(n, k, Q)` and target (a typed error names the fit, its
     /// `data` field and the data file's problem).
     pub fn training_data(&self) -> Result<(Points, Vec<f64>)> {
-        let table = crate::dataset::Table::read_csv(self.data_path()).map_err(|e| {
-            Error::data(
-                self.path.display(),
-                format!("its data (field 'data'; --data overrides): {e}"),
-            )
-        })?;
+        let table =
+            crate::dataset::Table::read_csv(self.data_path()).map_err(|e| Error::RecordData {
+                record: self.path.display().to_string(),
+                message: e.to_string(),
+            })?;
         let col = |name: &str| table.index(name).map(|j| table.columns[j].clone());
         let (n, k, q, y) = (
             col(self.column_for("n"))?,

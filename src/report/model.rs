@@ -814,13 +814,10 @@ pub fn load_fits(fit_paths: &[PathBuf], opts: &Options) -> Result<Vec<Fit>> {
             fit.record.data = crate::record::absolute(d)?.display().to_string();
         }
         if !fit.data_path().is_file() {
-            return Err(Error::data(
-                fit.path.display(),
-                format!(
-                    "its data (field 'data'; --data overrides): {} is not a file",
-                    fit.data_path().display()
-                ),
-            ));
+            return Err(Error::RecordData {
+                record: fit.path.display().to_string(),
+                message: format!("{} is not a file", fit.data_path().display()),
+            });
         }
         if let Some(other) = fits.iter().find(|f| f.name == fit.name) {
             return Err(Error::param(

@@ -126,12 +126,10 @@ impl Metric {
         r.iter()
             .position(|m| m.name == name)
             .map(|i| Metric::Custom(i as u16))
-            .ok_or_else(|| {
-                Error::param(
-                    "metric",
-                    name,
-                    "'mean absolute error' (or mae), mse, rmse, pearson, spearman",
-                )
+            .ok_or_else(|| Error::UnknownName {
+                what: crate::error::Named::Metric,
+                name: name.to_string(),
+                allowed: "'mean absolute error' (or mae), mse, rmse, pearson, spearman".into(),
             })
     }
 

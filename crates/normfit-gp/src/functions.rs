@@ -209,11 +209,11 @@ impl Function {
             .map(|i| Function::Custom(i as u16))
             .or_else(|| Function::builtin(name))
             .ok_or_else(|| {
-                Error::param(
-                    "function_set",
-                    name,
-                    "add, sub, mul, div, sqrt, log, abs, neg, inv, max, min, sin, cos, tan (and beyond gplearn: exp, pow, or a function made by make_function)",
-                )
+                Error::UnknownName {
+                    what: crate::error::Named::Function,
+                    name: name.to_string(),
+                    allowed: "add, sub, mul, div, sqrt, log, abs, neg, inv, max, min, sin, cos, tan (and beyond gplearn: exp, pow, or a function made by make_function)".into(),
+                }
             })
     }
 

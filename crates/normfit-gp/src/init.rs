@@ -32,11 +32,11 @@ impl InitMethod {
             "half and half" | "half-and-half" => Ok(InitMethod::HalfAndHalf),
             "grow" => Ok(InitMethod::Grow),
             "full" => Ok(InitMethod::Full),
-            other => Err(crate::Error::param(
-                "init_method",
-                crate::text::short(other),
-                "'half and half', grow or full",
-            )),
+            other => Err(crate::Error::UnknownName {
+                what: crate::error::Named::InitMethod,
+                name: crate::text::short(other),
+                allowed: "'half and half', grow or full".into(),
+            }),
         }
     }
 }

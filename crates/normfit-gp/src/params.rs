@@ -269,23 +269,11 @@ impl Params {
         if let Some((lo, hi)) = self.const_range
             && !(lo.is_finite() && hi.is_finite() && lo <= hi && (hi - lo).is_finite())
         {
-            return Err(Error::param(
-                "const_range",
-                format!(
-                    "({}, {})",
-                    crate::text::fmt_f64(lo),
-                    crate::text::fmt_f64(hi)
-                ),
-                "two finite numbers lo <= hi whose difference is finite, or none",
-            ));
+            return Err(Error::ConstRange { lo, hi });
         }
         let (d0, d1) = self.init_depth;
         if d0 > d1 {
-            return Err(Error::param(
-                "init_depth",
-                format!("({d0}, {d1})"),
-                "(min_depth, max_depth) in increasing order",
-            ));
+            return Err(Error::InitDepthOrder { min: d0, max: d1 });
         }
         if d1 > MAX_INIT_DEPTH {
             return Err(Error::param(
@@ -295,11 +283,7 @@ impl Params {
             ));
         }
         if self.function_set.is_empty() {
-            return Err(Error::param(
-                "function_set",
-                "(empty)",
-                "at least one function",
-            ));
+            return Err(Error::EmptyFunctionSet);
         }
         Ok(())
     }
@@ -317,11 +301,7 @@ impl Params {
         }
         let total = self.method_probs()[3];
         if total > 1.0 {
-            return Err(Error::param(
-                "p_crossover + p_subtree_mutation + p_hoist_mutation + p_point_mutation",
-                crate::text::fmt_f64(total),
-                "a total of 1.0 or less",
-            ));
+            return Err(Error::MethodTotal { total });
         }
         if !(self.max_samples > 0.0 && self.max_samples <= 1.0) {
             return Err(Error::param(

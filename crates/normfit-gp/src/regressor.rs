@@ -210,11 +210,10 @@ impl SymbolicRegressor {
                 if p.generations < s.next_gen {
                     let n = s.next_gen;
                     self.state = Some(s);
-                    return Err(Error::param(
-                        "generations",
-                        p.generations,
-                        &format!(">= the {n} generations already fitted (warm_start)"),
-                    ));
+                    return Err(Error::WarmStart {
+                        generations: p.generations,
+                        fitted: n,
+                    });
                 }
                 Ok(s)
             }

@@ -1,5 +1,5 @@
 //! Text helpers every layer shares: stderr output that never panics, error-message quoting,
-//! round-trip number formatting and the serde forms of numbers that may not be finite.
+//! round-trip number formatting and the serde forms of numbers written as `null` or as text.
 
 use std::io::Write;
 
@@ -7,14 +7,6 @@ use std::io::Write;
 /// or full stderr into a panic (`eprint!` would).
 pub fn stderr_text(text: &str) {
     let _ = std::io::stderr().lock().write_all(text.as_bytes());
-}
-
-/// `eprintln!` that cannot panic ([`stderr_text`]).
-#[macro_export]
-macro_rules! say_err {
-    ($($t:tt)*) => {
-        $crate::text::stderr_text(&(format!($($t)*) + "\n"))
-    };
 }
 
 /// `text` for an error message: at most 40 characters (longer text is cut, with `...`), so a
@@ -59,56 +51,4 @@ pub enum NumberOrText {
     Num(f64),
     /// A string.
     Text(String),
-}
-
-/// serde for an `f64` that may not be finite: a JSON number, or the strings `"NaN"`, `"inf"`,
-/// `"-inf"` (what Python's `float()` reads).
-pub mod finite_or_text {
-    use serde::{Deserialize, Deserializer, Serializer};
-
-    /// Writes a number, or its text when not finite.
-    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
-        if v.is_finite() {
-            s.serialize_f64(*v)
-        } else {
-            s.serialize_str(&super::fmt_f64(*v))
-        }
-    }
-
-    /// Reads a number or `"NaN"`, `"inf"`, `"-inf"`.
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-        use super::NumberOrText;
-        match NumberOrText::deserialize(d)? {
-            NumberOrText::Num(v) => Ok(v),
-            NumberOrText::Text(t) => match t.as_str() {
-                "NaN" | "nan" => Ok(f64::NAN),
-                "inf" => Ok(f64::INFINITY),
-                "-inf" => Ok(f64::NEG_INFINITY),
-                _ => Err(serde::de::Error::custom(format!(
-                    "'{}' is not a number",
-                    super::short(&t)
-                ))),
-            },
-        }
-    }
-
-    /// The same for an optional value (`null` is `None`).
-    pub mod option {
-        use serde::{Deserialize, Deserializer, Serializer};
-
-        /// Writes `null`, a number, or its text when not finite.
-        pub fn serialize<S: Serializer>(v: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
-            match v {
-                Some(v) => super::serialize(v, s),
-                None => s.serialize_none(),
-            }
-        }
-
-        /// Reads `null`, a number or `"NaN"`, `"inf"`, `"-inf"`.
-        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
-            #[derive(Deserialize)]
-            struct Wrap(#[serde(with = "super")] f64);
-            Ok(Option::<Wrap>::deserialize(d)?.map(|w| w.0))
-        }
-    }
 }
