@@ -47,8 +47,8 @@ use normfit::lobe::Lobe;
 use rand::{Rng as _, SeedableRng as _};
 use std::path::Path;
 
-/// The generated Rust of `data/scene_sampling.json` (`fits/sampling.rs`, regenerated
-/// byte for byte in `tests/codegen.rs`-style below).
+/// The generated Rust of `data/scene_sampling.json` (`fits/sampling.rs`, a golden file checked
+/// byte for byte below).
 #[allow(dead_code)]
 mod generated {
     include!("../fits/sampling.rs");
@@ -261,9 +261,10 @@ fn committed_sampling_source_is_regenerated_formatted_and_clippy_clean() {
     let o = codegen_sampling("rust", &lib);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let src = std::fs::read_to_string(&lib).unwrap();
-    assert_eq!(
-        src,
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/fits/sampling.rs")).unwrap()
+    common::golden(
+        "fits/sampling.rs",
+        src.as_bytes(),
+        "normfit codegen --scene data/scene_sampling.json --sampling",
     );
     let fmt = std::process::Command::new("rustfmt")
         .args(["--edition", "2024", "--check", "fits/sampling.rs"])

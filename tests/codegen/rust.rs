@@ -84,9 +84,10 @@ fn committed_source_is_regenerated_byte_for_byte_and_formatted() {
         out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert_eq!(
-        std::fs::read_to_string(&out).unwrap(),
-        std::fs::read_to_string("fits/normalization.rs").unwrap()
+    common::golden(
+        "fits/normalization.rs",
+        &std::fs::read(&out).unwrap(),
+        "normfit codegen --fits fits/paper_low.json fits/paper_high.json",
     );
     let fmt = Command::new("rustfmt")
         .args(["--edition", "2024", "--check", "fits/normalization.rs"])

@@ -9,10 +9,6 @@ use common::*;
 use normfit::codegen::{self, Lang, Target};
 use std::path::Path;
 
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
 fn generate(lang: &str, extra: &[&str]) -> String {
     let dir = temp_dir(&format!("shaders-{lang}-{}", extra.len()));
     let out = dir.join("out.txt");

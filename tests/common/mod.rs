@@ -40,6 +40,51 @@ pub fn temp_dir(tag: &str) -> PathBuf {
     d
 }
 
+/// The repository root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A path as the `&str` a command line takes (test paths are UTF-8).
+pub fn s(p: &std::path::Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// The command that regenerates every golden file (committed outputs the tests byte-compare).
+pub const BLESS: &str = "NORMFIT_BLESS=1 cargo test --release";
+
+/// Compares `produced` (what `how` writes now) with the committed golden file `path` (relative
+/// to the repository root). With `NORMFIT_BLESS=1` in the environment it writes `produced` there
+/// instead (a test that includes the file at compile time sees the new one on its next run).
+pub fn golden(path: &str, produced: &[u8], how: &str) {
+    let file = root().join(path);
+    if std::env::var_os("NORMFIT_BLESS").is_some_and(|v| v == "1") {
+        std::fs::write(&file, produced).unwrap();
+        eprintln!("blessed {path}");
+        return;
+    }
+    let committed = std::fs::read(&file).unwrap_or_default();
+    if committed == produced {
+        return;
+    }
+    let (a, b) = (
+        String::from_utf8_lossy(&committed),
+        String::from_utf8_lossy(produced),
+    );
+    let line = a
+        .lines()
+        .zip(b.lines())
+        .position(|(x, y)| x != y)
+        .unwrap_or_else(|| a.lines().count().min(b.lines().count()));
+    panic!(
+        "golden file {path} differs from what {how} writes now (first at line {}: committed {:?}, now {:?}); \
+         if the change is meant, regenerate every golden file with `{BLESS}`",
+        line + 1,
+        a.lines().nth(line).unwrap_or("(end)"),
+        b.lines().nth(line).unwrap_or("(end)")
+    );
+}
+
 /// Stdout as a string.
 pub fn stdout(out: &Output) -> String {
     String::from_utf8_lossy(&out.stdout).into_owned()

@@ -10,10 +10,6 @@ use normfit::record::FitRecord;
 use std::path::Path;
 use std::process::Command;
 
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
 fn fit(out: &Path, threads: &str, extra: &[&str]) -> FitRecord {
     let o = Command::new(env!("CARGO_BIN_EXE_normfit"))
         .args([

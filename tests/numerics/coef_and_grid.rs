@@ -92,8 +92,11 @@ fn grid_regenerates_the_committed_files_byte_for_byte() {
         let out = dir.join(format!("{range}.csv"));
         let o = normfit(&["grid", "--range", range, "--out", out.to_str().unwrap()]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let committed = std::fs::read(format!("data/grid_{range}.csv")).unwrap();
-        assert_eq!(std::fs::read(&out).unwrap(), committed, "{range}");
+        common::golden(
+            &format!("data/grid_{range}.csv"),
+            &std::fs::read(&out).unwrap(),
+            &format!("normfit grid --range {range}"),
+        );
     }
     // No temporary file is left behind.
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 2);

@@ -2,12 +2,8 @@
 //! reference (`scripts/reference_ggx.py`, `data/reference_ggx.csv`), `grid --family`, a family
 //! fit's record, and every consumer computing its derived inputs from the family's parameters.
 
-use crate::common::{assert_usage_error, normfit, stdout, temp_dir};
+use crate::common::{assert_usage_error, normfit, s, stdout, temp_dir};
 use normfit::family::{self, FamilyRef, Visibility};
-
-fn s(p: &std::path::Path) -> &str {
-    p.to_str().unwrap()
-}
 
 #[test]
 fn the_ggx_families_are_within_1e_6_of_the_independent_reference_wherever_it_converged() {
@@ -307,10 +303,10 @@ fn the_committed_dfg_code_is_what_codegen_writes_from_the_committed_fits() {
             s(&out),
         ]);
         assert!(o.status.success(), "{o:?}");
-        assert_eq!(
-            std::fs::read_to_string(&out).unwrap(),
-            std::fs::read_to_string(format!("fits/dfg/dfg.{ext}")).unwrap(),
-            "fits/dfg/dfg.{ext} is stale: regenerate it with the command above"
+        crate::common::golden(
+            &format!("fits/dfg/dfg.{ext}"),
+            &std::fs::read(&out).unwrap(),
+            &format!("normfit codegen --fits fits/dfg/a.json fits/dfg/b.json --lang {lang}"),
         );
     }
 }

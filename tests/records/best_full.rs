@@ -151,8 +151,9 @@ fn generated_source_matches_the_engine_and_is_regenerated_exactly() {
         out.to_str().unwrap(),
     ]);
     assert!(o.status.success());
-    assert_eq!(
-        std::fs::read_to_string(out).unwrap(),
-        std::fs::read_to_string("fits/best_full.rs").unwrap()
+    common::golden(
+        "fits/best_full.rs",
+        &std::fs::read(out).unwrap(),
+        "normfit codegen --fits fits/best_full.json",
     );
 }

@@ -5,16 +5,8 @@
 use crate::common;
 use common::*;
 use normfit::record::{Fit, FitRecord};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
 
 /// A small fit of data/grid_low.csv (or `data`) with `extra` flags, written to `out`.
 fn small_fit(data: &Path, out: &Path, extra: &[&str]) {

@@ -7,14 +7,6 @@ use common::*;
 use normfit::record::Fit;
 use std::path::{Path, PathBuf};
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
 /// A fit (`pop` x `gens`, seed 1) on the grid of `n`, `k`, `q`, as `<name>_fit.json` in `dir`.
 fn grid_fit(dir: &Path, name: &str, [n, k, q]: [&str; 3], (pop, gens): (&str, &str)) -> PathBuf {
     let grid = dir.join(format!("{name}.csv"));

@@ -3,12 +3,13 @@
 //! that is accepted must compile.
 
 use crate::common;
+use crate::common::root;
 
 use normfit::codegen::{FitInfo, Scene, generate};
 use normfit::dataset::Table;
 use normfit::gp::Program;
 use normfit::record::{Fit, FitRecord};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// xorshift64*: a small deterministic generator for the cases.
 struct Gen(u64);
@@ -38,10 +39,6 @@ const TOKENS: &[&str] = &[
 fn program_text(g: &mut Gen) -> String {
     let len = g.below(24);
     (0..len).map(|_| *g.pick(TOKENS)).collect()
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 #[test]
