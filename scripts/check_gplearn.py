@@ -37,7 +37,7 @@ import sys
 import tempfile
 import time
 
-ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
+from scriptlib import ROOT, normfit_binary, write_csv  # noqa: E402
 VENV = os.path.join(ROOT, ".venv")
 
 
@@ -159,19 +159,11 @@ def adversarial_csv(path, seed=1):
     r = random.Random(seed)
     rows = [(v, v, v) for v in special] + [tuple(r.choice(special) for _ in range(3))
                                            for _ in range(600)]
-    with open(path, "w") as f:
-        f.write("X0,X1,X2\n")
-        for row in rows:
-            f.write(",".join(repr(float(v)) for v in row) + "\n")
+    write_csv(path, ["X0", "X1", "X2"], rows)
     return np.array(rows, dtype=float)
 
 
 # ---------------------------------------------------------------- normfit
-
-
-def normfit_bin():
-    subprocess.check_call(["cargo", "build", "--release", "--quiet"], cwd=ROOT)
-    return os.path.join(ROOT, "target", "release", "normfit")
 
 
 def run_normfit(binary, args, **kw):
@@ -689,7 +681,7 @@ def main():
     args = ap.parse_args()
     full = args.full
     t_start = time.perf_counter()
-    binary = normfit_bin()
+    binary = normfit_binary()
     grids = {"grid_low": os.path.join(ROOT, "data", "grid_low.csv"),
              "grid_high": os.path.join(ROOT, "data", "grid_high.csv")}
     with tempfile.TemporaryDirectory() as tmp:

@@ -30,16 +30,9 @@ import mpmath as mp
 import numpy as np
 from scipy import integrate, stats
 
-ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
+from scriptlib import ROOT, normfit_binary  # noqa: E402
 N_MU, N_PHI = 40, 12
 mp.mp.dps = 40
-
-
-def binary():
-    exe = os.path.join(ROOT, "target", "release", "normfit")
-    if not os.path.exists(exe):
-        subprocess.run(["cargo", "build", "--release", "--quiet"], cwd=ROOT, check=True)
-    return exe
 
 
 class Lobe:
@@ -112,7 +105,7 @@ def chi2_test(dirs, band_p, cos_max):
 
 def normfit_samples(n, k, q, use, count, seed):
     out = subprocess.run(
-        [binary(), "sample", "--n", repr(n), "--k", repr(k), "--Q", repr(q), "--use", use,
+        [normfit_binary(), "sample", "--n", repr(n), "--k", repr(k), "--Q", repr(q), "--use", use,
          "--count", str(count), "--seed", str(seed), "--json"],
         check=True, capture_output=True, text=True).stdout
     v = json.loads(out)

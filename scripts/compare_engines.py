@@ -54,7 +54,7 @@ import time
 
 import numpy as np
 
-ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
+from scriptlib import ROOT, normfit_binary  # noqa: E402
 PARSIMONY = 1e-6
 
 # normfit's configurations: the flags beyond the common ones.
@@ -329,11 +329,7 @@ def main():
                 else:
                     for pop, gens in plan:
                         add("sweep", e, threads, pop, gens, None)
-    # NORMFIT_BIN: another build (e.g. a copy that a rebuild cannot replace mid-run).
-    binary = os.environ.get("NORMFIT_BIN")
-    if not binary:
-        subprocess.check_call(["cargo", "build", "--release", "--quiet"], cwd=ROOT)
-        binary = os.path.join(ROOT, "target", "release", "normfit")
+    binary = normfit_binary()
     train_path = os.path.join(ROOT, "data", "train_full.csv")
     val_path = os.path.join(ROOT, "data", "validation.csv")
     fresh_dir = tempfile.mkdtemp(prefix="normfit-fresh-") if args.fresh is not None else None

@@ -38,7 +38,7 @@ import sys
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
+from scriptlib import ROOT, normfit_binary  # noqa: E402
 MATERIALS = [
     # (n, k, Q): mid, narrow, wide (n < k: the horizon cuts the lobe), real k.
     (50, 3, 0.5), (1000, 3, 0.9), (2, 4, 0.3), (50, 2.5, 0.5),
@@ -48,17 +48,10 @@ MAX_THETA_I = 75.0
 Z_LIMIT = 4.0
 
 
-def binary():
-    exe = os.path.join(ROOT, "target", "release", "normfit")
-    if not os.path.exists(exe):
-        subprocess.run(["cargo", "build", "--release", "--quiet"], cwd=ROOT, check=True)
-    return exe
-
-
 def furnace_table(n, k, q, use, fit=None):
     """`normfit furnace` at every 0.25 degrees: (angles, albedo, coef, normal-incidence albedo)."""
     angles = [i * 0.25 for i in range(0, 360)]
-    cmd = [binary(), "furnace", "--n", str(n), "--k", str(k), "--Q", str(q), "--use", use,
+    cmd = [normfit_binary(), "furnace", "--n", str(n), "--k", str(k), "--Q", str(q), "--use", use,
            "--angles", ",".join(repr(a) for a in angles), "--json"]
     if fit:
         cmd += ["--fit", fit]

@@ -60,7 +60,7 @@ import time
 
 import numpy as np
 
-ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
+from scriptlib import ROOT, normfit_binary, write_csv  # noqa: E402
 FUNCTIONS = "add,sub,mul,div,sqrt,sin,cos,log"
 ENGINES = ["pyoperon", "pyoperon-10", "normfit-fast", "normfit-fast-quarter", "pyoperon-lm",
            "pyoperon-lm-5", "normfit-accurate", "normfit-accurate-5", "normfit-gplearn", "gplearn"]
@@ -141,31 +141,19 @@ def r2(y, p):
 
 # --------------------------------------------------------------------------- engines
 
-def normfit_binary():
-    # NORMFIT_BIN: another build (e.g. a copy that a rebuild cannot replace mid-run).
-    exe = os.environ.get("NORMFIT_BIN") or os.path.join(ROOT, "target", "release", "normfit")
-    if not os.path.exists(exe):
-        subprocess.run(["cargo", "build", "--release", "--quiet"], cwd=ROOT, check=True)
-    return exe
-
-
-def write_csv(path, X, y=None):
-    cols = [f"x{i}" for i in range(X.shape[1])]
-    with open(path, "w") as fh:
-        fh.write(",".join(cols + (["y"] if y is not None else [])) + "\n")
-        for i in range(X.shape[0]):
-            row = [repr(float(v)) for v in X[i]]
-            if y is not None:
-                row.append(repr(float(y[i])))
-            fh.write(",".join(row) + "\n")
+def write_data(path, X, y=None):
+    """Features x0, x1, ... and the target y (when given) as a CSV."""
+    cols = [f"x{i}" for i in range(X.shape[1])] + (["y"] if y is not None else [])
+    rows = X if y is None else np.column_stack([X, y])
+    write_csv(path, cols, rows)
 
 
 def run_normfit(flags, data, seed, exp):
     Xtr, ytr, Xte, _ = data
     with tempfile.TemporaryDirectory() as d:
         tr, te, rec = (os.path.join(d, x) for x in ("train.csv", "test.csv", "fit.json"))
-        write_csv(tr, Xtr, ytr)
-        write_csv(te, Xte)
+        write_data(tr, Xtr, ytr)
+        write_data(te, Xte)
         fs = FUNCTIONS + (",exp" if exp else "")
         cmd = [normfit_binary(), "fit", "--data", tr, "--target", "y", "--function-set", fs,
                "--random-state", str(seed), "--n-jobs", "1", "--verbose", "0", "--out", rec]
