@@ -4,6 +4,7 @@
 //! generated code both read their figures here.
 
 use crate::error::Result;
+use crate::gp::Program;
 use crate::integral::{self, Normalization};
 use crate::material::Material;
 use crate::record::Fit;
@@ -247,19 +248,43 @@ pub fn cells_text(cells: &[Cell]) -> String {
     )
 }
 
-/// The largest energy error of `fit` over `cells` (infinite where one is not finite; NaN, shown
-/// as "-", when there is no cell: never a 0 that reads as a perfect fit).
+/// The largest of the cells' energy errors `errors` (a NaN cell is skipped; NaN, shown as "-",
+/// when there is no cell: never a 0 that reads as a perfect fit). The one rule every max energy
+/// error follows.
+pub fn worst(errors: impl IntoIterator<Item = f64>) -> f64 {
+    errors
+        .into_iter()
+        .fold(None, |w: Option<f64>, e| {
+            Some(w.map_or(e.max(0.0), |w| w.max(e)))
+        })
+        .unwrap_or(f64::NAN)
+}
+
+/// The largest energy error of `program` (over `fit`'s features) on `cells` ([`worst`]).
+pub fn program_max_energy_error(fit: &Fit, program: &Program, cells: &[Cell]) -> Result<f64> {
+    let errors = cells
+        .iter()
+        .map(|c| Ok(c.max_energy_error(&fit.eval_points(program, &c.points())?)))
+        .collect::<Result<Vec<f64>>>()?;
+    Ok(worst(errors))
+}
+
+/// The largest energy error of `fit` over `cells` (infinite where one is not finite; NaN when
+/// there is no cell).
 pub fn max_energy_error(fit: &Fit, cells: &[Cell]) -> Result<f64> {
-    let mut e = if cells.is_empty() { f64::NAN } else { 0.0f64 };
-    for c in cells {
-        e = e.max(c.max_energy_error(&fit.eval(&c.points())?));
-    }
-    Ok(e)
+    program_max_energy_error(fit, &fit.program, cells)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_worst_cell_is_nan_without_cells_and_infinite_with_a_non_finite_one() {
+        assert!(worst([]).is_nan());
+        assert_eq!(worst([0.01, 0.3, 0.2]), 0.3);
+        assert_eq!(worst([0.01, f64::INFINITY]), f64::INFINITY);
+    }
 
     #[test]
     fn levels_print_to_six_significant_digits() {

@@ -22,6 +22,18 @@ pub const LOW_Q: [f64; 4] = [0.1, 0.2, 0.3, 0.4];
 /// The high range's levels `Q`.
 pub const HIGH_Q: [f64; 5] = [0.5, 0.6, 0.7, 0.8, 0.9];
 
+/// The ends of a level list (the paper's are sorted).
+const fn ends<const N: usize>(levels: [f64; N]) -> (f64, f64) {
+    (levels[0], levels[N - 1])
+}
+
+/// The paper's `n` from its first level to its last: the bounds of a record that states none.
+pub const PAPER_N_BOUNDS: (f64, f64) = ends(PAPER_N);
+/// The paper's `k` bounds.
+pub const PAPER_K_BOUNDS: (f64, f64) = ends(PAPER_K);
+/// The paper's `Q` bounds, both ranges together.
+pub const PAPER_Q_BOUNDS: (f64, f64) = (LOW_Q[0], ends(HIGH_Q).1);
+
 /// One of the paper's two `Q` ranges.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Range {
@@ -38,6 +50,22 @@ impl Range {
             Range::Low => &LOW_Q,
             Range::High => &HIGH_Q,
         }
+    }
+
+    /// The range's lowest and highest `Q`.
+    pub const fn q_bounds(self) -> (f64, f64) {
+        match self {
+            Range::Low => ends(LOW_Q),
+            Range::High => ends(HIGH_Q),
+        }
+    }
+
+    /// The range whose `Q` levels cover `(lo, hi)` (within 1e-9), if one does.
+    pub fn covering(lo: f64, hi: f64) -> Option<Range> {
+        [Range::Low, Range::High].into_iter().find(|r| {
+            let (a, b) = r.q_bounds();
+            lo >= a - 1e-9 && hi <= b + 1e-9
+        })
     }
 
     /// `low` or `high`.
@@ -246,8 +274,8 @@ impl Default for RandomDomain {
     fn default() -> RandomDomain {
         RandomDomain {
             n: None,
-            k: (1.0, 5.0),
-            q: (0.1, 0.9),
+            k: PAPER_K_BOUNDS,
+            q: PAPER_Q_BOUNDS,
         }
     }
 }

@@ -12,9 +12,9 @@ use crate::error::{Error, Result};
 use crate::lobe::{check_k, check_n, check_q};
 
 /// The `Q` range of the low-range formula.
-pub const LOW_RANGE: (f64, f64) = (0.1, 0.4);
+pub const LOW_RANGE: (f64, f64) = crate::grid::Range::Low.q_bounds();
 /// The `Q` range of the high-range formula.
-pub const HIGH_RANGE: (f64, f64) = (0.5, 0.9);
+pub const HIGH_RANGE: (f64, f64) = crate::grid::Range::High.q_bounds();
 /// The paper's reported R^2 of the low-range fit.
 pub const R2_LOW: f64 = 0.99977;
 /// The paper's reported R^2 of the high-range fit.

@@ -4,6 +4,7 @@
 use super::{FitRecord, shown_path};
 use crate::error::{Error, Result};
 use crate::gp::{Columns, Evaluator, Program};
+use crate::grid::{PAPER_K_BOUNDS, PAPER_N_BOUNDS, PAPER_Q_BOUNDS};
 use crate::io::fmt_f64;
 use crate::material::Material;
 use std::path::{Path, PathBuf};
@@ -175,7 +176,7 @@ impl Fit {
     /// integers (its ends and middle when it holds none; the paper's 1..5 when no range is
     /// recorded); the range's ends always.
     pub fn k_samples(&self) -> Vec<f64> {
-        let (lo, hi) = self.range("k").unwrap_or((1.0, 5.0));
+        let (lo, hi) = self.range("k").unwrap_or(PAPER_K_BOUNDS);
         let inside = self
             .recorded_levels("k")
             .unwrap_or_else(|| integers(lo, hi));
@@ -203,7 +204,7 @@ impl Fit {
     /// paper's levels 0.1..0.9 inside it (its ends and middle when it holds none); the range's
     /// ends always.
     pub fn q_samples(&self) -> Vec<f64> {
-        let (lo, hi) = self.range("Q").unwrap_or((0.1, 0.9));
+        let (lo, hi) = self.range("Q").unwrap_or(PAPER_Q_BOUNDS);
         let levels: Vec<f64> = self.recorded_levels("Q").unwrap_or_else(|| {
             (1..=9)
                 .map(|i| i as f64 / 10.0)
@@ -216,7 +217,7 @@ impl Fit {
     /// The `n` range of the fit at degree `k`: its `n` range, from `k + 1` where it was trained
     /// on `n >= k + 1` only; `None` where that is empty.
     pub fn n_span(&self, k: f64) -> Option<(f64, f64)> {
-        let (lo, hi) = self.range("n").unwrap_or((1.0, 1000.0));
+        let (lo, hi) = self.range("n").unwrap_or(PAPER_N_BOUNDS);
         let lo = if self.needs_n_above_k() {
             lo.max(k + 1.0)
         } else {
@@ -365,8 +366,8 @@ impl Fit {
     pub fn random_points(&self, count: usize, seed: u64) -> Vec<Material> {
         use rand::{Rng as _, SeedableRng as _};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        let (klo, khi) = self.range("k").unwrap_or((1.0, 5.0));
-        let (qlo, qhi) = self.range("Q").unwrap_or((0.1, 0.9));
+        let (klo, khi) = self.range("k").unwrap_or(PAPER_K_BOUNDS);
+        let (qlo, qhi) = self.range("Q").unwrap_or(PAPER_Q_BOUNDS);
         let mut out = Vec::with_capacity(count);
         let mut tries = 0usize;
         while out.len() < count && tries < count.saturating_mul(100) {

@@ -26,11 +26,11 @@ pub use tables::{Edge, Residuals, StabilityRow, Table1Row, Table2Row};
 
 /// The paper's reported R^2 for a fit whose Q range is `(lo, hi)`.
 pub fn paper_r2(q_range: Option<(f64, f64)>) -> Option<f64> {
-    match q_range {
-        Some((lo, hi)) if lo >= 0.1 - 1e-9 && hi <= 0.4 + 1e-9 => Some(paper::R2_LOW),
-        Some((lo, hi)) if lo >= 0.5 - 1e-9 && hi <= 0.9 + 1e-9 => Some(paper::R2_HIGH),
-        _ => None,
-    }
+    let (lo, hi) = q_range?;
+    Some(match crate::grid::Range::covering(lo, hi)? {
+        crate::grid::Range::Low => paper::R2_LOW,
+        crate::grid::Range::High => paper::R2_HIGH,
+    })
 }
 
 /// Computes the report of `fit_paths` and writes it into `out` (`report.md`, the CSV tables,

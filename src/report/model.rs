@@ -390,18 +390,6 @@ impl Renders {
     }
 }
 
-/// Max energy error of `program` (over `fit`'s features) on `cells`.
-fn energy_error(fit: &Fit, program: &Program, cells: &[Cell]) -> Result<f64> {
-    if cells.is_empty() {
-        return Ok(f64::NAN);
-    }
-    let mut worst = 0.0f64;
-    for c in cells {
-        worst = worst.max(c.max_energy_error(&fit.eval_points(program, &c.points())?));
-    }
-    Ok(worst)
-}
-
 /// Sample exponents in `[lo, hi]`: the integers up to 10 there, then log-spaced.
 fn sample_n(lo: f64, hi: f64) -> Vec<f64> {
     let mut v: Vec<f64> = vec![lo];
@@ -498,7 +486,7 @@ fn timeline(fit: &Fit, pts: &[Material], y: &[f64], cells: &[Cell]) -> Result<Ve
                         )
                     })?;
                     let r2 = crate::gp::fitness::r2_score(y, &fit.eval_points(&p, pts)?, None);
-                    let e = energy_error(fit, &p, cells)?;
+                    let e = accuracy::program_max_energy_error(fit, &p, cells)?;
                     memo.insert(&l.best_program, (r2, e));
                     (r2, e)
                 }
@@ -680,7 +668,8 @@ fn check_points(path: &Path, host: Option<&Fit>) -> Result<Vec<RunPoint>> {
         }
         Ok(v)
     };
-    let (low, high) = (cells(0.1, 0.4)?, cells(0.5, 0.9)?);
+    let ((l0, l1), (h0, h1)) = (crate::paper::LOW_RANGE, crate::paper::HIGH_RANGE);
+    let (low, high) = (cells(l0, l1)?, cells(h0, h1)?);
     let mut out = Vec::new();
     for (engine, grid, wall, r2, prog) in runs {
         let grid_cells = if grid.contains("low") { &low } else { &high };
@@ -691,7 +680,7 @@ fn check_points(path: &Path, host: Option<&Fit>) -> Result<Vec<RunPoint>> {
             label: format!("{engine} (check_gplearn runs)"),
             wall_s: wall,
             one_minus_r2: 1.0 - r2,
-            max_energy_error: energy_error(&probe, &p, grid_cells)?,
+            max_energy_error: accuracy::program_max_energy_error(&probe, &p, grid_cells)?,
         });
     }
     Ok(out)
@@ -855,11 +844,7 @@ pub fn build(fits: Vec<Fit>, opts: &Options, progress: &dyn Fn(&str)) -> Result<
             residuals: tables::residuals(&y, &pred),
             // NaN (shown as "-") when the domain holds no Table 2 cell: never a 0 that reads as
             // a perfect fit.
-            max_energy_error: if table2.is_empty() {
-                f64::NAN
-            } else {
-                table2.iter().map(|r| r.fit).fold(0.0, f64::max)
-            },
+            max_energy_error: accuracy::worst(table2.iter().map(|r| r.fit)),
             table2,
             edges: tables::edges(fit)?,
             residual_panels: residual_panels(fit)?,
