@@ -36,6 +36,7 @@ pub const PAPER_Q_BOUNDS: (f64, f64) = (LOW_Q[0], ends(HIGH_Q).1);
 
 /// One of the paper's two `Q` ranges.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Range {
     /// `Q` in [0.1, 0.4]: `data/grid_low.csv`.
     Low,

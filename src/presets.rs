@@ -97,10 +97,25 @@ pub fn residuals_for(
 
 /// A named set of the steps beyond gplearn (`fit --preset`, Python's `preset=`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Preset {
-    /// [`fast`].
+    /// [`fast`]: linear scaling, a length limit and a short polish of the best program, no
+    /// constant optimization during the search.
+    #[cfg_attr(
+        feature = "cli",
+        value(
+            help = "Linear scaling, a length limit and a short polish of the best program, no constant optimization during the search"
+        )
+    )]
     Fast,
-    /// [`accurate`].
+    /// [`accurate`]: linear scaling, constant optimization of every offspring, a length limit,
+    /// the polish.
+    #[cfg_attr(
+        feature = "cli",
+        value(
+            help = "Linear scaling, constant optimization of every offspring, a length limit, the polish"
+        )
+    )]
     Accurate,
 }
 

@@ -41,7 +41,7 @@ pub struct Args {
     /// Output language: rust (f64, bit-for-bit the engine's), wgsl or glsl (f32; each function
     /// states its measured error). [default: rust]
     #[arg(long, value_enum)]
-    lang: Option<LangArg>,
+    lang: Option<Lang>,
     /// Emit the simplified formula (`normfit formula`) instead of the bit-exact program.
     #[arg(long)]
     simplify: bool,
@@ -55,35 +55,15 @@ pub struct Args {
     /// What fixed materials' constants hold: fit (the serving fit's value, as textured
     /// materials compute it) or exact (the exact coefficient). [default: fit]
     #[arg(long, value_enum)]
-    fixed: Option<Fixed>,
-}
-
-#[derive(Debug, Clone, Copy, clap::ValueEnum)]
-enum LangArg {
-    Rust,
-    Wgsl,
-    Glsl,
-}
-
-#[derive(Debug, Clone, Copy, clap::ValueEnum)]
-enum Fixed {
-    Fit,
-    Exact,
+    fixed: Option<FixedValue>,
 }
 
 pub fn run(a: Args) -> Result<()> {
     let mut scene = a.scene.as_deref().map(Scene::load).transpose()?;
     if let Some(s) = scene.as_mut() {
-        s.fixed = match a.fixed {
-            Some(Fixed::Exact) => FixedValue::Exact,
-            Some(Fixed::Fit) | None => FixedValue::Fit,
-        };
+        s.fixed = a.fixed.unwrap_or_default();
     }
-    let lang = match a.lang {
-        Some(LangArg::Wgsl) => Lang::Wgsl,
-        Some(LangArg::Glsl) => Lang::Glsl,
-        Some(LangArg::Rust) | None => Lang::Rust,
-    };
+    let lang = a.lang.unwrap_or_default();
     // The fits of another integral family than the lobe: their own functions.
     let loaded = a
         .fits

@@ -39,7 +39,7 @@ pub struct Args {
     family: Option<String>,
     /// The family's masking-shadowing term (as `grid --visibility`; default: the family's).
     #[arg(long, value_enum)]
-    visibility: Option<super::VisibilityArg>,
+    visibility: Option<normfit::family::Visibility>,
 }
 
 /// `--residuals`.
@@ -63,7 +63,7 @@ pub fn run(a: Args) -> Result<()> {
     let given = match (&a.family, a.visibility) {
         (Some(name), v) => Some(normfit::family::FamilyRef::new(
             normfit::family::by_name(name)?,
-            v.map(Into::into),
+            v,
         )?),
         (None, Some(v)) => {
             let target = src
@@ -78,7 +78,7 @@ pub fn run(a: Args) -> Result<()> {
                         "only with a family's data (or --family)",
                     )
                 })?;
-            Some(normfit::family::FamilyRef::new(f, Some(v.into()))?)
+            Some(normfit::family::FamilyRef::new(f, Some(v))?)
         }
         (None, None) => None,
     };

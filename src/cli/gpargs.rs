@@ -341,18 +341,7 @@ pub struct GpArgs {
     /// (`fast`: the cheap steps and a short polish; `accurate`: everything); explicit flags still
     /// override. With --max-time and no --generations, a preset searches until the time is spent.
     #[arg(long, value_enum)]
-    pub preset: Option<Preset>,
-}
-
-/// `--preset`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Preset {
-    /// Linear scaling, a length limit and a short polish of the best program, no constant
-    /// optimization during the search (see `normfit::presets::fast`).
-    Fast,
-    /// Linear scaling, constant optimization of every offspring, a length limit, the polish (see
-    /// `normfit::presets::accurate`).
-    Accurate,
+    pub preset: Option<normfit::presets::Preset>,
 }
 
 fn positive_seconds(v: f64) -> Result<f64> {
@@ -370,22 +359,17 @@ fn positive_seconds(v: f64) -> Result<f64> {
 impl GpArgs {
     /// The preset given, as the library's.
     pub fn preset_given(&self) -> Option<normfit::presets::Preset> {
-        self.preset.map(|p| match p {
-            Preset::Fast => normfit::presets::Preset::Fast,
-            Preset::Accurate => normfit::presets::Preset::Accurate,
-        })
+        self.preset
     }
 
     /// `base` with every given flag applied, validated.
     pub fn apply(&self, base: Params) -> Result<Params> {
-        use normfit::presets::Preset as P;
         let base = Params {
             max_time: self.max_time.or(base.max_time),
             ..base
         };
         let mut p = match self.preset {
-            Some(Preset::Accurate) => P::Accurate.apply(base, self.generations.is_some()),
-            Some(Preset::Fast) => P::Fast.apply(base, self.generations.is_some()),
+            Some(preset) => preset.apply(base, self.generations.is_some()),
             None => base,
         };
         macro_rules! set {

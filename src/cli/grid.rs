@@ -18,10 +18,10 @@ pub struct Args {
     /// The family's masking-shadowing term: schlick (UE4's k = alpha/2, ggx-dfg's default) or
     /// smith-correlated (Filament's and Bevy's; the albedo families' default).
     #[arg(long, value_enum)]
-    visibility: Option<super::VisibilityArg>,
+    visibility: Option<normfit::family::Visibility>,
     /// Which of the paper's Q ranges: low (Q = 0.1..0.4) or high (Q = 0.5..0.9).
     #[arg(long, value_enum)]
-    range: Option<RangeArg>,
+    range: Option<Range>,
     /// Exponents n, comma-separated (default: the paper's 1,2,3,4,5,7,10,20,50,100,200,500,1000);
     /// with --random, the range LO,HI drawn log-uniformly (default: [k+1, 1000]).
     #[arg(long, allow_hyphen_values = true)]
@@ -58,12 +58,6 @@ pub struct Args {
     /// range, stdout.
     #[arg(long)]
     out: Option<PathBuf>,
-}
-
-#[derive(Debug, Clone, Copy, clap::ValueEnum)]
-enum RangeArg {
-    Low,
-    High,
 }
 
 pub fn run(a: Args) -> normfit::Result<()> {
@@ -113,10 +107,7 @@ pub fn run(a: Args) -> normfit::Result<()> {
         return write_points(&pts, &a, a.out.clone().unwrap_or_else(|| "-".into()));
     }
     let custom = a.n.is_some() || a.k.is_some() || a.q.is_some();
-    let range = a.range.map(|r| match r {
-        RangeArg::Low => Range::Low,
-        RangeArg::High => Range::High,
-    });
+    let range = a.range;
     let list = |name: &str, text: &Option<String>, default: &[f64]| match text {
         Some(t) => grid::parse_list(name, t),
         None => Ok(default.to_vec()),
@@ -206,7 +197,7 @@ fn run_family(f: &'static normfit::family::Family, a: &Args) -> normfit::Result<
             ));
         }
     }
-    let fam = normfit::family::FamilyRef::new(f, a.visibility.map(|v| v.into()))?;
+    let fam = normfit::family::FamilyRef::new(f, a.visibility)?;
     let points = match a.random {
         Some(count) => {
             if !a.levels.is_empty() {

@@ -242,21 +242,3 @@ pub(crate) fn write_output(path: &std::path::Path, text: &str) -> normfit::Resul
         Err(e) => Err(Error::io("stdout", format!("cannot write: {e}"))),
     }
 }
-
-/// `--visibility`: the GGX families' masking-shadowing term.
-#[derive(Debug, Clone, Copy, clap::ValueEnum)]
-pub(crate) enum VisibilityArg {
-    /// UE4's Schlick-GGX, k = alpha / 2.
-    Schlick,
-    /// The height-correlated Smith term.
-    SmithCorrelated,
-}
-
-impl From<VisibilityArg> for normfit::family::Visibility {
-    fn from(v: VisibilityArg) -> Self {
-        match v {
-            VisibilityArg::Schlick => normfit::family::Visibility::Schlick,
-            VisibilityArg::SmithCorrelated => normfit::family::Visibility::SmithCorrelated,
-        }
-    }
-}

@@ -77,6 +77,7 @@ pub struct SceneMaterial {
 
 /// What a fixed material's constant holds (`codegen --fixed`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum FixedValue {
     /// The serving fit's value (the default: what the textured path computes too).
     #[default]

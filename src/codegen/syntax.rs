@@ -10,6 +10,7 @@ use crate::error::{Error, Result};
 
 /// A target language.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Lang {
     /// Rust, f64, bit-for-bit the engine's arithmetic (without `--simplify`).
     #[default]

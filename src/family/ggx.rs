@@ -53,6 +53,7 @@ const ERR_PER_EVAL: f64 = 64.0;
 /// Which masking-shadowing term `G`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Visibility {
     /// UE4's separable Schlick-GGX with `k = alpha / 2`.
     Schlick,
