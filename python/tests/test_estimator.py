@@ -1,4 +1,4 @@
-"""normfit's SymbolicRegressor as a scikit-learn estimator and a drop-in for gplearn's (issue 16)."""
+"""normfit's SymbolicRegressor as a scikit-learn estimator and a drop-in for gplearn's."""
 import json
 import os
 import pickle

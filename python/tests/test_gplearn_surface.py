@@ -1,4 +1,4 @@
-"""The rest of gplearn's surface (issue 22): presets, make_function, make_fitness, _programs,
+"""The rest of gplearn's surface: presets, make_function, make_fitness, _programs,
 _program.program, parents, get_subtree, export_graphviz; checked against gplearn where it has
 the same thing."""
 import numpy as np

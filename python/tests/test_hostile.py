@@ -1,4 +1,4 @@
-"""Hostile input to the Python package (issue 23): every bad parameter gets a ValueError that
+"""Hostile input to the Python package: every bad parameter gets a ValueError that
 names it and what it takes; feature names are checked as the CLI checks a CSV header; what
 ``save`` writes, the CLI takes (or ``save`` says at once what it will not serve). (Ctrl-C is
 in test_estimator.py.)"""

@@ -1,4 +1,4 @@
-"""The lobe's sampler from Python, and Mitsuba 3 as its referee and client (issue 21)."""
+"""The lobe's sampler from Python, and Mitsuba 3 as its referee and client."""
 import math
 import os
 import subprocess

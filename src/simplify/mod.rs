@@ -1,4 +1,4 @@
-//! Algebraic simplification of a fitted program into a short formula (issue 15), over the
+//! Algebraic simplification of a fitted program into a short formula , over the
 //! domain it was fitted on.
 //!
 //! Not bit-exact (codegen's DAG is; this is what a person prints): the

@@ -1,4 +1,4 @@
-//! `normfit formula` (issue 15): the paper's fits simplified to at most 30 and 26 operations,
+//! `normfit formula`: the paper's fits simplified to at most 30 and 26 operations,
 //! within 1e-10 of their programs on the grid and on random domain points; the JSON keys; a
 //! formula that differs from its program is an error unless allowed.
 

@@ -1,4 +1,4 @@
-//! `codegen --lang wgsl|glsl` (issue 15): every generated module passes naga's validation (wgpu's
+//! `codegen --lang wgsl|glsl`: every generated module passes naga's validation (wgpu's
 //! shader translator), for the paper's fits, the whole-domain fit with its derived inputs, and a
 //! scene; the f32 error each function states is measured and small; names a language reserves
 //! are refused.

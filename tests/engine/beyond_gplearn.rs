@@ -1,4 +1,4 @@
-//! The search beyond gplearn (issue 14): linear scaling, the length limit, the time budget and
+//! The search beyond gplearn: linear scaling, the length limit, the time budget and
 //! the minimax polish and the `fast` and `accurate` presets, each opt-in; the same seed gives the
 //! same result for any thread count.
 

@@ -1,4 +1,4 @@
-//! The one formula over the whole domain (issue 7): fits/best_full.json and its generated Rust.
+//! The one formula over the whole domain: fits/best_full.json and its generated Rust.
 
 use crate::common;
 use common::*;

@@ -388,7 +388,7 @@ fn a_blinn_brdf_grid_is_refitted_and_emitted_with_its_use() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
-/// A new user's refit (issue 24): n in [1, 2000], k in 1..8, Q on levels 0.05, 0.10, ..., 0.30.
+/// A new user's refit: n in [1, 2000], k in 1..8, Q on levels 0.05, 0.10, ..., 0.30.
 fn wide_fit(dir: &Path) -> PathBuf {
     let levels = [
         "1,2,3,5,10,20,50,100,200,500,1000,1500,2000",

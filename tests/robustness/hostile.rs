@@ -1,4 +1,4 @@
-//! Hostile input and safe output, class by class (issue 13): every rejection is exit 2 with one
+//! Hostile input and safe output, class by class: every rejection is exit 2 with one
 //! line naming the parameter (and the file and field), nothing panics or aborts, nothing is
 //! clobbered, nothing is injected into generated code.
 
@@ -22,7 +22,7 @@ fn record_with(dir: &Path, name: &str, edit: impl FnOnce(&mut serde_json::Value)
 }
 
 #[test]
-fn class1_non_ascii_program_text_is_an_error_not_a_panic() {
+fn non_ascii_program_text_is_an_error_not_a_panic() {
     let dir = temp_dir("hostile-1");
     for prog in [
         "add(X0, \u{e0})",
@@ -55,7 +55,7 @@ fn class1_non_ascii_program_text_is_an_error_not_a_panic() {
 }
 
 #[test]
-fn class2_stdout_failures_exit_2_and_a_closed_pipe_ends_quietly() {
+fn stdout_failures_exit_2_and_a_closed_pipe_ends_quietly() {
     if Path::new("/dev/full").exists() {
         for args in [
             vec!["coef", "--n", "50", "--k", "3", "--Q", "0.5"],
@@ -135,7 +135,7 @@ fn class2_stdout_failures_exit_2_and_a_closed_pipe_ends_quietly() {
 }
 
 #[test]
-fn class3_deep_programs_get_one_bound_everywhere() {
+fn deep_programs_get_one_bound_everywhere() {
     let dir = temp_dir("hostile-3");
     let deep = |n: usize| "add(n, ".repeat(n) + "k" + &")".repeat(n);
     let f = record_with(&dir, "deep.json", |v| {
@@ -200,7 +200,7 @@ fn class3_deep_programs_get_one_bound_everywhere() {
 }
 
 #[test]
-fn class4_requests_too_large_for_memory_are_refused_up_front() {
+fn requests_too_large_for_memory_are_refused_up_front() {
     let dir = temp_dir("hostile-4");
     let out = dir.join("x.json");
     let cases: Vec<(Vec<&str>, &str)> = vec![
@@ -272,7 +272,7 @@ fn class4_requests_too_large_for_memory_are_refused_up_front() {
 }
 
 #[test]
-fn class5_outputs_onto_devices_fifos_folders_and_links() {
+fn outputs_onto_devices_fifos_folders_and_links() {
     let dir = temp_dir("hostile-5");
     // A folder is refused.
     assert_usage_error(
@@ -357,7 +357,7 @@ fn class5_outputs_onto_devices_fifos_folders_and_links() {
 }
 
 #[test]
-fn class6_temporaries_are_exclusive_and_never_left_behind() {
+fn temporaries_are_exclusive_and_never_left_behind() {
     let dir = temp_dir("hostile-6");
     let out = dir.join("g.csv");
     // An existing good output survives a failed write of something else into the same folder.
@@ -430,7 +430,7 @@ fn class6_temporaries_are_exclusive_and_never_left_behind() {
 }
 
 #[test]
-fn class7_names_from_input_never_become_code() {
+fn names_from_input_never_become_code() {
     let dir = temp_dir("hostile-7");
     let scene = |name: &str| {
         serde_json::json!({"materials": [{"name": name, "n": 100, "k": 3, "Q": 0.6}]}).to_string()
@@ -506,7 +506,7 @@ fn class7_names_from_input_never_become_code() {
 }
 
 #[test]
-fn class8_one_validation_serves_every_command() {
+fn one_validation_serves_every_command() {
     let dir = temp_dir("hostile-8");
     for (w, needle) in [
         ("-1", "sample_weight"),
@@ -565,7 +565,7 @@ fn class8_one_validation_serves_every_command() {
 }
 
 #[test]
-fn class9_messages_name_the_flag_and_what_it_takes() {
+fn messages_name_the_flag_and_what_it_takes() {
     let dir = temp_dir("hostile-9");
     let out = dir.join("x.json");
     let fit = |extra: &[&str]| {
@@ -634,7 +634,7 @@ fn class9_messages_name_the_flag_and_what_it_takes() {
     assert_usage_error(&o, "a command is required");
 }
 
-// Round two (issue 23).
+// Bounded work and messages that stay one line.
 
 /// `n, k, Q` in turn, for programs over many terms.
 const VARS: [&str; 3] = ["n", "k", "Q"];
@@ -662,7 +662,7 @@ fn timed(args: &[&str]) -> (std::process::Output, f64) {
 }
 
 #[test]
-fn class10_the_algebra_is_bounded_by_the_programs_size_in_every_command() {
+fn the_algebra_is_bounded_by_the_programs_size_in_every_command() {
     let dir = temp_dir("hostile-10");
     for m in [10, 14, 50] {
         let prog = product_of_sums(m);
@@ -720,7 +720,7 @@ fn class10_the_algebra_is_bounded_by_the_programs_size_in_every_command() {
 const INJECTION: &str = "x\u{2028}fn injected() -> f32 { return 1.0; }\u{2028}// \u{2029}\u{85}\u{202e}\u{2066}\u{200f} */ fn injected_too() {}";
 
 #[test]
-fn class11_comment_text_cannot_end_a_comment_in_any_language() {
+fn comment_text_cannot_end_a_comment_in_any_language() {
     let dir = temp_dir("hostile-11");
     // The field, and a folder named with it (the fit's path is in the comments too).
     let sub = dir.join("a\u{2028}fn injected() -> f32 { return 1.0; }\u{2028}b");
@@ -786,7 +786,7 @@ fn class11_comment_text_cannot_end_a_comment_in_any_language() {
 }
 
 #[test]
-fn class12_names_a_shader_language_reserves_are_refused_and_the_rest_validate() {
+fn names_a_shader_language_reserves_are_refused_and_the_rest_validate() {
     let dir = temp_dir("hostile-12");
     let scene = |name: &str| {
         let p = dir.join(format!("scene-{}.json", name.len()));
@@ -857,7 +857,7 @@ fn class12_names_a_shader_language_reserves_are_refused_and_the_rest_validate() 
 }
 
 #[test]
-fn class13_f32_constants_are_emitted_only_where_representable() {
+fn f32_constants_are_emitted_only_where_representable() {
     let dir = temp_dir("hostile-13");
     // 3.40282356e38 is above f32::MAX but rounds to it; 1e39 does not. (A constant the
     // program folds, as in div(1e39, 1e30), never reaches the shader.)
@@ -906,7 +906,7 @@ fn class13_f32_constants_are_emitted_only_where_representable() {
 }
 
 #[test]
-fn class14_what_fit_would_write_and_a_consumer_refuse_is_refused_before_evolving() {
+fn what_fit_would_write_and_a_consumer_refuse_is_refused_before_evolving() {
     let dir = temp_dir("hostile-14");
     let out = dir.join("f.json");
     let csv = |name: &str, rows: &str| {
@@ -1004,7 +1004,7 @@ fn signal_after(child: &mut std::process::Child, signal: &str, after: f64, limit
 }
 
 #[test]
-fn class15_ctrl_c_and_sigterm_stop_the_search_and_the_polish_keeping_the_best() {
+fn ctrl_c_and_sigterm_stop_the_search_and_the_polish_keeping_the_best() {
     let dir = temp_dir("hostile-15");
     // The polish: a short search of deep programs, then a polish of many candidates and rounds
     // (about a minute on the development box).
@@ -1072,7 +1072,7 @@ fn class15_ctrl_c_and_sigterm_stop_the_search_and_the_polish_keeping_the_best() 
 }
 
 #[test]
-fn class16_messages_quote_no_file_contents_and_fifos_never_block() {
+fn messages_quote_no_file_contents_and_fifos_never_block() {
     let dir = temp_dir("hostile-16");
     let secret = dir.join("secret.txt");
     std::fs::write(&secret, "SECRET-LINE root:x:0:0,hunter2\nmore\n").unwrap();

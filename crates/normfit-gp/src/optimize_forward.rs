@@ -1,6 +1,6 @@
-//! The constant optimizer before issue 14 (`optimize::forward`, compiled for tests only), kept
-//! as the tests' independent reference for the tape optimizer ([`super::optimize`]):
-//! forward-mode derivatives, every node carrying its value column and one derivative column per
+//! The forward-mode constant optimizer that the reverse-mode tape replaced (`optimize::forward`,
+//! compiled for tests only), kept as the tests' independent reference for the tape optimizer
+//! ([`super::optimize`]): forward-mode derivatives, every node carrying its value column and one derivative column per
 //! constant, over all rows at once.
 
 use super::super::eval::Columns;
@@ -115,7 +115,7 @@ fn with_constants(program: &Program, consts: &[usize], values: &[f64]) -> Progra
     Program::from_valid(nodes)
 }
 
-/// The optimizer before issue 14, the tests' independent reference: forward-mode derivatives
+/// The forward-mode optimizer, the tests' independent reference: forward-mode derivatives
 /// with a fresh `Vec` per node per constant. Same steps as [`super::optimize`].
 pub fn optimize_forward(
     program: &Program,
