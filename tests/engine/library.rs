@@ -472,3 +472,53 @@ fn a_selector_replaces_gplearns_tournament_and_the_default_steps_change_nothing(
         Some(Lineage::Crossover { parent, .. }) if *parent != 0
     )));
 }
+
+#[test]
+fn a_custom_evaluator_scores_the_front_and_the_polish_as_it_scores_the_generations() {
+    let (cols, y) = toy_data();
+    let x = Columns::new(&cols, y.len()).unwrap();
+    let problem = normfit::gp::Problem::new(x, &y, None).unwrap();
+    let params = Params {
+        pareto: true,
+        polish: Some(normfit::gp::Polish::default()),
+        ..small(4, 3)
+    };
+    // The parameters say mean absolute error; the evaluator the hook gives says mse.
+    let mse = |s: &mut normfit::gp::Steps| {
+        s.evaluator.metric = normfit::gp::Metric::Mse;
+    };
+    let mut r = SymbolicRegressor::new(params);
+    r.fit_problem(
+        &problem,
+        normfit::gp::Hooks {
+            steps: Some(&mse),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mse_of = |p: &Program| {
+        let pred = normfit::gp::Evaluator::new().eval(p, x);
+        pred.iter()
+            .zip(&y)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            / y.len() as f64
+    };
+    let front = r.front();
+    assert!(!front.is_empty());
+    for e in front {
+        let want = mse_of(&e.program);
+        assert!(
+            (e.raw_fitness - want).abs() <= 1e-12 * want.max(1e-300),
+            "front: {} vs mse {want}",
+            e.raw_fitness
+        );
+    }
+    let best = r.program().unwrap();
+    let want = mse_of(&best.program);
+    assert!(
+        (best.raw_fitness - want).abs() <= 1e-12 * want.max(1e-300),
+        "result: {} vs mse {want}",
+        best.raw_fitness
+    );
+}

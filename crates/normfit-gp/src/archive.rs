@@ -48,21 +48,18 @@ impl ParetoArchive {
         }
     }
 
-    /// The non-dominated programs, shortest first, rescored on all rows of `problem` (their
-    /// constants first optimized with five times the offspring budget when `optimize` is set).
+    /// The non-dominated programs, shortest first, rescored on all rows of `problem` by the
+    /// run's evaluator `scorer` (their constants first optimized with five times the offspring
+    /// budget when `optimize` is set).
     pub fn front(
         &self,
         problem: &Problem<'_>,
-        metric: Metric,
+        scorer: Scorer,
         optimize_constants: Option<ConstOpt>,
-        linear_scaling: bool,
         stop: &super::budget::Stop<'_>,
     ) -> Vec<FrontEntry> {
         let (x, y, w) = (problem.x(), problem.y(), problem.w());
-        let scorer = Scorer {
-            metric,
-            linear_scaling,
-        };
+        let metric = scorer.metric;
         let mut b = Buffers::default();
         let mut scored: Vec<FrontEntry> = self
             .best

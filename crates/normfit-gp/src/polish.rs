@@ -17,7 +17,6 @@
 
 use super::budget::Stop;
 use super::eval::{Columns, Evaluator};
-use super::fitness::Metric;
 use super::individual::Individual;
 use super::optimize::{on_rows, optimize_on};
 use super::problem::{Batch, Problem};
@@ -133,10 +132,11 @@ impl Polish {
         population: &[Individual],
         best: usize,
         problem: &Problem<'_>,
-        metric: Metric,
+        scorer: super::score::Scorer,
         c: f64,
         stop: &Stop<'_>,
     ) -> Option<Polished> {
+        let metric = scorer.metric;
         let t0 = Instant::now();
         if !population.get(best)?.raw_fitness.is_finite() {
             return None;
@@ -173,8 +173,8 @@ impl Polish {
             .reduce(|a, b| if b.1.1 < a.1.1 { b } else { a })?;
         // The scaling is part of the program by now.
         let scorer = super::score::Scorer {
-            metric,
             linear_scaling: false,
+            ..scorer
         };
         let all = (problem.x(), problem.y(), problem.w());
         let raw = scorer.score(&mut Default::default(), &program, all).raw;

@@ -196,7 +196,7 @@ impl SymbolicRegressor {
         if sub.is_some() {
             rescore_best(&mut state, full, steps.evaluator);
         }
-        let total = final_steps(&p, &mut state, full, start, &final_stop);
+        let total = final_steps(&p, &mut state, (full, steps.evaluator), start, &final_stop);
         state.elapsed = elapsed0 + total;
         self.state = Some(state);
         Ok(())
@@ -535,26 +535,27 @@ fn generation_log(
     }
 }
 
-/// The final steps on every row of `full`, after the search: the Pareto front (with `pareto`),
-/// then the polish (with `polish`), each until `stop`; and with `max_time` how the time went.
+/// The final steps on every row of `full`, after the search, scored by the run's evaluator
+/// `scorer` (the one the generations used, a custom one included): the Pareto front (with
+/// `pareto`), then the polish (with `polish`), each until `stop`; and with `max_time` how the
+/// time went.
 /// Returns the seconds since `start`.
 fn final_steps(
     p: &Params,
     state: &mut State,
-    full: &Problem<'_>,
+    (full, scorer): (&Problem<'_>, Scorer),
     start: Instant,
     stop: &Stop<'_>,
 ) -> f64 {
-    let metric = p.metric;
     let search = start.elapsed().as_secs_f64();
     if let Some(archive) = &state.archive {
-        state.front = archive.front(full, metric, p.optimize_constants, p.linear_scaling, stop);
+        state.front = archive.front(full, scorer, p.optimize_constants, stop);
     }
     let front = start.elapsed().as_secs_f64() - search;
     state.polished = match p.polish {
         Some(polish) => {
             let c = state.log.last().map_or(0.0, |l| l.parsimony_coefficient);
-            polish.run(&state.population, state.best, full, metric, c, stop)
+            polish.run(&state.population, state.best, full, scorer, c, stop)
         }
         None => None,
     };
