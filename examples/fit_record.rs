@@ -12,7 +12,11 @@ fn main() -> Result<()> {
         None => std::env::temp_dir().join("normfit-example"),
     };
     let data = dir.join("grid_low.csv");
-    save_grid(&data, &compute(&Spec::paper(Range::Low).points())?, false)?;
+    save_grid(
+        &data,
+        &compute(&Spec::paper(Range::Low).points())?,
+        Layout::default(),
+    )?;
 
     let src = Dataset::open(&data, None, Some("coef"), None)?;
     // The paper's settings for this range (population 300, 1000 generations), one seed.

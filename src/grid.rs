@@ -194,24 +194,31 @@ pub fn compute_for(points: &[Material], norm: Normalization) -> Result<Vec<Row>>
         .collect()
 }
 
-/// The rows as CSV: `n,k,Q,coef`, with `detail` also `int,int_err`. Values are written as the
-/// shortest decimals that round-trip.
-pub fn to_csv(rows: &[Row], detail: bool) -> Result<String> {
-    to_csv_with(rows, detail, false)
+/// The columns of a grid's CSV beside its parameters and its target (the default, neither: the
+/// committed grids' layout).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Layout {
+    /// Each value's integral and error estimate after it (`int,int_err`; a family's
+    /// `<output>_err`).
+    pub detail: bool,
+    /// The derived inputs ([`crate::derived::column_names`], a family's `derived`) before the
+    /// target, so the target stays the last column, the default one.
+    pub derived: bool,
 }
 
 /// Writes the rows as CSV ([`to_csv`]) to `path` through the one atomic writer, creating its
 /// folder.
-pub fn save(path: &std::path::Path, rows: &[Row], detail: bool) -> Result<()> {
+pub fn save(path: &std::path::Path, rows: &[Row], layout: Layout) -> Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         crate::io::ensure_dir(dir)?;
     }
-    crate::io::write_atomic(path, to_csv(rows, detail)?.as_bytes())
+    crate::io::write_atomic(path, to_csv(rows, layout)?.as_bytes())
 }
 
-/// [`to_csv`] with, if `derived`, the columns of [`crate::derived::column_names`] before `coef` (so
-/// `coef` stays the last column, the default target).
-pub fn to_csv_with(rows: &[Row], detail: bool, derived: bool) -> Result<String> {
+/// The rows as CSV: `n,k,Q,coef` and the columns `layout` adds. Values are written as the
+/// shortest decimals that round-trip.
+pub fn to_csv(rows: &[Row], layout: Layout) -> Result<String> {
+    let Layout { detail, derived } = layout;
     // Without derived columns: n,k,Q,coef[,int,int_err] (the committed grids' layout); with
     // them: n,k,Q,<derived>[,int,int_err],coef.
     let target = target_column(
@@ -355,7 +362,14 @@ mod tests {
     fn csv_round_trips() {
         let pts = [(50.0, 5.0, 0.5), (1.0, 3.0, 0.2)].map(Material::from);
         let rows = compute(&pts).unwrap();
-        let text = to_csv(&rows, true).unwrap();
+        let text = to_csv(
+            &rows,
+            Layout {
+                detail: true,
+                derived: false,
+            },
+        )
+        .unwrap();
         let mut lines = text.lines();
         assert_eq!(lines.next(), Some("n,k,Q,coef,int,int_err"));
         let f: Vec<f64> = lines

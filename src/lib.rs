@@ -34,7 +34,7 @@
 //! let dir = tempfile::tempdir().map_err(|e| Error::io("tempdir", e))?;
 //! let data = dir.path().join("grid.csv");
 //! let spec = Spec { n: vec![2.0, 5.0, 10.0, 50.0, 200.0], k: vec![1.0, 2.0, 3.0], q: vec![0.2, 0.3] };
-//! save_grid(&data, &compute(&spec.points())?, false)?;
+//! save_grid(&data, &compute(&spec.points())?, Layout::default())?;
 //!
 //! // Fit it (gplearn's defaults, a small budget) and keep the record.
 //! let src = Dataset::open(&data, None, Some("coef"), None)?;
@@ -99,7 +99,7 @@ pub mod prelude {
         Columns, ConstOpt, Evaluator, FrontEntry, Function, GenLog, Hooks, Individual, InitMethod,
         Metric, Params, Parsimony, Problem, Program, SymbolicRegressor,
     };
-    pub use crate::grid::{Range, Spec, compute, save as save_grid, to_csv};
+    pub use crate::grid::{Layout, Range, Spec, compute, save as save_grid, to_csv};
     pub use crate::integral::coef;
     pub use crate::material::Material;
     pub use crate::record::{DomainSpec, Fit, FitRecord, RecordOptions};

@@ -95,6 +95,26 @@ pub fn residuals_for(
     }
 }
 
+/// Whether the caller gave the number of generations with a preset.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Generations {
+    /// Given: the preset keeps it.
+    Given,
+    /// Not given: under a time limit the search runs until the time is spent.
+    Open,
+}
+
+impl Generations {
+    /// `Given` when `given`.
+    pub fn given_if(given: bool) -> Generations {
+        if given {
+            Generations::Given
+        } else {
+            Generations::Open
+        }
+    }
+}
+
 /// A named set of the steps beyond gplearn (`fit --preset`, Python's `preset=`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
@@ -133,15 +153,15 @@ impl Preset {
         }
     }
 
-    /// `base` with the preset's settings; `generations_given`: whether the caller set the number
-    /// of generations explicitly. A preset with a time limit (`base.max_time`) and no explicit
-    /// generation count searches until the time is spent.
-    pub fn apply(self, base: Params, generations_given: bool) -> Params {
+    /// `base` with the preset's settings; `generations`: whether the caller set the number of
+    /// generations. A preset with a time limit (`base.max_time`) and no generation count given
+    /// searches until the time is spent.
+    pub fn apply(self, base: Params, generations: Generations) -> Params {
         let mut p = match self {
             Preset::Fast => fast(base),
             Preset::Accurate => accurate(base),
         };
-        if p.max_time.is_some() && !generations_given {
+        if p.max_time.is_some() && generations == Generations::Open {
             p.generations = MAX_GENERATIONS;
         }
         p
@@ -159,7 +179,7 @@ mod tests {
             max_time: t,
             ..Params::default()
         };
-        let pop = |p: Preset, t| p.apply(with(t), false).population_size;
+        let pop = |p: Preset, t| p.apply(with(t), Generations::Open).population_size;
         assert_eq!(pop(Preset::Accurate, Some(2.0)), SHORT_BUDGET_POPULATION);
         assert_eq!(pop(Preset::Accurate, Some(SHORT_BUDGET_S)), 123);
         assert_eq!(pop(Preset::Accurate, None), 123);

@@ -46,7 +46,10 @@ pub fn run(cfg: &Reproduce, progress: &(dyn Fn(&str) + Sync)) -> Result<()> {
     for (range, population) in [Range::Low, Range::High].map(|r| (r, crate::paper::population(r))) {
         let path = data_dir.join(format!("grid_{}.csv", range.name()));
         let rows = grid::compute(&Spec::paper(range).points())?;
-        crate::io::write_atomic(&path, grid::to_csv(&rows, false)?.as_bytes())?;
+        crate::io::write_atomic(
+            &path,
+            grid::to_csv(&rows, grid::Layout::default())?.as_bytes(),
+        )?;
         progress(&format!("wrote {} ({} rows)", path.display(), rows.len()));
         let features: Vec<String> = ["n", "k", "Q"].iter().map(|s| s.to_string()).collect();
         let src = Dataset::open(&path, Some(&features), Some("coef"), None)?;

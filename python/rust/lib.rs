@@ -119,8 +119,11 @@ fn check_params(settings: &str) -> PyResult<()> {
 fn preset(name: &str, base: &str, generations_given: bool) -> PyResult<String> {
     let p = params(base)?;
     let pr = normfit::presets::Preset::from_name(name).map_err(value_error)?;
-    serde_json::to_string(&pr.apply(p, generations_given))
-        .map_err(|e| PyValueError::new_err(e.to_string()))
+    serde_json::to_string(&pr.apply(
+        p,
+        normfit::presets::Generations::given_if(generations_given),
+    ))
+    .map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
 /// float64 values of a Python object (a numpy array after `ascontiguousarray`).

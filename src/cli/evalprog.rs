@@ -6,6 +6,7 @@
 //! `{"predictions": [[...], ...]}`, one array per program. Numbers round-trip exactly;
 //! non-finite values are `NaN`, `inf`, `-inf` (strings in JSON).
 
+use super::gpargs::Purpose;
 use super::gpargs::{DataArgs, ProgramArgs, json_num, num};
 use normfit::Result;
 use normfit::gp::{Columns, Evaluator};
@@ -29,7 +30,7 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<()> {
     let fit = a.programs.fit()?;
-    let data = a.data.load(fit.as_ref(), true)?;
+    let data = a.data.load(fit.as_ref(), Purpose::Predict)?;
     let names = match &fit {
         Some(f) => f.features().to_vec(),
         None => data.feature_names(),

@@ -1,5 +1,6 @@
 //! `normfit fit --data FILE.csv [--features n,k,Q] [--target coef] --out FILE.json [gplearn flags]`
 
+use super::gpargs::Purpose;
 use super::gpargs::{DataArgs, GpArgs, domain_spec, fit_base};
 use normfit::dataset::Residuals;
 use normfit::gp::Hooks;
@@ -59,7 +60,7 @@ pub fn run(a: Args) -> Result<()> {
     if !to_stdout {
         normfit::io::check_writable(&a.out)?;
     }
-    let src = a.data.load(None, false)?;
+    let src = a.data.load(None, Purpose::Score)?;
     let given = match (&a.family, a.visibility) {
         (Some(name), v) => Some(normfit::family::FamilyRef::new(
             normfit::family::by_name(name)?,

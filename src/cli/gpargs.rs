@@ -30,9 +30,10 @@ pub struct DataArgs {
 
 impl DataArgs {
     /// The table and the columns chosen; with a fit, its columns, target and weights unless
-    /// given here (`predict_only`: the fit's target and weights are not needed, so a file
-    /// without them is fine).
-    pub fn load(&self, fit: Option<&Fit>, predict_only: bool) -> Result<Dataset> {
+    /// given here (for [`Purpose::Predict`] the fit's target and weights are not needed, so a
+    /// file without them is fine).
+    pub fn load(&self, fit: Option<&Fit>, purpose: Purpose) -> Result<Dataset> {
+        let predict_only = purpose == Purpose::Predict;
         let path: PathBuf = match (&self.data, fit) {
             (Some(p), _) => p.clone(),
             (None, Some(f)) => f.data_path().to_path_buf(),
@@ -81,6 +82,15 @@ impl DataArgs {
             _ => Ok(src),
         }
     }
+}
+
+/// What a command reads a table for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Purpose {
+    /// To fit or score: a target (and the fit's weights) is needed.
+    Score,
+    /// To predict: features alone.
+    Predict,
 }
 
 /// `--program STR | --programs FILE | --fit FILE`
@@ -369,7 +379,10 @@ impl GpArgs {
             ..base
         };
         let mut p = match self.preset {
-            Some(preset) => preset.apply(base, self.generations.is_some()),
+            Some(preset) => preset.apply(
+                base,
+                normfit::presets::Generations::given_if(self.generations.is_some()),
+            ),
             None => base,
         };
         macro_rules! set {

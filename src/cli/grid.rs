@@ -60,6 +60,16 @@ pub struct Args {
     out: Option<PathBuf>,
 }
 
+impl Args {
+    /// The CSV's columns beside the parameters and the target.
+    fn layout(&self) -> grid::Layout {
+        grid::Layout {
+            detail: self.detail,
+            derived: self.derived,
+        }
+    }
+}
+
 pub fn run(a: Args) -> normfit::Result<()> {
     let family = match a.family.as_deref() {
         None => None,
@@ -170,7 +180,7 @@ fn write_points(points: &[normfit::Material], a: &Args, out: PathBuf) -> normfit
         u.normalization()
     });
     let rows = grid::compute_for(points, norm)?;
-    super::write_output(&out, &grid::to_csv_with(&rows, a.detail, a.derived)?)?;
+    super::write_output(&out, &grid::to_csv(&rows, a.layout())?)?;
     if out.as_os_str() != "-" {
         normfit::say_err!("normfit: wrote {} rows to {}", rows.len(), out.display());
     }
@@ -227,7 +237,7 @@ fn run_family(f: &'static normfit::family::Family, a: &Args) -> normfit::Result<
     let out = a.out.clone().unwrap_or_else(|| "-".into());
     super::write_output(
         &out,
-        &normfit::family::to_csv(f, &points, &values, a.detail, a.derived),
+        &normfit::family::to_csv(f, &points, &values, a.layout()),
     )?;
     if out.as_os_str() != "-" {
         normfit::say_err!(

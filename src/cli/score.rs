@@ -1,6 +1,7 @@
 //! `normfit score (--program STR | --programs FILE | --fit FILE) [--data FILE.csv] [--target COL]
 //! [--metric M] [--json]`
 
+use super::gpargs::Purpose;
 use super::gpargs::{DataArgs, ProgramArgs, json_num, num};
 use normfit::gp::fitness::{Scratch, r2_score};
 use normfit::gp::{Evaluator, Metric, Params, Parsimony};
@@ -47,7 +48,7 @@ pub fn run(a: Args) -> Result<()> {
     let parsimony = a
         .parsimony_coefficient
         .unwrap_or(base.parsimony_coefficient);
-    let data = a.data.load(fit.as_ref(), false)?;
+    let data = a.data.load(fit.as_ref(), Purpose::Score)?;
     let slices = data.feature_slices();
     let problem = data.problem(&slices)?;
     let names = match &fit {

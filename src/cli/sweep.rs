@@ -4,6 +4,7 @@
 //! defaults) for the error-against-run-time chart of `normfit report`.
 
 use super::gpargs::DataArgs;
+use super::gpargs::Purpose;
 use normfit::gp::{Hooks, Params};
 use normfit::io::{csv_text, fmt_f64};
 use normfit::record::{self, RecordOptions};
@@ -32,7 +33,7 @@ pub fn run(a: Args) -> Result<()> {
     if a.seeds == 0 {
         return Err(Error::param("seeds", 0, ">= 1"));
     }
-    let src = a.data.load(None, false)?;
+    let src = a.data.load(None, Purpose::Score)?;
     let settings = |population_size: usize, generations: usize, seed: u64| Params {
         population_size,
         generations,

@@ -10,7 +10,7 @@
 //! saturating `as usize`: negative and NaN give 0; every kernel clamps the result before it
 //! indexes), and take `+`, `*`, `min` and `max`; no subtraction, so Rust's `usize` never wraps.
 
-use super::syntax::{Cast, Lang, Math, Select, Syntax};
+use super::syntax::{Binding, Cast, Lang, Math, Select, Syntax};
 pub use super::syntax::{Ty, Un};
 use crate::error::Result;
 use std::fmt::Write as _;
@@ -612,7 +612,12 @@ pub fn function(lang: Lang, k: &Kernel, tables: &[Table], doc: &str) -> String {
         let line = if st.assign {
             format!("{} = {value};", v.name)
         } else {
-            syn.local(&v.name, v.ty, true, v.mutable, &value)
+            let binding = if v.mutable {
+                Binding::Mutable
+            } else {
+                Binding::Typed
+            };
+            syn.local(&v.name, v.ty, binding, &value)
         };
         let _ = writeln!(s, "    {line}");
     }

@@ -19,7 +19,7 @@ use std::collections::BTreeSet;
 
 use super::ir::{EXPM1_C, apply_f32};
 pub use super::ir::{Helper, Op, Sx};
-use super::syntax::Ty;
+use super::syntax::{Binding, Ty};
 pub use super::syntax::{Lang, literal32};
 
 /// Slots 0..3 are the parameters n, k, q, then one per derived quantity
@@ -302,7 +302,7 @@ pub fn statements(lang: Lang, stmts: &[(usize, Sx)], name: &dyn Fn(usize) -> Str
         let v = render(sx, true, name);
         s += &format!(
             "    {}\n",
-            syn.local(&name(*slot), Ty::Float, false, false, &v)
+            syn.local(&name(*slot), Ty::Float, Binding::Inferred, &v)
         );
     }
     s

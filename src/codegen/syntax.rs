@@ -8,6 +8,17 @@
 
 use crate::error::{Error, Result};
 
+/// How a local is bound.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Binding {
+    /// Immutable, its type inferred where the language may (a shader's temporaries).
+    Inferred,
+    /// Immutable, with its type written where the language takes one.
+    Typed,
+    /// Mutable, with its type written where the language takes one.
+    Mutable,
+}
+
 /// A target language.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
@@ -114,8 +125,8 @@ pub trait Syntax: Sync {
     /// A function's first line, up to and including `{`, with `allow`ed lints where the
     /// language has them.
     fn function_open(&self, name: &str, params: &[String], ret: &str, allow: &[&str]) -> String;
-    /// A local definition; `annotate`: with its type where the language may infer it.
-    fn local(&self, name: &str, t: Ty, annotate: bool, mutable: bool, value: &str) -> String;
+    /// A local definition, bound as `binding` says.
+    fn local(&self, name: &str, t: Ty, binding: Binding, value: &str) -> String;
     /// A sample (direction `r[0..3]`, pdf `r[3]`) as a value.
     fn sample(&self, r: &[String]) -> String;
     /// A function body that returns `then` where `cond` holds, else `other` (only the value
@@ -228,14 +239,18 @@ impl Syntax for RustSyntax {
         };
         format!("{attr}pub fn {name}({}) -> {ret} {{\n", params.join(", "))
     }
-    fn local(&self, name: &str, t: Ty, annotate: bool, mutable: bool, value: &str) -> String {
+    fn local(&self, name: &str, t: Ty, binding: Binding, value: &str) -> String {
         // Floats are f64 by inference; indices are annotated.
-        let ty = if annotate && t == Ty::Int {
+        let ty = if binding != Binding::Inferred && t == Ty::Int {
             format!(": {}", self.ty(t))
         } else {
             String::new()
         };
-        let m = if mutable { "mut " } else { "" };
+        let m = if binding == Binding::Mutable {
+            "mut "
+        } else {
+            ""
+        };
         format!("let {m}{name}{ty} = {value};")
     }
     fn sample(&self, r: &[String]) -> String {
@@ -355,13 +370,17 @@ impl Syntax for WgslSyntax {
     fn function_open(&self, name: &str, params: &[String], ret: &str, _allow: &[&str]) -> String {
         format!("fn {name}({}) -> {ret} {{\n", params.join(", "))
     }
-    fn local(&self, name: &str, t: Ty, annotate: bool, mutable: bool, value: &str) -> String {
-        let ty = if annotate {
+    fn local(&self, name: &str, t: Ty, binding: Binding, value: &str) -> String {
+        let ty = if binding != Binding::Inferred {
             format!(": {}", self.ty(t))
         } else {
             String::new()
         };
-        let kw = if mutable { "var" } else { "let" };
+        let kw = if binding == Binding::Mutable {
+            "var"
+        } else {
+            "let"
+        };
         format!("{kw} {name}{ty} = {value};")
     }
     fn sample(&self, r: &[String]) -> String {
@@ -409,7 +428,7 @@ impl Syntax for GlslSyntax {
     fn function_open(&self, name: &str, params: &[String], ret: &str, _allow: &[&str]) -> String {
         format!("{ret} {name}({}) {{\n", params.join(", "))
     }
-    fn local(&self, name: &str, t: Ty, _annotate: bool, _mutable: bool, value: &str) -> String {
+    fn local(&self, name: &str, t: Ty, _binding: Binding, value: &str) -> String {
         format!("{} {name} = {value};", self.ty(t))
     }
     fn sample(&self, r: &[String]) -> String {

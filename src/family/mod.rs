@@ -601,15 +601,16 @@ pub fn compute_to(
         .collect()
 }
 
-/// The grid as CSV: the parameters, then (with `derived`) the family's derived inputs, then the
-/// outputs (with `detail`, each output's error bound after it as `<output>_err`).
+/// The grid as CSV: the parameters, then (with `layout.derived`) the family's derived inputs,
+/// then the outputs (with `layout.detail`, each output's error bound after it as
+/// `<output>_err`).
 pub fn to_csv(
     family: &Family,
     points: &[Vec<f64>],
     values: &[Vec<(f64, f64)>],
-    detail: bool,
-    derived: bool,
+    layout: crate::grid::Layout,
 ) -> String {
+    let crate::grid::Layout { detail, derived } = layout;
     let extra: &[Derived] = if derived { family.derived } else { &[] };
     let mut head: Vec<String> = family.params.iter().map(|p| p.name.to_string()).collect();
     head.extend(extra.iter().map(|d| d.name().to_string()));
