@@ -2,7 +2,7 @@
 //! [--simplify] [--sampling] [--module NAME] --out FILE`
 
 use normfit::Result;
-use normfit::codegen::{self, FixedValue, Lang, Scene, Target};
+use normfit::codegen::{self, FixedValue, Form, Lang, Samplers, Scene, Target};
 use std::path::PathBuf;
 
 const SCENE_HELP: &str = "Scene file (--scene): a JSON object with 'materials' (fixed materials: a constant each) \
@@ -95,8 +95,16 @@ pub fn run(a: Args) -> Result<()> {
     let fits = codegen::load_fits(&a.fits)?;
     let target = Target {
         lang,
-        simplify: a.simplify,
-        sampling: a.sampling,
+        form: if a.simplify {
+            Form::Simplified
+        } else {
+            Form::Program
+        },
+        samplers: if a.sampling {
+            Samplers::With
+        } else {
+            Samplers::Without
+        },
     };
     let src = codegen::generate_for(&fits, scene.as_ref(), a.module.as_deref(), target)?;
     super::write_output(&a.out, &src)?;

@@ -14,15 +14,35 @@ use crate::record::Fit;
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 
-/// What to generate: the language, and whether from the simplified formula.
+/// What to generate: the language, from which form of each fit, with or without samplers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Target {
     /// The language.
     pub lang: Lang,
-    /// Emit the simplified formula (`normfit formula`) instead of the bit-exact program.
-    pub simplify: bool,
-    /// Also emit each scene material's importance sampler (`sampling`); needs a scene.
-    pub sampling: bool,
+    /// The form each fit is printed from.
+    pub form: Form,
+    /// Whether each scene material's importance sampler is emitted too.
+    pub samplers: Samplers,
+}
+
+/// The form a fit is printed from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Form {
+    /// The program itself, bit-exact in Rust.
+    #[default]
+    Program,
+    /// The simplified formula (`normfit formula`).
+    Simplified,
+}
+
+/// Whether the scene's importance samplers are emitted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Samplers {
+    /// The normalization functions alone.
+    #[default]
+    Without,
+    /// Each scene material's sampler and pdf too (needs a scene).
+    With,
 }
 
 /// Random points a shader function's f32 error is measured on.
@@ -73,7 +93,7 @@ fn feature_inputs(fit: &Fit, inputs: [Option<f64>; 3]) -> Result<Vec<Input>> {
 /// One function from a fit in `target`'s language.
 fn function(target: Target, spec: &FnSpec, helpers: &mut Helpers) -> Result<String> {
     let feature_inputs = feature_inputs(spec.fit, spec.inputs)?;
-    let (dag, root, simplified) = if target.simplify {
+    let (dag, root, simplified) = if target.form == Form::Simplified {
         let formula = crate::formula::formula(spec.fit)?;
         formula.check(spec.fit)?;
         let (dag, root) = Dag::from_formula(&formula.expr, &feature_inputs);
@@ -223,7 +243,7 @@ pub fn generate_for(
             lang: target.lang.name().to_string(),
         });
     }
-    if target.sampling && scene.is_none() {
+    if target.samplers == Samplers::With && scene.is_none() {
         return Err(Error::SamplingWithoutScene);
     }
     let mut helpers = Helpers::default();
@@ -253,7 +273,7 @@ pub fn generate_for(
     } else {
         HEADER.to_string()
     };
-    if target.sampling {
+    if target.samplers == Samplers::With {
         header += "// With importance samplers of the scene's lobes (--sampling): each states how close its\n// density is to the lobe's; the pdf it returns is the density of what it samples.\n";
     }
     let out = format!("{header}// Fits: {}.\n", sources.join(", "));
@@ -326,7 +346,7 @@ fn fit_items(fits: &[FitInfo], target: Target, helpers: &mut Helpers) -> Result<
 }
 
 /// For a scene: its names checked, a constant per fixed material, a function per textured one,
-/// and with `target.sampling` each material's sampler.
+/// and with `Samplers::With` each material's sampler.
 fn scene_items(
     fits: &[FitInfo],
     scene: &Scene,
@@ -359,7 +379,7 @@ fn scene_items(
         };
         items.push(function(target, &spec, helpers)?);
     }
-    if target.sampling {
+    if target.samplers == Samplers::With {
         items.extend(sampler_items(scene, target.lang, helpers)?);
     }
     Ok(items)
@@ -370,7 +390,7 @@ fn check_scene_names(scene: &Scene, target: Target) -> Result<()> {
     for m in scene.materials.iter().chain(&scene.textured) {
         let up = m.ident.to_ascii_uppercase();
         let mut names = vec![format!("{up}_COEF"), format!("coef_{}", m.ident)];
-        if target.sampling {
+        if target.samplers == Samplers::With {
             names.extend([
                 format!("{}_sample", m.ident),
                 format!("{}_pdf", m.ident),

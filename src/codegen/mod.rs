@@ -27,10 +27,10 @@ mod scene;
 mod shader;
 mod syntax;
 
-pub use assemble::{Target, generate, generate_for};
+pub use assemble::{Form, Samplers, Target, generate, generate_for};
 pub use doc::{Exactness, Figures, uses_doc};
 pub use fitinfo::{FitInfo, load_fits};
 pub use kernel::Float;
 pub use sampling::{F32Error, MaterialSampler, SamplerFigures};
-pub use scene::{FixedValue, Param, Scene, SceneMaterial};
+pub use scene::{FixedValue, ParamValue, Scene, SceneMaterial};
 pub use syntax::Lang;

@@ -25,7 +25,7 @@
 //! run here in f32 and f64 for the measured figures and the chi-square tests.
 
 use super::kernel::{Cmp, E, Kernel, Ret, Table, Ty, Un, b::*};
-use super::scene::{Param, SceneMaterial};
+use super::scene::{ParamValue, SceneMaterial};
 use super::shader::Lang;
 use crate::error::{Error, Result};
 use crate::furnace::Use;
@@ -222,9 +222,9 @@ struct Rows {
 
 impl Build<'_> {
     /// A parameter of the material: the kernel's argument where it is a range, else its value.
-    fn param(&self, p: Param, arg: Option<usize>) -> E {
+    fn param(&self, p: ParamValue, arg: Option<usize>) -> E {
         match (p, arg) {
-            (Param::Fixed(v), _) => f(v),
+            (ParamValue::Fixed(v), _) => f(v),
             (_, Some(i)) => self.k.param(i),
             (_, None) => f(f64::NAN),
         }
@@ -679,7 +679,7 @@ impl MaterialSampler {
         };
         // The s range over the material's corners and points.
         let (mut s_lo, mut s_hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        let corner = |p: Param, hi: bool| if hi { p.bounds().1 } else { p.bounds().0 };
+        let corner = |p: ParamValue, hi: bool| if hi { p.bounds().1 } else { p.bounds().0 };
         for bits in 0..8u32 {
             let (n, k, q) = (
                 corner(m.n, bits & 1 == 1),
@@ -696,7 +696,7 @@ impl MaterialSampler {
             s_hi = s_hi.max(s);
         }
         let k_range = match m.k {
-            Param::Range(lo, hi) if hi > lo => Some((lo, hi)),
+            ParamValue::Range(lo, hi) if hi > lo => Some((lo, hi)),
             _ => None,
         };
         let s_range = (textured && s_hi > s_lo).then_some((s_lo, s_hi));
@@ -1042,9 +1042,9 @@ mod tests {
         SceneMaterial {
             name: "m".into(),
             ident: "m".into(),
-            n: Param::Fixed(n),
-            k: Param::Fixed(k),
-            q: Param::Fixed(q),
+            n: ParamValue::Fixed(n),
+            k: ParamValue::Fixed(k),
+            q: ParamValue::Fixed(q),
             use_: Use::Phong,
         }
     }
@@ -1086,22 +1086,22 @@ mod tests {
     fn textured_samplers_add_rows_until_they_follow_the_lobe() {
         for (n, k, q, tv) in [
             (
-                Param::Range(20.0, 400.0),
-                Param::Fixed(2.0),
-                Param::Range(0.5, 0.7),
+                ParamValue::Range(20.0, 400.0),
+                ParamValue::Fixed(2.0),
+                ParamValue::Range(0.5, 0.7),
                 2e-4,
             ),
             (
-                Param::Range(1.0, 30.0),
-                Param::Fixed(3.0),
-                Param::Fixed(0.5),
+                ParamValue::Range(1.0, 30.0),
+                ParamValue::Fixed(3.0),
+                ParamValue::Fixed(0.5),
                 // Through n = k, where the horizon starts cutting the lobe: rows run out first.
                 1.5e-3,
             ),
             (
-                Param::Range(10.0, 1000.0),
-                Param::Range(1.0, 5.0),
-                Param::Range(0.1, 0.9),
+                ParamValue::Range(10.0, 1000.0),
+                ParamValue::Range(1.0, 5.0),
+                ParamValue::Range(0.1, 0.9),
                 2e-3,
             ),
         ] {

@@ -23,37 +23,38 @@ use serde_json::Value;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// A parameter of a material.
+/// The value a material gives one of its parameters: fixed, or a range a texture varies it over
+/// (apart from [`crate::derived::Param`], which names the parameter).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Param {
+pub enum ParamValue {
     /// A fixed value.
     Fixed(f64),
     /// A range `[lo, hi]` (a texture varies it).
     Range(f64, f64),
 }
 
-impl Param {
+impl ParamValue {
     /// The value, if fixed.
     pub fn fixed(self) -> Option<f64> {
         match self {
-            Param::Fixed(v) => Some(v),
-            Param::Range(..) => None,
+            ParamValue::Fixed(v) => Some(v),
+            ParamValue::Range(..) => None,
         }
     }
 
     /// `[lo, hi]` (a fixed value is a degenerate range).
     pub fn bounds(self) -> (f64, f64) {
         match self {
-            Param::Fixed(v) => (v, v),
-            Param::Range(lo, hi) => (lo, hi),
+            ParamValue::Fixed(v) => (v, v),
+            ParamValue::Range(lo, hi) => (lo, hi),
         }
     }
 
     /// The value or `[lo, hi]`, as the scene wrote it.
     pub fn text(self) -> String {
         match self {
-            Param::Fixed(v) => fmt_f64(v),
-            Param::Range(lo, hi) => format!("[{}, {}]", fmt_f64(lo), fmt_f64(hi)),
+            ParamValue::Fixed(v) => fmt_f64(v),
+            ParamValue::Range(lo, hi) => format!("[{}, {}]", fmt_f64(lo), fmt_f64(hi)),
         }
     }
 }
@@ -66,11 +67,11 @@ pub struct SceneMaterial {
     /// Its identifier (lowercase).
     pub ident: String,
     /// Exponent.
-    pub n: Param,
+    pub n: ParamValue,
     /// Degree.
-    pub k: Param,
+    pub k: ParamValue,
     /// Level.
-    pub q: Param,
+    pub q: ParamValue,
     /// How the coefficient is used (which normalization it needs).
     pub use_: Use,
 }
@@ -204,12 +205,12 @@ fn material(v: &Value, origin: &str, list: &str, ranges: bool) -> Result<SceneMa
             format!("material '{}': {e}", crate::io::short(&name)),
         )
     })?;
-    let param = |key: &str, lo_ok: &dyn Fn(f64) -> bool, allowed: &str| -> Result<Param> {
+    let param = |key: &str, lo_ok: &dyn Fn(f64) -> bool, allowed: &str| -> Result<ParamValue> {
         let bad = |what: String| Error::data(origin, format!("material '{name}': {key} {what}"));
         let x = v.get(key).ok_or_else(|| bad("is missing".into()))?;
         let p = match x {
             Value::Number(n) => {
-                Param::Fixed(n.as_f64().ok_or_else(|| bad("is not a number".into()))?)
+                ParamValue::Fixed(n.as_f64().ok_or_else(|| bad("is not a number".into()))?)
             }
             Value::Array(a) if a.len() == 2 => {
                 let lo = a[0]
@@ -226,7 +227,7 @@ fn material(v: &Value, origin: &str, list: &str, ranges: bool) -> Result<SceneMa
                         "is a range: fixed materials take numbers; list it under 'textured'".into(),
                     ));
                 }
-                Param::Range(lo, hi)
+                ParamValue::Range(lo, hi)
             }
             _ => return Err(bad("must be a number or [lo, hi]".into())),
         };
@@ -297,10 +298,10 @@ fn violation(m: &SceneMaterial, info: &FitInfo) -> Option<String> {
 
 /// Points spread over the material's values and ranges (5 per range, log-spaced in n).
 fn sample_points(m: &SceneMaterial) -> Vec<Material> {
-    let spread = |p: Param, log: bool| -> Vec<f64> {
+    let spread = |p: ParamValue, log: bool| -> Vec<f64> {
         match p {
-            Param::Fixed(v) => vec![v],
-            Param::Range(lo, hi) => (0..5)
+            ParamValue::Fixed(v) => vec![v],
+            ParamValue::Range(lo, hi) => (0..5)
                 .map(|i| {
                     let t = i as f64 / 4.0;
                     if log {
@@ -434,7 +435,7 @@ impl SceneMaterial {
     pub fn textured(&self) -> bool {
         [self.n, self.k, self.q]
             .iter()
-            .any(|p| matches!(p, Param::Range(..)))
+            .any(|p| matches!(p, ParamValue::Range(..)))
     }
 }
 
@@ -522,13 +523,13 @@ impl SceneMaterial {
 fn random_points(m: &SceneMaterial, count: usize, seed: u64) -> Vec<Material> {
     use rand::{Rng as _, SeedableRng as _};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let mut draw = |p: Param, log: bool| match p {
-        Param::Fixed(v) => v,
-        Param::Range(lo, hi) if hi > lo && log && lo > 0.0 => {
+    let mut draw = |p: ParamValue, log: bool| match p {
+        ParamValue::Fixed(v) => v,
+        ParamValue::Range(lo, hi) if hi > lo && log && lo > 0.0 => {
             rng.random_range(lo.ln()..=hi.ln()).exp().clamp(lo, hi)
         }
-        Param::Range(lo, hi) if hi > lo => rng.random_range(lo..=hi),
-        Param::Range(lo, _) => lo,
+        ParamValue::Range(lo, hi) if hi > lo => rng.random_range(lo..=hi),
+        ParamValue::Range(lo, _) => lo,
     };
     (0..count)
         .map(|_| Material {
