@@ -37,6 +37,8 @@ import sys
 import tempfile
 import time
 
+# The scripts' shared helpers, found beside this file however it is loaded.
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from scriptlib import ROOT, normfit_binary, write_csv  # noqa: E402
 VENV = os.path.join(ROOT, ".venv")
 

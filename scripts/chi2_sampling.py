@@ -30,6 +30,8 @@ import mpmath as mp
 import numpy as np
 from scipy import integrate, stats
 
+# The scripts' shared helpers, found beside this file however it is loaded.
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from scriptlib import ROOT, normfit_binary  # noqa: E402
 N_MU, N_PHI = 40, 12
 mp.mp.dps = 40

@@ -54,6 +54,8 @@ import time
 
 import numpy as np
 
+# The scripts' shared helpers, found beside this file however it is loaded.
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from scriptlib import ROOT, normfit_binary  # noqa: E402
 PARSIMONY = 1e-6
 

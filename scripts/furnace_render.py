@@ -38,6 +38,8 @@ import sys
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+# The scripts' shared helpers, found beside this file however it is loaded.
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from scriptlib import ROOT, normfit_binary  # noqa: E402
 MATERIALS = [
     # (n, k, Q): mid, narrow, wide (n < k: the horizon cuts the lobe), real k.

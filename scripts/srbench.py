@@ -60,6 +60,8 @@ import time
 
 import numpy as np
 
+# The scripts' shared helpers, found beside this file however it is loaded.
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from scriptlib import ROOT, normfit_binary, write_csv  # noqa: E402
 FUNCTIONS = "add,sub,mul,div,sqrt,sin,cos,log"
 ENGINES = ["pyoperon", "pyoperon-10", "normfit-fast", "normfit-fast-quarter", "pyoperon-lm",
