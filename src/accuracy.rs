@@ -254,10 +254,8 @@ pub fn cells_text(cells: &[Cell]) -> String {
 pub fn worst(errors: impl IntoIterator<Item = f64>) -> f64 {
     errors
         .into_iter()
-        .fold(None, |w: Option<f64>, e| {
-            Some(w.map_or(e.max(0.0), |w| w.max(e)))
-        })
-        .unwrap_or(f64::NAN)
+        .reduce(f64::max)
+        .map_or(f64::NAN, |w| w.max(0.0))
 }
 
 /// The largest energy error of `program` (over `fit`'s features) on `cells` ([`worst`]).

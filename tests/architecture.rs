@@ -137,21 +137,13 @@ fn no_function_of_normfit_its_engine_or_its_python_crate_is_longer_than_120_line
 fn no_function_takes_so_many_arguments_that_clippy_must_be_silenced() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     for dir in ["src", "crates/normfit-gp/src", "python/rust", "tests"] {
-        let mut stack = vec![root.join(dir)];
-        while let Some(d) = stack.pop() {
-            for e in std::fs::read_dir(&d).unwrap() {
-                let p = e.unwrap().path();
-                if p.is_dir() {
-                    stack.push(p);
-                } else if p.extension().is_some_and(|e| e == "rs") {
-                    let code = modgraph::code_only(&std::fs::read_to_string(&p).unwrap());
-                    assert!(
-                        !code.contains("too_many_arguments"),
-                        "{} silences clippy's too_many_arguments",
-                        p.display()
-                    );
-                }
-            }
+        for p in modgraph::rust_files(&root.join(dir)) {
+            let code = modgraph::code_only(&std::fs::read_to_string(&p).unwrap());
+            assert!(
+                !code.contains("too_many_arguments"),
+                "{} silences clippy's too_many_arguments",
+                p.display()
+            );
         }
     }
 }

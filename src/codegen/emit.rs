@@ -179,7 +179,6 @@ pub fn body(dag: &Dag, root: Id, params: &[&str]) -> Body {
         };
         // Negative literals are parenthesized as operators' operands, not as call arguments
         // (where rustc's unused_parens would flag them).
-        let bare = |s: &str| s.trim_start_matches('(').trim_end_matches(')').to_string();
         let (x, y) = match f {
             Function::Add | Function::Sub | Function::Mul | Function::Div => (x, y),
             _ => (bare(&x), bare(&y)),
@@ -223,7 +222,6 @@ fn call(
     operands: (&Expr, &Expr),
     helpers: &mut BTreeSet<Helper>,
 ) -> String {
-    let bare = |s: &str| s.trim_start_matches('(').trim_end_matches(')').to_string();
     match f {
         Function::Add => format!("{x} + {y}"),
         Function::Sub => format!("{x} - {y}"),
@@ -272,4 +270,10 @@ fn call(
         // Refused before emission (codegen takes no registered function).
         Function::Custom(_) => "f64::NAN".to_string(),
     }
+}
+
+/// An operand without the parentheses a negative literal gets as an operator's operand (a call
+/// argument needs none: rustc's unused_parens would flag them).
+fn bare(s: &str) -> String {
+    s.trim_start_matches('(').trim_end_matches(')').to_string()
 }

@@ -196,7 +196,7 @@ impl SymbolicRegressor {
         if sub.is_some() {
             rescore_best(&mut state, full, steps.evaluator);
         }
-        let total = final_steps(&p, &mut state, (full, steps.evaluator), start, &final_stop);
+        let total = final_steps(&p, &mut state, full, steps.evaluator, start, &final_stop);
         state.elapsed = elapsed0 + total;
         self.state = Some(state);
         Ok(())
@@ -543,7 +543,8 @@ fn generation_log(
 fn final_steps(
     p: &Params,
     state: &mut State,
-    (full, scorer): (&Problem<'_>, Scorer),
+    full: &Problem<'_>,
+    scorer: Scorer,
     start: Instant,
     stop: &Stop<'_>,
 ) -> f64 {

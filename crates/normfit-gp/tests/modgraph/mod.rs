@@ -351,9 +351,8 @@ pub fn code_only(text: &str) -> String {
     out
 }
 
-/// Every function under `dir` longer than `limit` lines (from its `fn` line to its closing
-/// brace): `(lines, file, name)`.
-pub fn long_functions(dir: &Path, limit: usize) -> Vec<(usize, String, String)> {
+/// Every `.rs` file under `dir`, at any depth.
+pub fn rust_files(dir: &Path) -> Vec<std::path::PathBuf> {
     let mut files = Vec::new();
     let mut stack = vec![dir.to_path_buf()];
     while let Some(d) = stack.pop() {
@@ -366,8 +365,14 @@ pub fn long_functions(dir: &Path, limit: usize) -> Vec<(usize, String, String)> 
             }
         }
     }
+    files
+}
+
+/// Every function under `dir` longer than `limit` lines (from its `fn` line to its closing
+/// brace): `(lines, file, name)`.
+pub fn long_functions(dir: &Path, limit: usize) -> Vec<(usize, String, String)> {
     let mut out = Vec::new();
-    for p in files {
+    for p in rust_files(dir) {
         let code = code_only(&std::fs::read_to_string(&p).unwrap());
         let bytes = code.as_bytes();
         for (at, _) in code.match_indices("fn ") {
