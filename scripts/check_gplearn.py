@@ -17,7 +17,7 @@
 
 Writes check_gplearn.json (every figure) and check_gplearn.md (tables) into --out-dir:
 target/check_gplearn by default, so the test command leaves the tree clean; the committed
-fits/check_gplearn.* (which the report draws) come from `--out-dir fits`. Exits non-zero
+fits/measurements/check_gplearn.* (which the report draws) come from `--out-dir fits/measurements`. Exits non-zero
 when 1, 2 or 5 fails, or when normfit's median best fitness in 3 is worse than gplearn's with
 p < 0.01.
 
@@ -39,7 +39,7 @@ import time
 
 # The scripts' shared helpers, found beside this file however it is loaded.
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from scriptlib import ROOT, normfit_binary, write_csv  # noqa: E402
+from scriptlib import ROOT, normfit_binary, write_csv, write_json  # noqa: E402
 VENV = os.path.join(ROOT, ".venv")
 
 
@@ -709,7 +709,7 @@ def main():
                        and res["search"]["pass"] and res["fits"]["pass"])
     res["wall_s"] = time.perf_counter() - t_start
     os.makedirs(args.out_dir, exist_ok=True)
-    write_atomic(os.path.join(args.out_dir, "check_gplearn.json"), json.dumps(res, indent=1) + "\n")
+    write_json(os.path.join(args.out_dir, "check_gplearn.json"), "check_gplearn", res)
     write_atomic(os.path.join(args.out_dir, "check_gplearn.md"), markdown(res))
     failed = [k for k in ("evaluation", "fitness", "search", "fits") if not res[k]["pass"]]
     summary_line = "passed" if not failed else "FAILED: " + ", ".join(failed)

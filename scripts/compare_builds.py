@@ -16,7 +16,7 @@ population it ran with). Results go to --out (JSON lines, one per run; a rerun s
 already there) and --out with .md (the table).
 
 Usage: python3 scripts/compare_builds.py --old OLD_BINARY [--new target/release/normfit]
-  [--old-label TEXT] [--new-label TEXT] [--seeds 8] [--rows normfit-accurate:2:3,...] [--out fits/compare_builds.jsonl]
+  [--old-label TEXT] [--new-label TEXT] [--seeds 8] [--rows normfit-accurate:2:3,...] [--out fits/measurements/compare_builds.jsonl]
 """
 import argparse
 import json
@@ -30,7 +30,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import compare_engines as ce  # noqa: E402
 
 ROOT = ce.ROOT
-# The rows of fits/compare_builds.md.
+# The rows of fits/measurements/compare_builds.md.
 DEFAULT_ROWS = ("normfit-fast:1:0.05:500,normfit-fast:1:0.2:500,normfit-fast:2:0.2:500,"
                 "normfit-accurate:1:1.5,normfit-accurate:1:5,normfit-accurate:1:10,"
                 "normfit-accurate:2:3,normfit-accurate:2:7,normfit-accurate:2:14,"
@@ -95,7 +95,7 @@ def main():
     ap.add_argument("--seeds", type=int, default=8)
     ap.add_argument("--rows", default=DEFAULT_ROWS)
     ap.add_argument("--out", default=os.path.join(ROOT, "target", "compare_builds", "compare_builds.jsonl"),
-                    help="the runs, appended (fits/compare_builds.jsonl refreshes the committed log)")
+                    help="the runs, appended (fits/measurements/compare_builds.jsonl refreshes the committed log)")
     a = ap.parse_args()
     if a.seeds < 1 or a.seeds > 1000:
         ap.error("--seeds: an integer in [1, 1000]")

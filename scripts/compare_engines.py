@@ -34,7 +34,7 @@ budgets, with and without its local search, on 1 and on 2 threads (normfit `--n-
 `n_threads`), several seeds. It then checks the goal: at every pyoperon budget, the best normfit
 search reaches pyoperon's median error in at most half its median wall time, with the thread count
 the same. Writes compare_engines.json and compare_engines.md into --out-dir (default target/compare_engines;
---out-dir fits refreshes the committed ones);
+--out-dir fits/measurements refreshes the committed ones);
 `normfit report --paper` draws error against wall time with one curve per engine and thread count.
 Takes about 20 minutes on a 2-core machine (8 seeds: a time-limited run's result depends on
 how many generations fit in its budget, and three seeds left medians decided by seed luck); run
@@ -56,7 +56,7 @@ import numpy as np
 
 # The scripts' shared helpers, found beside this file however it is loaded.
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from scriptlib import ROOT, normfit_binary  # noqa: E402
+from scriptlib import ROOT, normfit_binary, write_json  # noqa: E402
 PARSIMONY = 1e-6
 
 # normfit's configurations: the flags beyond the common ones.
@@ -384,8 +384,8 @@ def main():
                       f"(seed {args.fresh + 1})")}
     md = markdown(res)
     os.makedirs(args.out_dir, exist_ok=True)
-    for name, text in (("compare_engines.json", json.dumps(res, indent=1) + "\n"),
-                       ("compare_engines.md", md)):
+    write_json(os.path.join(args.out_dir, "compare_engines.json"), "compare_engines", res)
+    for name, text in (("compare_engines.md", md),):
         path = os.path.join(args.out_dir, name)
         fd, tmp_path = tempfile.mkstemp(dir=args.out_dir, prefix="." + name + ".")
         with os.fdopen(fd, "w") as f:

@@ -21,10 +21,10 @@ the Blinn-Phong lobe cos^n (normalized, (n + 2) / (2 pi)) and with the angle-bas
 cos^k(a x) (normalized by the exact coef), side by side, and their largest difference.
 
 Writes furnace_render.json and PNGs under furnace_render/ into --out-dir (default target/furnace_render;
---out-dir fits refreshes the committed ones: `normfit report --paper`
+--out-dir fits/measurements refreshes the committed ones: `normfit report --paper`
 shows them). Exits 1 when any check fails.
 
-Usage: python3 scripts/furnace_render.py [--quick] [--out-dir fits]
+Usage: python3 scripts/furnace_render.py [--quick] [--out-dir fits/measurements]
 (needs mitsuba 3.9.1 and the Python package: scripts/test_python.py installs both into .venv;
 about a minute; --quick: two materials at 17 x 17 pixels, for the tests.)
 """
@@ -40,7 +40,7 @@ from scipy.interpolate import CubicSpline
 
 # The scripts' shared helpers, found beside this file however it is loaded.
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from scriptlib import ROOT, normfit_binary  # noqa: E402
+from scriptlib import ROOT, normfit_binary, write_json  # noqa: E402
 MATERIALS = [
     # (n, k, Q): mid, narrow, wide (n < k: the horizon cuts the lobe), real k.
     (50, 3, 0.5), (1000, 3, 0.9), (2, 4, 0.3), (50, 2.5, 0.5),
@@ -224,9 +224,7 @@ def main():
         "passed": all(r["passed"] for r in rows),
     }
     if not args.quick:
-        with open(os.path.join(args.out_dir, "furnace_render.json"), "w") as fh:
-            json.dump(out, fh, indent=1)
-            fh.write("\n")
+        write_json(os.path.join(args.out_dir, "furnace_render.json"), "furnace_render", out)
     print(json.dumps({"passed": out["passed"], "renders": len(rows)}))
     sys.exit(0 if out["passed"] else 1)
 

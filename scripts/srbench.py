@@ -62,7 +62,7 @@ import numpy as np
 
 # The scripts' shared helpers, found beside this file however it is loaded.
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from scriptlib import ROOT, normfit_binary, write_csv  # noqa: E402
+from scriptlib import ROOT, normfit_binary, write_csv, write_json  # noqa: E402
 FUNCTIONS = "add,sub,mul,div,sqrt,sin,cos,log"
 ENGINES = ["pyoperon", "pyoperon-10", "normfit-fast", "normfit-fast-quarter", "pyoperon-lm",
            "pyoperon-lm-5", "normfit-accurate", "normfit-accurate-5", "normfit-gplearn", "gplearn"]
@@ -416,7 +416,7 @@ def main():
                     help="a Dask scheduler's address instead of a local cluster")
     ap.add_argument("--out-dir", default=os.path.join(ROOT, "target", "srbench"),
                     help="results.jsonl, srbench.json and srbench.md (default: target/srbench; "
-                         "fits/srbench refreshes the committed table)")
+                         "fits/measurements/srbench refreshes the committed table)")
     ap.add_argument("--exp", action="store_true", help="add exp to every engine's functions")
     ap.add_argument("--limit", type=int, default=None, help="only the first N problems")
     ap.add_argument("--only", default=None, help="only these problems (comma-separated names)")
@@ -514,9 +514,7 @@ def main():
            "solved_threshold": SOLVED, "summary": summary,
            "runs": [{k: v for k, v in r.items() if k != "model"} | {"model": r.get("model")}
                     for r in rows]}
-    with open(os.path.join(args.out_dir, "srbench.json"), "w") as fh:
-        json.dump(out, fh, indent=1)
-        fh.write("\n")
+    write_json(os.path.join(args.out_dir, "srbench.json"), "srbench", out)
     md = markdown(summary, per_problem, args)
     with open(os.path.join(args.out_dir, "srbench.md"), "w") as fh:
         fh.write(md)

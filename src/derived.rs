@@ -55,6 +55,11 @@ impl Param {
     pub fn name(self) -> &'static str {
         ["n", "k", "q"][self.index()]
     }
+
+    /// Its column in data files and records: `n`, `k`, `Q`.
+    pub fn column(self) -> &'static str {
+        ["n", "k", "Q"][self.index()]
+    }
 }
 
 /// The expression defining a quantity: operations of the parameters, literals and the

@@ -73,7 +73,10 @@ pub fn formula(fit: &Fit) -> Result<Formula> {
     let domain: Vec<(f64, f64)> = fit
         .features()
         .iter()
-        .map(|f| fit.range(f).unwrap_or((f64::NEG_INFINITY, f64::INFINITY)))
+        .map(|f| {
+            fit.column_range(f)
+                .unwrap_or((f64::NEG_INFINITY, f64::INFINITY))
+        })
         .collect();
     let s = simplify::simplify(&fit.program, &domain);
     // The feature columns once, for the program and the formula: the training rows and random

@@ -400,7 +400,7 @@ impl Engine {
             w.as_ref().map(|_| "sample_weight"),
         )
         .map_err(value_error)?;
-        let rec = FitRecord::from_regressor(reg, &src, &RecordOptions::default(), false)
+        let rec = FitRecord::from_regressor(reg, &src, &RecordOptions::default())
             .map_err(value_error)?;
         rec.save(Path::new(path)).map_err(value_error)
     }

@@ -19,19 +19,19 @@ pub struct Args {
     #[arg(long, value_parser = super::number(zone_level), allow_hyphen_values = true)]
     zone_level: Option<f64>,
     /// The check script's JSON, for gplearn's points on the error-against-time chart (skipped if
-    /// absent) [default: fits/check_gplearn.json].
+    /// absent) [default: fits/measurements/check_gplearn.json].
     #[arg(long)]
     gplearn_check: Option<PathBuf>,
     /// scripts/compare_engines.py's JSON, for the engines section (skipped if absent) [default:
-    /// fits/compare_engines.json].
+    /// fits/measurements/compare_engines.json].
     #[arg(long)]
     engines: Option<PathBuf>,
     /// scripts/furnace_render.py's JSON, for the Mitsuba 3 renders (skipped if absent)
-    /// [default: fits/furnace_render.json].
+    /// [default: fits/measurements/furnace_render.json].
     #[arg(long)]
     renders: Option<PathBuf>,
     /// scripts/srbench.py's JSON, for the Feynman problems (skipped if absent) [default:
-    /// fits/srbench/srbench.json].
+    /// fits/measurements/srbench/srbench.json].
     #[arg(long)]
     srbench: Option<PathBuf>,
     /// Include the paper's own sections: Table 1, the integral's stability table, the engines

@@ -9,6 +9,7 @@ use super::names::*;
 use super::scene::{FixedValue, Scene, SceneMaterial};
 use super::syntax::{Lang, Syntax};
 use super::{quantities, sampling, scene, shader};
+use crate::derived::Param;
 use crate::error::{Error, Result};
 use crate::record::Fit;
 use std::collections::BTreeSet;
@@ -504,11 +505,12 @@ fn dispatcher(fits: &[FitInfo]) -> String {
     let _ = writeln!(s, "pub fn coef(n: f64, k: f64, q: f64) -> Option<f64> {{");
     for info in &fits {
         let f = &info.fit;
-        let cond: Vec<String> = [("n", "n"), ("k", "k"), ("Q", "q")]
+        let cond: Vec<String> = Param::ALL
             .iter()
-            .filter_map(|&(p, v)| {
+            .filter_map(|&p| {
+                let v = p.name();
                 f.range(p).map(|(lo, hi)| {
-                    let lo = if p == "n" && f.needs_n_above_k() {
+                    let lo = if p == Param::N && f.needs_n_above_k() {
                         "k + 1.0".to_string()
                     } else {
                         literal(lo)

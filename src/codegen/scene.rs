@@ -15,6 +15,7 @@
 //! of each range for a textured material) serves it, and a comment says which and why.
 
 use super::fitinfo::FitInfo;
+use crate::derived::Param;
 use crate::error::{Error, Result};
 use crate::furnace::Use;
 use crate::io::fmt_f64;
@@ -264,9 +265,10 @@ fn violation(m: &SceneMaterial, info: &FitInfo) -> Option<String> {
             m.use_.normalization().name()
         ));
     }
-    for (p, param) in [("n", m.n), ("k", m.k), ("Q", m.q)] {
+    for (which, param) in [(Param::N, m.n), (Param::K, m.k), (Param::Q, m.q)] {
+        let p = which.column();
         let (lo, hi) = param.bounds();
-        if let Some((flo, fhi)) = f.range(p) {
+        if let Some((flo, fhi)) = f.range(which) {
             if lo < flo {
                 return Some(format!(
                     "{p} = {} but {p} >= {}",
@@ -402,7 +404,7 @@ pub fn choose<'a>(m: &SceneMaterial, fits: &'a [FitInfo]) -> Result<Choice<'a>> 
         why.join("; ")
     );
     // The gap: a Q the fits' Q ranges leave uncovered, with ranges on both sides of it.
-    let ranges: Vec<(f64, f64)> = fits.iter().filter_map(|i| i.fit.range("Q")).collect();
+    let ranges: Vec<(f64, f64)> = fits.iter().filter_map(|i| i.fit.range(Param::Q)).collect();
     let covered = |q: f64| ranges.iter().any(|&(a, b)| q >= a && q <= b);
     let (qlo, qhi) = m.q.bounds();
     let probes = [qlo, 0.5 * (qlo + qhi), qhi];

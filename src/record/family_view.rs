@@ -18,7 +18,7 @@ impl Fit {
     /// where the record holds none).
     pub fn param_range(&self, f: &Family, i: usize) -> (f64, f64) {
         let p = &f.params[i];
-        self.range(p.name).unwrap_or((p.lo, p.hi))
+        self.column_range(p.name).unwrap_or((p.lo, p.hi))
     }
 
     /// The feature columns at points of the family's parameters.

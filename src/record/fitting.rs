@@ -256,10 +256,7 @@ pub fn fit(
     let problem = src.problem(&slices)?;
     let mut reg = SymbolicRegressor::new(params);
     reg.fit_problem(&problem, hooks)?;
-    let interrupted = hooks
-        .stop
-        .is_some_and(|s| s.load(std::sync::atomic::Ordering::SeqCst));
-    FitRecord::from_regressor(&reg, src, opts, interrupted)
+    FitRecord::from_regressor(&reg, src, opts)
 }
 
 impl FitRecord {
@@ -268,7 +265,6 @@ impl FitRecord {
         reg: &SymbolicRegressor,
         src: &Dataset,
         opts: &RecordOptions,
-        interrupted: bool,
     ) -> Result<FitRecord> {
         let (table, sel) = (&src.table, &src.selection);
         let params = &reg.params;
@@ -297,7 +293,7 @@ impl FitRecord {
             front: params.pareto.then(|| front_records(reg, f)),
             generations_run: reg.log().len(),
             infix: program.to_infix(f),
-            interrupted,
+            interrupted: reg.stopped_by() == crate::gp::regressor::StopReason::Interrupted,
             length: program.len(),
             levels: data_levels(table, sel),
             log: reg.log().to_vec(),
@@ -363,8 +359,16 @@ fn chosen_program(
 /// The smallest `n - k` of the rows, where the table has both columns.
 fn n_minus_k_min(table: &Table, features: &[String], columns: &[String]) -> Option<f64> {
     match (
-        table.index(column_for(features, columns, "n")),
-        table.index(column_for(features, columns, "k")),
+        table.index(column_for(
+            features,
+            columns,
+            crate::derived::Param::N.column(),
+        )),
+        table.index(column_for(
+            features,
+            columns,
+            crate::derived::Param::K.column(),
+        )),
     ) {
         (Ok(i), Ok(j)) => Some(
             table.columns[i]

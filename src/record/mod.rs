@@ -30,8 +30,8 @@ pub use fitting::{
     MAX_LEVELS, RecordOptions, check_domain_values, check_request, check_target_scale,
     distinct_levels, family_of, fit,
 };
-pub use paths::{absolute, shown_path};
-use paths::{normalize, relative_to};
+use paths::normalize;
+pub use paths::{absolute, relative_to, shown_path};
 pub use view::{Fit, Points, column_for, quantity_of};
 
 use crate::dataset::Residuals;
@@ -87,7 +87,9 @@ pub struct FitRecord {
     pub generations_run: usize,
     /// The program in infix notation.
     pub infix: String,
-    /// Whether the run was interrupted (Ctrl-C) before its last generation.
+    /// Whether the run was interrupted (Ctrl-C) before its last generation: written from
+    /// [`FitRecord::stopped_by`] (`stopped_by == interrupted`), the one source, and kept in the
+    /// file for readers of older formats.
     pub interrupted: bool,
     /// Length of the program (nodes).
     pub length: usize,

@@ -46,7 +46,7 @@ pub(super) fn normalize(p: &Path) -> PathBuf {
 
 /// `target` relative to the folder `base` (both absolute and normalized); `target` itself if
 /// they share no root.
-pub(super) fn relative_to(target: &Path, base: &Path) -> PathBuf {
+pub fn relative_to(target: &Path, base: &Path) -> PathBuf {
     let t: Vec<Component> = target.components().collect();
     let b: Vec<Component> = base.components().collect();
     let common = t.iter().zip(&b).take_while(|(x, y)| x == y).count();

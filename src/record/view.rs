@@ -2,6 +2,7 @@
 //! take from it, its features resolved to material quantities, its value at materials.
 
 use super::{FitRecord, shown_path};
+use crate::derived::Param;
 use crate::error::{Error, Result};
 use crate::gp::{Columns, Evaluator, Program};
 use crate::grid::{PAPER_K_BOUNDS, PAPER_N_BOUNDS, PAPER_Q_BOUNDS};
@@ -164,8 +165,14 @@ impl Fit {
         &self.record.features
     }
 
-    /// The training range of data column (or feature) `name`, if recorded.
-    pub fn range(&self, name: &str) -> Option<(f64, f64)> {
+    /// The training range of the lobe's parameter `p`, if recorded.
+    pub fn range(&self, p: Param) -> Option<(f64, f64)> {
+        self.column_range(p.column())
+    }
+
+    /// The training range of data column (or feature) `name`, if recorded: a family's
+    /// parameters, which are not the lobe's.
+    pub fn column_range(&self, name: &str) -> Option<(f64, f64)> {
         self.record
             .domain
             .get(self.column_for(name))
@@ -176,23 +183,21 @@ impl Fit {
     /// integers (its ends and middle when it holds none; the paper's 1..5 when no range is
     /// recorded); the range's ends always.
     pub fn k_samples(&self) -> Vec<f64> {
-        let (lo, hi) = self.range("k").unwrap_or(PAPER_K_BOUNDS);
+        let (lo, hi) = self.range(Param::K).unwrap_or(PAPER_K_BOUNDS);
         let inside = self
-            .recorded_levels("k")
+            .recorded_levels(Param::K)
             .unwrap_or_else(|| integers(lo, hi));
         with_ends(samples(inside, lo, hi), lo, hi)
     }
 
     /// The training levels of quantity `name` ([`FitRecord::levels`]) inside its recorded range
     /// (a level outside the domain the record claims is never sampled), if any.
-    fn recorded_levels(&self, name: &str) -> Option<Vec<f64>> {
-        let (lo, hi) = self
-            .range(name)
-            .unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+    fn recorded_levels(&self, p: Param) -> Option<Vec<f64>> {
+        let (lo, hi) = self.range(p).unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
         let v: Vec<f64> = self
             .record
             .levels
-            .get(self.column_for(name))?
+            .get(self.column_for(p.column()))?
             .iter()
             .copied()
             .filter(|x| *x >= lo && *x <= hi)
@@ -204,8 +209,8 @@ impl Fit {
     /// paper's levels 0.1..0.9 inside it (its ends and middle when it holds none); the range's
     /// ends always.
     pub fn q_samples(&self) -> Vec<f64> {
-        let (lo, hi) = self.range("Q").unwrap_or(PAPER_Q_BOUNDS);
-        let levels: Vec<f64> = self.recorded_levels("Q").unwrap_or_else(|| {
+        let (lo, hi) = self.range(Param::Q).unwrap_or(PAPER_Q_BOUNDS);
+        let levels: Vec<f64> = self.recorded_levels(Param::Q).unwrap_or_else(|| {
             (1..=9)
                 .map(|i| i as f64 / 10.0)
                 .filter(|q| *q >= lo - 1e-12 && *q <= hi + 1e-12)
@@ -217,7 +222,7 @@ impl Fit {
     /// The `n` range of the fit at degree `k`: its `n` range, from `k + 1` where it was trained
     /// on `n >= k + 1` only; `None` where that is empty.
     pub fn n_span(&self, k: f64) -> Option<(f64, f64)> {
-        let (lo, hi) = self.range("n").unwrap_or(PAPER_N_BOUNDS);
+        let (lo, hi) = self.range(Param::N).unwrap_or(PAPER_N_BOUNDS);
         let lo = if self.needs_n_above_k() {
             lo.max(k + 1.0)
         } else {
@@ -238,9 +243,10 @@ impl Fit {
 
     /// A typed error naming the first parameter of `(n, k, q)` outside the fit's domain.
     pub fn check_domain(&self, n: f64, k: f64, q: f64) -> Result<()> {
-        for (p, v) in [("k", k), ("Q", q), ("n", n)] {
-            if let Some((lo, hi)) = self.range(p) {
-                let above_k = p == "n" && self.needs_n_above_k();
+        for (param, v) in [(Param::K, k), (Param::Q, q), (Param::N, n)] {
+            let p = param.column();
+            if let Some((lo, hi)) = self.range(param) {
+                let above_k = param == Param::N && self.needs_n_above_k();
                 let lo_text = if above_k {
                     "k + 1".to_string()
                 } else {
@@ -265,16 +271,16 @@ impl Fit {
 
     /// The domain in words: `n in [1, 1000], k in [1, 5], Q in [0.1, 0.4]` (and `n >= k + 1`).
     pub fn domain_text(&self) -> String {
-        let mut parts: Vec<String> = ["n", "k", "Q"]
+        let mut parts: Vec<String> = Param::ALL
             .iter()
-            .filter_map(|p| {
+            .filter_map(|&p| {
                 self.range(p).map(|(lo, hi)| {
-                    let lo = if *p == "n" && self.needs_n_above_k() {
+                    let lo = if p == Param::N && self.needs_n_above_k() {
                         "k + 1".to_string()
                     } else {
                         fmt_f64(lo)
                     };
-                    format!("{p} in [{lo}, {}]", fmt_f64(hi))
+                    format!("{} in [{lo}, {}]", p.column(), fmt_f64(hi))
                 })
             })
             .collect();
@@ -349,9 +355,9 @@ impl Fit {
             })?;
         let col = |name: &str| table.index(name).map(|j| table.columns[j].clone());
         let (n, k, q, y) = (
-            col(self.column_for("n"))?,
-            col(self.column_for("k"))?,
-            col(self.column_for("Q"))?,
+            col(self.column_for(Param::N.column()))?,
+            col(self.column_for(Param::K.column()))?,
+            col(self.column_for(Param::Q.column()))?,
             col(&self.record.target)?,
         );
         let pts = (0..table.n_rows())
@@ -366,8 +372,8 @@ impl Fit {
     pub fn random_points(&self, count: usize, seed: u64) -> Vec<Material> {
         use rand::{Rng as _, SeedableRng as _};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        let (klo, khi) = self.range("k").unwrap_or(PAPER_K_BOUNDS);
-        let (qlo, qhi) = self.range("Q").unwrap_or(PAPER_Q_BOUNDS);
+        let (klo, khi) = self.range(Param::K).unwrap_or(PAPER_K_BOUNDS);
+        let (qlo, qhi) = self.range(Param::Q).unwrap_or(PAPER_Q_BOUNDS);
         let mut out = Vec::with_capacity(count);
         let mut tries = 0usize;
         while out.len() < count && tries < count.saturating_mul(100) {

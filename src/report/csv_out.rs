@@ -57,7 +57,7 @@ fn summary(r: &Report) -> CsvFile {
                 f.name.clone(),
                 f.record.engine.clone(),
                 fmt_f64(x.residuals.r2),
-                opt(paper_r2(f.range("Q"))),
+                opt(paper_r2(f.range(crate::derived::Param::Q))),
                 fmt_f64(x.residuals.mae),
                 fmt_f64(x.residuals.rmse),
                 fmt_f64(x.residuals.max_abs),

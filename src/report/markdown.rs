@@ -330,7 +330,7 @@ fn summary(md: &mut String, r: &Report) {
             "| `{}` | {:.6} | {} | {:.4} | {:.4} | {:.4} | {:.3e} | {} | {} | {} | {} | {:.2} s |",
             f.name,
             res.r2,
-            paper_r2(f.range("Q")).map_or("-".into(), |v| format!("{v}")),
+            paper_r2(f.range(crate::derived::Param::Q)).map_or("-".into(), |v| format!("{v}")),
             res.mae,
             res.rmse,
             res.max_abs,

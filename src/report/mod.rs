@@ -11,6 +11,7 @@
 mod charts;
 mod csv_out;
 pub mod family;
+pub mod inputs;
 mod markdown;
 pub mod model;
 #[cfg(feature = "plots")]

@@ -2,6 +2,10 @@
 //! and the library. The renderers (`markdown`, `csv_out` and, with the
 //! `plots` feature, `charts`) only lay it out.
 
+use super::inputs::{self, CheckFile, EngineRun, EnginesFile};
+pub use super::inputs::{
+    RenderCentre, RenderComparison, RenderRow, Renders, Srbench, SrbenchGroup,
+};
 use super::tables::{self, Edge, Residuals, StabilityRow, Table1Row, Table2Row};
 use crate::accuracy::{self, Cell};
 use crate::error::{Error, Result};
@@ -9,7 +13,7 @@ use crate::gp::Program;
 use crate::material::Material;
 use crate::record::Fit;
 use crate::{integral, paper};
-use std::collections::{BTreeMap, HashMap};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// Report options.
@@ -17,13 +21,13 @@ use std::path::{Path, PathBuf};
 pub struct Options {
     /// The epicenter zone of Table 1: angles where `BF >= zone_level`.
     pub zone_level: f64,
-    /// `fits/check_gplearn.json`, for gplearn's points on the error-against-time chart.
+    /// `fits/measurements/check_gplearn.json`, for gplearn's points on the error-against-time chart.
     pub gplearn_check: Option<PathBuf>,
-    /// `fits/compare_engines.json` (scripts/compare_engines.py): the engines on the full domain.
+    /// `fits/measurements/compare_engines.json` (scripts/compare_engines.py): the engines on the full domain.
     pub engines: Option<PathBuf>,
-    /// `fits/furnace_render.json` (scripts/furnace_render.py): the lobe rendered in Mitsuba 3.
+    /// `fits/measurements/furnace_render.json` (scripts/furnace_render.py): the lobe rendered in Mitsuba 3.
     pub renders: Option<PathBuf>,
-    /// `fits/srbench/srbench.json` (scripts/srbench.py): the Feynman problems.
+    /// `fits/measurements/srbench/srbench.json` (scripts/srbench.py): the Feynman problems.
     pub srbench: Option<PathBuf>,
     /// The training data of every fit, instead of the one its record names.
     pub data: Option<PathBuf>,
@@ -38,10 +42,10 @@ impl Default for Options {
     fn default() -> Options {
         Options {
             zone_level: 0.6,
-            gplearn_check: Some(PathBuf::from("fits/check_gplearn.json")),
-            engines: Some(PathBuf::from("fits/compare_engines.json")),
-            renders: Some(PathBuf::from("fits/furnace_render.json")),
-            srbench: Some(PathBuf::from("fits/srbench/srbench.json")),
+            gplearn_check: Some(PathBuf::from("fits/measurements/check_gplearn.json")),
+            engines: Some(PathBuf::from("fits/measurements/compare_engines.json")),
+            renders: Some(PathBuf::from("fits/measurements/furnace_render.json")),
+            srbench: Some(PathBuf::from("fits/measurements/srbench/srbench.json")),
             data: None,
             paper: false,
             quick: false,
@@ -205,189 +209,6 @@ pub struct Report {
     pub srbench: Option<Srbench>,
     /// The stiff and extreme cases of the integral (with `paper`).
     pub stability: Option<Vec<StabilityRow>>,
-}
-
-/// One engine's results on one split and noise level of `scripts/srbench.py`.
-#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
-pub struct SrbenchGroup {
-    /// `held-out` or `tuning`.
-    pub split: String,
-    /// Noise on the training target (fraction of its RMS).
-    pub noise: f64,
-    /// The engine and budget.
-    pub engine: String,
-    /// The engine without its budget (one curve of the chart).
-    pub family: String,
-    /// Runs (problems x seeds).
-    pub runs: usize,
-    /// Runs with test R^2 > 0.999.
-    pub solved: usize,
-    /// `solved / runs`.
-    pub solution_rate: f64,
-    /// Median test R^2.
-    pub median_test_r2: Option<f64>,
-    /// Median wall time (s).
-    pub median_wall: Option<f64>,
-    /// Median model length.
-    pub median_length: Option<f64>,
-    /// Runs whose model is the formula up to a constant factor.
-    pub recovered: usize,
-    /// The largest wall time / `max_time` (time-limited engines).
-    pub max_wall_over_budget: Option<f64>,
-    /// Runs over the budget's limit (wall > max(1.05 max_time, max_time + 0.05 s)).
-    pub budget_violations: usize,
-}
-
-/// `scripts/srbench.py`'s JSON.
-#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
-pub struct Srbench {
-    /// Where it was read.
-    #[serde(skip)]
-    pub path: PathBuf,
-    /// Which problems (`held-out`, `tuning`, `all`).
-    pub problems: String,
-    /// Seeds per problem.
-    pub seeds: usize,
-    /// Whether `exp` was in the function set.
-    pub exp: bool,
-    /// The per-engine results.
-    pub summary: Vec<SrbenchGroup>,
-}
-
-impl Srbench {
-    /// The Feynman results at `path`, if it exists (a file that does not parse is an error
-    /// naming it).
-    pub fn load(path: &Path) -> Result<Option<Srbench>> {
-        if !path.exists() {
-            return Ok(None);
-        }
-        let text = crate::io::read_text(path, crate::record::MAX_RECORD_BYTES)?;
-        let mut r: Srbench = serde_json::from_str(&text).map_err(|e| {
-            Error::data(
-                path.display(),
-                format!("not a scripts/srbench.py file: {e}"),
-            )
-        })?;
-        r.path = path.to_path_buf();
-        Ok(Some(r))
-    }
-}
-
-/// One white-furnace render of `scripts/furnace_render.py`, as its JSON holds it.
-#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
-pub struct RenderRow {
-    /// The material.
-    pub n: f64,
-    /// Its degree.
-    pub k: f64,
-    /// Its level.
-    #[serde(rename = "Q")]
-    pub q: f64,
-    /// `phong` or `microfacet`.
-    #[serde(rename = "use")]
-    pub use_: String,
-    /// `exact` or the fit record whose coefficient scaled the BSDF.
-    pub coef: String,
-    /// Pixels compared with `normfit furnace`.
-    pub pixels_tested: usize,
-    /// The largest |rendered - expected| / standard error over them.
-    pub max_abs_z: f64,
-    /// The median standard error of those pixels.
-    pub median_se: f64,
-    /// The centre pixel.
-    pub centre: RenderCentre,
-    /// Whether every check held.
-    pub passed: bool,
-    /// The image, relative to the JSON's folder.
-    pub image: String,
-    /// Image size in pixels.
-    pub resolution: usize,
-    /// Samples per pixel.
-    pub spp: usize,
-}
-
-/// The centre pixel of a render.
-#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
-pub struct RenderCentre {
-    /// Its rendered value.
-    pub value: f64,
-    /// Its standard error.
-    pub se: f64,
-    /// `normfit furnace`'s albedo averaged over the pixel.
-    pub expected: f64,
-    /// Whether the albedo at normal incidence is 1 (then the value is checked against 1).
-    pub albedo_one: bool,
-}
-
-/// The paper's comparison, rendered.
-#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
-pub struct RenderComparison {
-    /// The material.
-    pub n: f64,
-    /// Its degree.
-    pub k: f64,
-    /// Its level.
-    #[serde(rename = "Q")]
-    pub q: f64,
-    /// The brightest pixel of either image.
-    pub peak: f64,
-    /// The largest difference between the two images.
-    pub max_abs_difference: f64,
-    /// The images (`blinn-phong`, `angle`, `difference`), relative to the JSON's folder.
-    pub images: std::collections::BTreeMap<String, String>,
-}
-
-/// `scripts/furnace_render.py`'s JSON.
-#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
-pub struct Renders {
-    /// Where it was read (image paths are relative to its folder).
-    #[serde(skip)]
-    pub path: PathBuf,
-    /// Mitsuba's variant.
-    pub variant: String,
-    /// Mitsuba's version.
-    pub mitsuba: String,
-    /// The integrator.
-    pub integrator: String,
-    /// Pixels whose area lies inside this incidence angle were tested.
-    pub max_theta_i_deg: f64,
-    /// The limit on |z|.
-    pub z_limit: f64,
-    /// The furnace renders.
-    pub renders: Vec<RenderRow>,
-    /// The paper's comparison.
-    pub comparison: Option<RenderComparison>,
-    /// Whether every render passed.
-    pub passed: bool,
-}
-
-impl Renders {
-    /// The renders' JSON at `path`, if it exists (a file that does not parse is an error
-    /// naming it).
-    pub fn load(path: &Path) -> Result<Option<Renders>> {
-        if !path.exists() {
-            return Ok(None);
-        }
-        let text = crate::io::read_text(path, crate::record::MAX_RECORD_BYTES)?;
-        let mut r: Renders = serde_json::from_str(&text)
-            .map_err(|e| Error::data(path.display(), format!("not a furnace-render file: {e}")))?;
-        r.path = path.to_path_buf();
-        Ok(Some(r))
-    }
-
-    /// An image's link from a report written into `out`.
-    pub fn link(&self, image: &str, out: &Path) -> String {
-        let dir = self.path.parent().unwrap_or(Path::new(""));
-        let same = match (dir.canonicalize(), out.canonicalize()) {
-            (Ok(a), Ok(b)) => a == b,
-            _ => false,
-        };
-        if same {
-            image.to_string()
-        } else {
-            dir.join(image).display().to_string()
-        }
-    }
 }
 
 /// Sample exponents in `[lo, hi]`: the integers up to 10 there, then log-spaced.
@@ -596,56 +417,6 @@ fn furnace(fits: &[Fit]) -> Result<Vec<FurnacePanel>> {
         .collect()
 }
 
-/// gplearn's and normfit's search runs from the check script's JSON: (engine, grid, wall_s, r2,
-/// program).
-/// `scripts/check_gplearn.py`'s JSON, as far as the report reads it: the search comparison's
-/// runs per grid and engine.
-#[derive(Debug, Clone, Default, serde::Deserialize)]
-struct CheckFile {
-    #[serde(default)]
-    search: CheckSearch,
-}
-
-#[derive(Debug, Clone, Default, serde::Deserialize)]
-struct CheckSearch {
-    #[serde(default)]
-    grids: BTreeMap<String, CheckGrid>,
-}
-
-#[derive(Debug, Clone, Default, serde::Deserialize)]
-struct CheckGrid {
-    #[serde(default)]
-    runs: BTreeMap<String, Vec<CheckRun>>,
-}
-
-#[derive(Debug, Clone, serde::Deserialize)]
-struct CheckRun {
-    wall_s: Option<f64>,
-    r2: Option<f64>,
-    program: Option<String>,
-}
-
-fn check_runs(path: &Path) -> Vec<(String, String, f64, f64, String)> {
-    let Ok(text) = std::fs::read_to_string(path) else {
-        return Vec::new();
-    };
-    let Ok(file) = serde_json::from_str::<CheckFile>(&text) else {
-        return Vec::new();
-    };
-    let mut out = Vec::new();
-    for (grid, g) in &file.search.grids {
-        for engine in ["gplearn", "normfit"] {
-            for r in g.runs.get(engine).into_iter().flatten() {
-                let (Some(w), Some(r2), Some(p)) = (r.wall_s, r.r2, r.program.as_ref()) else {
-                    continue;
-                };
-                out.push((engine.to_string(), grid.clone(), w, r2, p.clone()));
-            }
-        }
-    }
-    out
-}
-
 /// The check script's runs as points, their energy error over the Table 2 cells of their grid.
 fn check_points(path: &Path, host: Option<&Fit>) -> Result<Vec<RunPoint>> {
     let Some(host) = host else {
@@ -655,7 +426,10 @@ fn check_points(path: &Path, host: Option<&Fit>) -> Result<Vec<RunPoint>> {
     let mut probe = host.clone();
     probe.record.features = names.clone();
     probe.record.columns = names.clone();
-    let runs = check_runs(path);
+    let Some(file) = inputs::load::<CheckFile>(path, "scripts/check_gplearn.py")? else {
+        return Ok(Vec::new());
+    };
+    let runs = file.search_runs();
     if runs.is_empty() {
         return Ok(Vec::new());
     }
@@ -671,74 +445,29 @@ fn check_points(path: &Path, host: Option<&Fit>) -> Result<Vec<RunPoint>> {
     let ((l0, l1), (h0, h1)) = (crate::paper::LOW_RANGE, crate::paper::HIGH_RANGE);
     let (low, high) = (cells(l0, l1)?, cells(h0, h1)?);
     let mut out = Vec::new();
-    for (engine, grid, wall, r2, prog) in runs {
-        let grid_cells = if grid.contains("low") { &low } else { &high };
-        let Ok(p) = Program::parse(&prog, Some(&names)) else {
+    for run in runs {
+        let grid_cells = if run.grid.contains("low") {
+            &low
+        } else {
+            &high
+        };
+        let Ok(p) = Program::parse(run.program, Some(&names)) else {
             continue;
         };
         out.push(RunPoint {
-            label: format!("{engine} (check_gplearn runs)"),
-            wall_s: wall,
-            one_minus_r2: 1.0 - r2,
+            label: format!("{} (check_gplearn runs)", run.engine),
+            wall_s: run.wall_s,
+            one_minus_r2: 1.0 - run.r2,
             max_energy_error: accuracy::program_max_energy_error(&probe, &p, grid_cells)?,
         });
     }
     Ok(out)
 }
 
-/// `scripts/compare_engines.py`'s JSON, as far as the report reads it.
-#[derive(Debug, Clone, serde::Deserialize)]
-struct EnginesFile {
-    #[serde(default)]
-    task: String,
-    #[serde(default)]
-    runs: Vec<EngineRun>,
-}
-
-/// One run of `scripts/compare_engines.py` (keys the report does not read are ignored).
-#[derive(Debug, Clone, serde::Deserialize)]
-struct EngineRun {
-    engine: String,
-    /// 1 in files from before the budget sweep.
-    #[serde(default = "one_thread")]
-    threads: u64,
-    population_size: u64,
-    generations: u64,
-    max_time: Option<f64>,
-    wall_s: Option<f64>,
-    val_r2: Option<f64>,
-    val_max_energy_error: Option<f64>,
-}
-
-fn one_thread() -> u64 {
-    1
-}
-
-impl EngineRun {
-    /// Its group: engine, threads and budget.
-    fn key(&self) -> (String, u64, String) {
-        let budget = match self.max_time {
-            Some(t) => format!(
-                "{}, --max-time {}",
-                self.population_size,
-                crate::io::fmt_f64(t)
-            ),
-            None => format!("{} x {}", self.population_size, self.generations),
-        };
-        (self.engine.clone(), self.threads, budget)
-    }
-}
-
 fn engines(path: &Path) -> Result<Option<Engines>> {
-    let Ok(text) = std::fs::read_to_string(path) else {
+    let Some(file) = inputs::load::<EnginesFile>(path, "scripts/compare_engines.py")? else {
         return Ok(None);
     };
-    let file: EnginesFile = serde_json::from_str(&text).map_err(|e| {
-        Error::data(
-            path.display(),
-            format!("not a scripts/compare_engines.py file: {e}"),
-        )
-    })?;
     let runs = file.runs;
     let mut keys: Vec<(String, u64, String)> = Vec::new();
     for r in &runs {

@@ -207,7 +207,9 @@ pub struct Edge {
 /// Edges of a fit's domain: each of its degrees ([`Fit::k_samples`]), Q at both ends of its
 /// range, `n` over the integers of its `n` range for that `k` (at most 1000 of them).
 pub fn edges(fit: &Fit) -> Result<Vec<Edge>> {
-    let (q_lo, q_hi) = fit.range("Q").unwrap_or(crate::grid::PAPER_Q_BOUNDS);
+    let (q_lo, q_hi) = fit
+        .range(crate::derived::Param::Q)
+        .unwrap_or(crate::grid::PAPER_Q_BOUNDS);
     let norm = fit.record.normalization;
     let mut out = Vec::new();
     for k in fit.k_samples() {

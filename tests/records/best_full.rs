@@ -77,7 +77,7 @@ fn at_most_about_30_operations_with_its_derived_inputs() {
         .count();
     let derived = normfit::derived::TABLE.ops(fit.features());
     assert!(ops + derived <= 30, "{ops} + {derived}");
-    assert_eq!(fit.range("Q"), Some((0.1, 0.9)));
+    assert_eq!(fit.range(normfit::derived::Param::Q), Some((0.1, 0.9)));
     assert!(fit.needs_n_above_k());
 }
 

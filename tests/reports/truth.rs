@@ -594,11 +594,11 @@ fn a_summary_says_how_many_generations_ran_where_max_time_stopped_the_run() {
 
 #[test]
 fn the_engines_table_takes_the_scripts_medians_for_an_even_number_of_seeds() {
-    // fits/compare_engines.json holds 8 seeds per group: numpy's median is the mean of the two
+    // fits/measurements/compare_engines.json holds 8 seeds per group: numpy's median is the mean of the two
     // middle runs, and the report's medians must be the script's own.
     let path = std::path::PathBuf::from(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/fits/compare_engines.json"
+        "/fits/measurements/compare_engines.json"
     ));
     let file: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
