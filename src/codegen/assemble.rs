@@ -3,9 +3,11 @@
 
 use super::dag::{Dag, Input};
 use super::doc::*;
-use super::emit::{Helper, body};
+use super::emit::body;
 use super::fitinfo::*;
+use super::ir::Helper;
 use super::names::*;
+use super::printer::Printer;
 use super::scene::{FixedValue, Scene, SceneMaterial};
 use super::syntax::{Lang, Syntax};
 use super::{quantities, sampling, scene, shader};
@@ -49,14 +51,6 @@ pub enum Samplers {
 /// Random points a shader function's f32 error is measured on.
 const F32_POINTS: usize = 10_000;
 
-/// The helpers a module's functions use, in Rust and in the shading languages: one set, filled
-/// as functions are printed and printed once after them.
-#[derive(Debug, Default)]
-struct Helpers {
-    rust: BTreeSet<Helper>,
-    shader: BTreeSet<shader::Helper>,
-}
-
 /// One function to print: its name and doc, the fit, the parameters fixed by a scene (`None`:
 /// free), and where its f32 error is measured (`None`: the fit's domain).
 struct FnSpec<'a> {
@@ -92,7 +86,7 @@ fn feature_inputs(fit: &Fit, inputs: [Option<f64>; 3]) -> Result<Vec<Input>> {
 }
 
 /// One function from a fit in `target`'s language.
-fn function(target: Target, spec: &FnSpec, helpers: &mut Helpers) -> Result<String> {
+fn function(target: Target, spec: &FnSpec, printer: &mut Printer) -> Result<String> {
     let feature_inputs = feature_inputs(spec.fit, spec.inputs)?;
     let (dag, root, simplified) = if target.form == Form::Simplified {
         let formula = crate::formula::formula(spec.fit)?;
@@ -105,9 +99,9 @@ fn function(target: Target, spec: &FnSpec, helpers: &mut Helpers) -> Result<Stri
     };
     let simplified = simplified.map(|f| (f.max_rel_diff, f.points));
     if target.lang.syntax().is_f32() {
-        shader_function(target.lang, spec, &dag, root, simplified, helpers)
+        shader_function(target.lang, spec, &dag, root, simplified, printer)
     } else {
-        Ok(rust_function(spec, &dag, root, simplified, helpers))
+        Ok(rust_function(spec, &dag, root, simplified, printer))
     }
 }
 
@@ -118,7 +112,7 @@ fn shader_function(
     dag: &Dag,
     root: super::dag::Id,
     simplified: Option<(f64, usize)>,
-    helpers: &mut Helpers,
+    printer: &mut Printer,
 ) -> Result<String> {
     let low = shader::lower(dag, root, spec.inputs);
     shader::check_literals(&low)?;
@@ -132,7 +126,7 @@ fn shader_function(
     let want = spec.fit.eval(&pts)?;
     let got = pts.iter().map(|m| low.eval_f32([m.n, m.k, m.q]));
     let worst = crate::formula::max_rel_diff(got, &want);
-    helpers.shader.extend(low.helpers());
+    printer.uses(low.helpers());
     let fig = Figures {
         ops: low.ops(),
         derived_ops: 0,
@@ -158,11 +152,11 @@ fn rust_function(
     dag: &Dag,
     root: super::dag::Id,
     simplified: Option<(f64, usize)>,
-    helpers: &mut Helpers,
+    printer: &mut Printer,
 ) -> String {
     let vars = var_names();
     let b = body(dag, root, &vars);
-    helpers.rust.extend(b.helpers.iter().copied());
+    printer.uses(b.helpers.iter().copied());
     let derived: BTreeSet<usize> = b
         .used_params
         .iter()
@@ -247,24 +241,12 @@ pub fn generate_for(
     if target.samplers == Samplers::With && scene.is_none() {
         return Err(Error::SamplingWithoutScene);
     }
-    let mut helpers = Helpers::default();
-    let mut items = match scene {
-        None => fit_items(fits, target, &mut helpers)?,
-        Some(scene) => scene_items(fits, scene, target, &mut helpers)?,
+    let mut printer = Printer::new(target.lang);
+    let items = match scene {
+        None => fit_items(fits, target, &mut printer)?,
+        Some(scene) => scene_items(fits, scene, target, &mut printer)?,
     };
-    if !syn.is_f32() {
-        for h in helpers.rust {
-            items.push(h.source().to_string());
-        }
-    } else {
-        // GLSL calls only what is declared above: the helpers go first.
-        let helpers: Vec<String> = helpers
-            .shader
-            .into_iter()
-            .map(|h| shader::helper(target.lang, h))
-            .collect();
-        items.splice(0..0, helpers);
-    }
+    let items = printer.finish(items);
     let sources: Vec<String> = fits
         .iter()
         .map(|f| format!("`{}`", doc_text(&f.fit.shown_path())))
@@ -308,7 +290,7 @@ fn in_module(mut out: String, body: &str, module: Option<&str>) -> Result<String
 }
 
 /// Without a scene: one function per fit, and in Rust the dispatcher.
-fn fit_items(fits: &[FitInfo], target: Target, helpers: &mut Helpers) -> Result<Vec<String>> {
+fn fit_items(fits: &[FitInfo], target: Target, printer: &mut Printer) -> Result<Vec<String>> {
     let mut items = Vec::new();
     let mut seen = BTreeSet::new();
     for info in fits {
@@ -337,11 +319,11 @@ fn fit_items(fits: &[FitInfo], target: Target, helpers: &mut Helpers) -> Result<
             inputs: [None; 3],
             over: None,
         };
-        items.push(function(target, &spec, helpers)?);
+        items.push(function(target, &spec, printer)?);
     }
     if target.lang.syntax().has_options() {
         items.push(dispatcher(fits));
-        helpers.rust.insert(Helper::Within);
+        printer.uses([Helper::Within]);
     }
     Ok(items)
 }
@@ -352,7 +334,7 @@ fn scene_items(
     fits: &[FitInfo],
     scene: &Scene,
     target: Target,
-    helpers: &mut Helpers,
+    printer: &mut Printer,
 ) -> Result<Vec<String>> {
     check_scene_names(scene, target)?;
     let mut items = Vec::new();
@@ -378,10 +360,10 @@ fn scene_items(
             inputs: [m.n.fixed(), m.k.fixed(), m.q.fixed()],
             over: Some((m, over)),
         };
-        items.push(function(target, &spec, helpers)?);
+        items.push(function(target, &spec, printer)?);
     }
     if target.samplers == Samplers::With {
-        items.extend(sampler_items(scene, target.lang, helpers)?);
+        items.extend(sampler_items(scene, printer)?);
     }
     Ok(items)
 }
@@ -440,13 +422,14 @@ fn fixed_item(
 
 /// Each material's importance sampler, the reflected pdf where a material needs it, and the
 /// language's select helper.
-fn sampler_items(scene: &Scene, lang: Lang, helpers: &mut Helpers) -> Result<Vec<String>> {
+fn sampler_items(scene: &Scene, printer: &mut Printer) -> Result<Vec<String>> {
+    let lang = printer.lang();
     let mut items = Vec::new();
     let all: Vec<&SceneMaterial> = scene.materials.iter().chain(&scene.textured).collect();
     for m in &all {
         let s = sampling::MaterialSampler::new(m)?;
         if s.sample.uses_expm1() {
-            helpers.shader.insert(shader::Helper::Expm1);
+            printer.uses([Helper::Expm1]);
         }
         items.push(s.source(lang, m)?);
     }

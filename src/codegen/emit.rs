@@ -2,35 +2,16 @@
 //! it as it is), the last operation as the tail expression, and the protected helpers it needs.
 
 use super::dag::{Dag, Expr, Id};
+use super::ir::Helper;
 use super::names::literal;
 use crate::gp::Function;
 use std::collections::BTreeSet;
 
-/// The private helpers a function may call, with gplearn's closures.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Helper {
-    /// Protected division.
-    Div,
-    /// Protected logarithm.
-    Log,
-    /// Protected inverse.
-    Inv,
-    /// NaN-propagating maximum.
-    Max,
-    /// NaN-propagating minimum.
-    Min,
-    /// The dispatcher's range test.
-    Within,
-    /// The opt-in protected exponential.
-    Exp,
-    /// The opt-in protected power.
-    Pow,
-}
-
-impl Helper {
-    /// The helper's source.
-    pub fn source(self) -> &'static str {
-        match self {
+/// The Rust source of helper `h`, gplearn's closures in f64; `None` for the one Rust needs no
+/// helper for (`exp_m1` is in std).
+pub fn rust_helper(h: Helper) -> Option<&'static str> {
+    Some({
+        match h {
             Helper::Div => {
                 "/// gplearn's protected division: `x1 / x2` where `|x2| > 0.001`, else 1.
 #[inline]
@@ -112,8 +93,9 @@ fn within(v: f64, lo: f64, hi: f64) -> bool {
 }
 "
             }
+            Helper::Expm1 => return None,
         }
-    }
+    })
 }
 
 /// The emitted body of one function.

@@ -51,33 +51,41 @@ pub enum Op {
     PPow,
 }
 
-/// The helpers a shader module may need.
+/// The helpers a module's functions may call, in every target: one set per module, printed once
+/// after (Rust) or before (shaders) its functions. Not every target needs every helper: Rust has
+/// `exp_m1`, the shading languages have NaN-ignoring `max`/`min` of their own and no range test.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Helper {
-    /// `normfit_pdiv`.
-    PDiv,
-    /// `normfit_plog`.
-    PLog,
-    /// `normfit_pinv`.
-    PInv,
-    /// `normfit_expm1`.
+    /// gplearn's protected division (`pdiv`, `normfit_pdiv`).
+    Div,
+    /// gplearn's protected logarithm.
+    Log,
+    /// gplearn's protected inverse.
+    Inv,
+    /// numpy's NaN-propagating maximum (Rust).
+    Max,
+    /// numpy's NaN-propagating minimum (Rust).
+    Min,
+    /// The dispatcher's range test (Rust).
+    Within,
+    /// `exp(a) - 1` without cancellation (shaders).
     Expm1,
-    /// `normfit_pexp`.
-    PExp,
-    /// `normfit_ppow`.
-    PPow,
+    /// normfit's opt-in protected exponential.
+    Exp,
+    /// normfit's opt-in protected power.
+    Pow,
 }
 
 impl Op {
     /// The helper function the operation needs, if any.
     pub fn helper(self) -> Option<Helper> {
         match self {
-            Op::PDiv => Some(Helper::PDiv),
-            Op::PLog => Some(Helper::PLog),
-            Op::PInv => Some(Helper::PInv),
+            Op::PDiv => Some(Helper::Div),
+            Op::PLog => Some(Helper::Log),
+            Op::PInv => Some(Helper::Inv),
             Op::Expm1 => Some(Helper::Expm1),
-            Op::PExp => Some(Helper::PExp),
-            Op::PPow => Some(Helper::PPow),
+            Op::PExp => Some(Helper::Exp),
+            Op::PPow => Some(Helper::Pow),
             _ => None,
         }
     }

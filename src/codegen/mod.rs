@@ -21,6 +21,7 @@ mod fitinfo;
 mod ir;
 mod kernel;
 mod names;
+mod printer;
 mod quantities;
 mod sampling;
 mod scene;

@@ -308,10 +308,12 @@ pub fn statements(lang: Lang, stmts: &[(usize, Sx)], name: &dyn Fn(usize) -> Str
     s
 }
 
-/// The helper's source in `lang`.
-pub fn helper(lang: Lang, h: Helper) -> String {
+/// The helper's source in shading language `lang`; `None` for those the shading languages need
+/// no helper for (their own `max` and `min`; no range test).
+pub fn helper(lang: Lang, h: Helper) -> Option<String> {
     let (doc, name, args, cond, then, otherwise) = match h {
-        Helper::PDiv => (
+        Helper::Max | Helper::Min | Helper::Within => return None,
+        Helper::Div => (
             "gplearn's protected division: x1 / x2 where |x2| > 0.001, else 1.",
             "normfit_pdiv",
             2,
@@ -319,7 +321,7 @@ pub fn helper(lang: Lang, h: Helper) -> String {
             "x1 / x2",
             "1.0",
         ),
-        Helper::PLog => (
+        Helper::Log => (
             "gplearn's protected logarithm: ln|x1| where |x1| > 0.001, else 0.",
             "normfit_plog",
             1,
@@ -327,7 +329,7 @@ pub fn helper(lang: Lang, h: Helper) -> String {
             "log(abs(x1))",
             "0.0",
         ),
-        Helper::PInv => (
+        Helper::Inv => (
             "gplearn's protected inverse: 1 / x1 where |x1| > 0.001, else 0.",
             "normfit_pinv",
             1,
@@ -335,7 +337,7 @@ pub fn helper(lang: Lang, h: Helper) -> String {
             "1.0 / x1",
             "0.0",
         ),
-        Helper::PExp => (
+        Helper::Exp => (
             "normfit's protected exponential: exp(min(x1, 100)) (in f32 it overflows above 88.7).",
             "normfit_pexp",
             1,
@@ -343,7 +345,7 @@ pub fn helper(lang: Lang, h: Helper) -> String {
             "exp(x1)",
             "exp(100.0)",
         ),
-        Helper::PPow => (
+        Helper::Pow => (
             "normfit's protected power: |x1|^x2 where |x1| > 0.001, else 1 (f64 also gives 1 where\n/// the power overflows; f32 overflows to inf).",
             "normfit_ppow",
             2,
@@ -377,7 +379,7 @@ pub fn helper(lang: Lang, h: Helper) -> String {
         .collect();
     let open = syn.function_open(name, &params, syn.ty(Ty::Float), &[]);
     let body = syn.guarded_return(cond, &then, otherwise);
-    format!("/// {doc}\n{open}{body}}}\n")
+    Some(format!("/// {doc}\n{open}{body}}}\n"))
 }
 
 #[cfg(test)]
@@ -416,7 +418,7 @@ mod tests {
         for x in [[1.0, 3.0, 0.5], [2.0, 2.0005, 4.0], [-1.0, 7.0, 0.25]] {
             assert_eq!(l.eval_f64(x), dag.eval(root, &x), "{x:?}");
         }
-        assert!(l.helpers().contains(&Helper::PDiv));
+        assert!(l.helpers().contains(&Helper::Div));
     }
 
     #[test]

@@ -85,8 +85,11 @@ fn the_committed_script_outputs_parse() {
     let check: Option<CheckFile> =
         inputs::load(&root.join("fits/measurements/check_gplearn.json"), "check").unwrap();
     assert!(!check.unwrap().search.grids.is_empty());
-    let e: Option<EnginesFile> =
-        inputs::load(&root.join("fits/measurements/compare_engines.json"), "engines").unwrap();
+    let e: Option<EnginesFile> = inputs::load(
+        &root.join("fits/measurements/compare_engines.json"),
+        "engines",
+    )
+    .unwrap();
     assert!(!e.unwrap().runs.is_empty());
     assert!(
         Renders::load(&root.join("fits/measurements/furnace_render.json"))
