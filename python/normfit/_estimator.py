@@ -73,6 +73,20 @@ class _Function:
 
     def __init__(self, function, name, arity):
         self.function, self.name, self.arity = function, name, arity
+        self._id = None
+
+    def _engine_id(self):
+        """Its engine function, registered on first use: one per object (two objects under one
+        name are two functions; each estimator parses its programs with its own)."""
+        if self._id is None:
+            self._id = _core.register_function(self.name, self.arity, self.function)
+        return self._id
+
+    def __getstate__(self):
+        # The engine id belongs to this process: an unpickled function registers anew.
+        state = self.__dict__.copy()
+        state["_id"] = None
+        return state
 
     def __call__(self, *args):
         if self.function is None:
@@ -178,6 +192,9 @@ class _Program:
         self.feature_names = feature_names
         self._functions = functions or {}
 
+    def _ids(self):
+        return [f._engine_id() for f in self._functions.values()]
+
     def __str__(self):
         return self._named
 
@@ -187,7 +204,7 @@ class _Program:
     @property
     def program(self):
         out = []
-        for kind, name, v in _core.nodes(self._text):
+        for kind, name, v in _core.nodes(self._text, self._ids()):
             if kind == "f":
                 out.append(self._functions.get(name) or _builtin(name, int(v)))
             elif kind == "x":
@@ -256,7 +273,8 @@ class _Program:
         X = np.ascontiguousarray(X, dtype=np.float64)
         if X.ndim != 2 or X.shape[1] != self._n:
             raise ValueError("X must have %d columns" % self._n)
-        out = _core.execute(self._text, self._n, memoryview(X.reshape(-1)), X.shape[0])
+        out = _core.execute(self._text, self._n, memoryview(X.reshape(-1)), X.shape[0],
+                           self._ids())
         return np.frombuffer(out, dtype=np.float64).copy()
 
 
@@ -286,14 +304,18 @@ class SymbolicRegressor(RegressorMixin, BaseEstimator):
         """The parameters as the engine's JSON (gplearn's names), with gplearn's own type
         checks; the engine validates the values."""
         s = {name: getattr(self, name) for name in _GPLEARN + _OWN if name != "low_memory"}
-        # Functions and metrics made in Python are registered with the engine by name.
+        # Functions made in Python are the estimator's own: each is registered with the engine
+        # once and parsed in this estimator's scope (engine ids in self._custom's order).
+        # Metrics made in Python are registered by name.
         self._custom = {}
         fs = s["function_set"]
         if not isinstance(fs, str) and hasattr(fs, "__len__"):
             names = []
             for f in fs:
                 if isinstance(f, _Function) and f.function is not None:
-                    _core.register_function(f.name, f.arity, f.function)
+                    if f.name in self._custom and self._custom[f.name] is not f:
+                        raise ValueError("function_set: two functions named %r" % f.name)
+                    f._engine_id()
                     self._custom[f.name] = f
                     names.append(f.name)
                 else:
@@ -363,7 +385,8 @@ class SymbolicRegressor(RegressorMixin, BaseEstimator):
         engine = getattr(self, "_engine", None) if self.warm_start else None
         if engine is None:
             engine = _core.Engine()
-        interrupted = engine.fit(_training(X, y, w), json.dumps(settings))
+        ids = [f._engine_id() for f in self._custom.values()]
+        interrupted = engine.fit(_training(X, y, w), json.dumps(settings), ids)
         self._engine = engine
         self._take(json.loads(engine.result()), X.shape[1])
         self._train = (X, y, w)

@@ -4,6 +4,7 @@
 //! The estimator itself (scikit-learn's interface, gplearn's names) is `normfit/_estimator.py`;
 //! its parameters are [`normfit::gp::Params`], the one parameter list, as JSON.
 
+mod custom;
 mod wording;
 use normfit::dataset::Dataset;
 use normfit::gp::regressor::{Hooks, SymbolicRegressor};
@@ -143,30 +144,13 @@ fn array_of<'py>(py: Python<'py>, v: &[f64]) -> PyResult<Bound<'py, PyAny>> {
     np.call_method1("frombuffer", (bytes(py, v), "float64"))
 }
 
-/// Registers the Python callable `function` (numpy arrays in, one array out) as the function
-/// `name` of `arity` (gplearn's `make_function`), evaluated over blocks of rows with the GIL
-/// held; a value it cannot give (an exception, a wrong shape) is NaN.
+/// Registers the Python callable `function` (numpy arrays in, one array out) as a new engine
+/// function `name` of `arity` (gplearn's `make_function`), evaluated over blocks of rows with
+/// the GIL held; returns its id, which the estimator passes to every call that parses its
+/// programs (`custom`).
 #[pyfunction]
-fn register_function(name: &str, arity: usize, function: Py<PyAny>) -> PyResult<()> {
-    let call: normfit::gp::functions::CustomCall =
-        std::sync::Arc::new(move |args: &[&[f64]], out: &mut [f64]| {
-            let got = Python::attach(|py| -> PyResult<Vec<f64>> {
-                let arrays = args
-                    .iter()
-                    .map(|a| array_of(py, a))
-                    .collect::<PyResult<Vec<_>>>()?;
-                let tuple = pyo3::types::PyTuple::new(py, arrays)?;
-                let r = function.bind(py).call1(tuple)?;
-                values_of(py, &r)
-            });
-            match got {
-                Ok(v) if v.len() == out.len() => out.copy_from_slice(&v),
-                _ => out.fill(f64::NAN),
-            }
-        });
-    normfit::gp::functions::register(name, arity, call)
-        .map(|_| ())
-        .map_err(value_error)
+fn register_function(name: &str, arity: usize, function: Py<PyAny>) -> PyResult<u16> {
+    custom::register(name, arity, function)
 }
 
 /// Registers the Python callable `function(y, y_pred, sample_weight) -> number` as the metric
@@ -193,8 +177,8 @@ fn register_metric(name: &str, greater_is_better: bool, function: Py<PyAny>) -> 
 /// The nodes of a program (gplearn syntax over `X0, X1, ...`), as gplearn's `_Program.program`
 /// lists them: `("f", name, arity)`, `("x", index)`, `("c", value)`.
 #[pyfunction]
-fn nodes(program: &str) -> PyResult<Vec<(String, String, f64)>> {
-    let p = Program::parse(program, None).map_err(value_error)?;
+fn nodes(program: &str, functions: Vec<u16>) -> PyResult<Vec<(String, String, f64)>> {
+    let p = parse(program, &functions)?;
     Ok(p.nodes()
         .iter()
         .map(|n| match *n {
@@ -204,6 +188,15 @@ fn nodes(program: &str) -> PyResult<Vec<(String, String, f64)>> {
             normfit::gp::Node::Weighted(j, w) => ("w".into(), j.to_string(), w),
         })
         .collect())
+}
+
+/// `program` (gplearn syntax over `X0, X1, ...`) parsed with the estimator's own functions
+/// `functions` in scope.
+fn parse(program: &str, functions: &[u16]) -> PyResult<Program> {
+    normfit::gp::functions::with_functions(&custom::scope(functions), || {
+        Program::parse(program, None)
+    })
+    .map_err(value_error)
 }
 
 /// A regressor with its evolved state (kept for warm starts).
@@ -226,8 +219,16 @@ impl Engine {
     /// Fits on row-major `x` (`n_rows x n_features`), `y` and optional weights, with the
     /// parameters `settings`; a warm start continues the previous fit. Returns whether Ctrl-C
     /// stopped it (the caller raises KeyboardInterrupt after keeping the result).
-    fn fit(&mut self, py: Python<'_>, data: Training<'_>, settings: &str) -> PyResult<bool> {
-        let p = params(settings)?;
+    fn fit(
+        &mut self,
+        py: Python<'_>,
+        data: Training<'_>,
+        settings: &str,
+        functions: Vec<u16>,
+    ) -> PyResult<bool> {
+        let p = normfit::gp::functions::with_functions(&custom::scope(&functions), || {
+            params(settings)
+        })?;
         let n_features = data.2;
         let Read { cols, n_rows, y, w } = data.read()?;
         let mut reg = match self.reg.take() {
@@ -238,6 +239,7 @@ impl Engine {
             _ => SymbolicRegressor::new(p),
         };
         let stop = AtomicBool::new(false);
+        let _ = custom::take_failure(&functions);
         let result = py.detach(|| {
             std::thread::scope(|s| {
                 let job = s.spawn(|| -> normfit::Result<()> {
@@ -257,6 +259,10 @@ impl Engine {
                         stop.store(true, Ordering::SeqCst);
                         interrupted = true;
                     }
+                    // A function made in Python raised: stop; its exception is raised below.
+                    if custom::failed(&functions) {
+                        stop.store(true, Ordering::SeqCst);
+                    }
                 }
                 let r = job
                     .join()
@@ -264,6 +270,9 @@ impl Engine {
                 r.map(|()| interrupted)
             })
         });
+        if let Some(e) = custom::take_failure(&functions) {
+            return Err(e);
+        }
         match result {
             Ok(interrupted) => {
                 self.reg = Some(reg);
@@ -400,8 +409,8 @@ impl Engine {
             w.as_ref().map(|_| "sample_weight"),
         )
         .map_err(value_error)?;
-        let rec = FitRecord::from_regressor(reg, &src, &RecordOptions::default())
-            .map_err(value_error)?;
+        let rec =
+            FitRecord::from_regressor(reg, &src, &RecordOptions::default()).map_err(value_error)?;
         rec.save(Path::new(path)).map_err(value_error)
     }
 }
@@ -415,14 +424,19 @@ fn execute<'py>(
     n_features: usize,
     x: &Bound<'py, PyAny>,
     n_rows: usize,
+    functions: Vec<u16>,
 ) -> PyResult<Bound<'py, PyBytes>> {
-    let p = Program::parse(program, None).map_err(value_error)?;
+    let p = parse(program, &functions)?;
     normfit::gp::regressor::check_features(&p, n_features).map_err(value_error)?;
     let cols = columns(&floats(x)?, n_rows, n_features)?;
+    let _ = custom::take_failure(&functions);
     let out = py.detach(|| -> normfit::Result<Vec<f64>> {
         let x = Columns::new(&cols, n_rows)?;
         Ok(Evaluator::new().eval(&p, x))
     });
+    if let Some(e) = custom::take_failure(&functions) {
+        return Err(e);
+    }
     Ok(bytes(py, &out.map_err(value_error)?))
 }
 

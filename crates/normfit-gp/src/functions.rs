@@ -81,11 +81,14 @@ fn registry() -> &'static std::sync::RwLock<Vec<Registered>> {
 /// Most functions registered in one process.
 pub const MAX_CUSTOM: usize = 1000;
 
-/// Registers a function `name` of `arity` (1 or 2) evaluated by `call`, or replaces the one of
-/// that name; a typed error for a name that is a built-in function, not an identifier, or one
-/// too many. It then parses and prints by its name, and draws like any function of a set that
-/// names it; the constant optimizer leaves programs that use it as they are (it has no
-/// derivative), and code generation and `formula` refuse them.
+/// Registers a function `name` of `arity` (1 or 2) evaluated by `call`: a new function every
+/// time, so two registrations under one name are two functions, each program keeping the one it
+/// was built with (gplearn keeps each estimator's functions with it); a typed error for a name
+/// that is a built-in function, not an identifier, or one too many. It prints by its name and
+/// draws like any function of a set that names it; parsing a name finds, of the registrations
+/// under it, the one in scope ([`with_functions`]), else the latest. The constant optimizer
+/// leaves programs that use it as they are (it has no derivative), and code generation and
+/// `formula` refuse them.
 pub fn register(name: &str, arity: usize, call: CustomCall) -> Result<Function> {
     let ident = !name.is_empty()
         && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
@@ -104,11 +107,6 @@ pub fn register(name: &str, arity: usize, call: CustomCall) -> Result<Function> 
         return Err(Error::param("arity", arity, "1 or 2"));
     }
     let mut r = registry().write().unwrap_or_else(|e| e.into_inner());
-    if let Some(i) = r.iter().position(|f| f.name == name) {
-        r[i].arity = arity;
-        r[i].call = call;
-        return Ok(Function::Custom(i as u16));
-    }
     if r.len() >= MAX_CUSTOM {
         return Err(Error::param(
             "make_function",
@@ -122,6 +120,46 @@ pub fn register(name: &str, arity: usize, call: CustomCall) -> Result<Function> 
         call,
     });
     Ok(Function::Custom((r.len() - 1) as u16))
+}
+
+thread_local! {
+    static SCOPE: std::cell::RefCell<Vec<Function>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// Runs `f` with `functions` (registered ones) in scope on this thread: while it runs, parsing
+/// a name that one of them has finds that one, whatever was registered under the name since.
+/// An estimator parses its programs and its function set this way, so one estimator's
+/// functions never answer for another's of the same name.
+pub fn with_functions<R>(functions: &[Function], f: impl FnOnce() -> R) -> R {
+    struct Restore(usize);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            SCOPE.with(|s| s.borrow_mut().truncate(self.0));
+        }
+    }
+    let _restore = SCOPE.with(|s| {
+        let mut s = s.borrow_mut();
+        let before = s.len();
+        s.extend(functions.iter().copied().filter(|f| f.is_custom()));
+        Restore(before)
+    });
+    f()
+}
+
+/// The registered function named `name` in scope (the innermost), else the latest registered.
+fn custom_named(name: &str) -> Option<Function> {
+    let r = registry().read().unwrap_or_else(|e| e.into_inner());
+    let named = |f: &Function| match f {
+        Function::Custom(id) => r.get(*id as usize).is_some_and(|g| g.name == name),
+        _ => false,
+    };
+    SCOPE
+        .with(|s| s.borrow().iter().rev().copied().find(named))
+        .or_else(|| {
+            r.iter()
+                .rposition(|f| f.name == name)
+                .map(|i| Function::Custom(i as u16))
+        })
 }
 
 /// Evaluates registered function `id` over a block: `args` (one slice per argument) into `out`.
@@ -203,10 +241,7 @@ impl Function {
         if let Some(f) = Function::ALL.into_iter().find(|f| f.name() == name) {
             return Ok(f);
         }
-        let r = registry().read().unwrap_or_else(|e| e.into_inner());
-        r.iter()
-            .position(|f| f.name == name)
-            .map(|i| Function::Custom(i as u16))
+        custom_named(name)
             .or_else(|| Function::builtin(name))
             .ok_or_else(|| {
                 Error::UnknownName {
@@ -421,6 +456,41 @@ mod tests {
             )
             .is_err()
         );
+    }
+
+    #[test]
+    fn two_functions_registered_under_one_name_stay_two_and_scope_picks_one_when_parsing() {
+        let scaled = |c: f64| -> CustomCall {
+            std::sync::Arc::new(move |args: &[&[f64]], out: &mut [f64]| {
+                for (o, &x) in out.iter_mut().zip(args[0]) {
+                    *o = c * x;
+                }
+            })
+        };
+        let first = register("test_twice", 1, scaled(2.0)).unwrap();
+        let second = register("test_twice", 1, scaled(3.0)).unwrap();
+        assert_ne!(first, second);
+        let x = [1.0, 2.0];
+        let cols = [x.as_slice()];
+        let c = crate::Columns::from_slices(&cols, 2).unwrap();
+        let eval = |f: Function| {
+            let p = with_functions(&[f], || crate::Program::parse("test_twice(X0)", None)).unwrap();
+            crate::Evaluator::new().eval(&p, c)
+        };
+        // Each parses, in its own scope, to itself and computes its own body, whatever was
+        // registered under the name after it.
+        assert_eq!(eval(first), vec![2.0, 4.0]);
+        assert_eq!(eval(second), vec![3.0, 6.0]);
+        // Without a scope, the name is the latest registration's; a scope ends with its call.
+        assert_eq!(Function::from_name("test_twice").unwrap(), second);
+        with_functions(&[first], || {
+            assert_eq!(Function::from_name("test_twice").unwrap(), first);
+            with_functions(&[second], || {
+                assert_eq!(Function::from_name("test_twice").unwrap(), second)
+            });
+            assert_eq!(Function::from_name("test_twice").unwrap(), first);
+        });
+        assert_eq!(Function::from_name("test_twice").unwrap(), second);
     }
 
     #[test]
