@@ -108,8 +108,15 @@ impl Method {
 /// `Int(n, k, Q)` with a bound on its absolute error.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Integral {
-    /// The value of `Int`.
+    /// The value of `Int` (subnormal for the narrowest lobes, `n` near `f64::MAX` with `Q`
+    /// near 1: [`Integral::rel_err`] and the coefficient are computed without it).
     pub value: f64,
+    /// A bound on `|value - Int| / Int`, from the scaled integral's own bound (never from the
+    /// subnormal `value`).
+    pub rel_err: f64,
+    /// `1 / (2 pi Int)`; where `Int` is subnormal, computed from the scaled integral as
+    /// `a / (pi J m)`, so it keeps its digits.
+    coef: f64,
     /// A bound on `|value - Int|` (rounding, truncation and the rounding of `a`).
     pub err: f64,
     /// How it was computed.
@@ -160,17 +167,28 @@ impl Scaled {
         self.density(p.from_lo, p.from_hi)
     }
 
+    /// `ln cos u` at `u`, given also `to_upper = U - u`: accurate near both ends (see
+    /// [`Scaled::density`]).
+    pub(crate) fn ln_cos(&self, u: f64, to_upper: f64) -> f64 {
+        if u < 0.7 {
+            (-2.0 * (0.5 * u).sin().powi(2)).ln_1p()
+        } else {
+            (self.gap + to_upper).sin().ln()
+        }
+    }
+
+    /// Whether `a < 1`: the horizon, not the lobe, ends the integral (`U = a pi / 2`).
+    pub(crate) fn clipped(&self) -> bool {
+        self.clipped
+    }
+
     /// The integrand `cos^k(u) sin(beta u)` at `u`, given also its distance `to_upper = U - u`
     /// to the upper limit (each accurate to a few ulps of itself), accurate near both ends.
     pub(crate) fn density(&self, u: f64, to_upper: f64) -> f64 {
         // cos^k u = exp(k ln cos u), with ln cos u = ln(1 - 2 sin^2(u/2)) near u = 0 (so huge k
         // still see the curvature of cos) and cos u = sin(pi/2 - u) = sin(gap + (U - u)) near
         // the cut-off (so cos^k keeps its digits where it vanishes).
-        let ln_c = if u < 0.7 {
-            (-2.0 * (0.5 * u).sin().powi(2)).ln_1p()
-        } else {
-            (self.gap + to_upper).sin().ln()
-        };
+        let ln_c = self.ln_cos(u, to_upper);
         let s = if self.clipped && to_upper < u {
             (self.beta * to_upper).sin()
         } else {
@@ -315,15 +333,35 @@ fn finish(
     // (j m) / (2a): for the paper's m = 1 exactly the old j / (2a), bit for bit.
     let m = norm.multiplier();
     let value = j * m / (2.0 * lobe.a);
-    if !(value.is_finite() && value > 0.0 && (1.0 / (2.0 * PI * value)).is_finite()) {
+    // 1 / (2 pi value) as ever where `value` is normal (bit for bit the coefficients of every
+    // committed grid and record); from the scaled integral where `value` is subnormal and has
+    // lost digits.
+    let coef = if value >= f64::MIN_POSITIVE {
+        1.0 / (2.0 * PI * value)
+    } else {
+        lobe.a / (PI * j * m)
+    };
+    if !(value.is_finite() && value > 0.0 && coef.is_finite() && coef > 0.0) {
         return Err(Error::param(
             "n",
             crate::io::fmt_f64(lobe.n),
             "a value whose coefficient is representable in f64 (n up to about 1e290)",
         ));
     }
-    let err = j_err * m / (2.0 * lobe.a) + (INPUT_REL_ERR + 2.0 * EPS) * value;
-    Ok(Integral { value, err, method })
+    let (err, rel_err) = if value >= f64::MIN_POSITIVE {
+        let err = j_err * m / (2.0 * lobe.a) + (INPUT_REL_ERR + 2.0 * EPS) * value;
+        (err, err / value)
+    } else {
+        let rel_err = j_err / j + INPUT_REL_ERR + 2.0 * EPS;
+        (rel_err * value, rel_err)
+    };
+    Ok(Integral {
+        value,
+        rel_err,
+        coef,
+        err,
+        method,
+    })
 }
 
 /// The exact normalization coefficient and its error bound.
@@ -351,8 +389,8 @@ pub fn coef_for(n: f64, k: f64, q: f64, norm: Normalization) -> Result<Coef> {
 
 /// The coefficient from a computed integral.
 pub fn coef_from(int: Integral) -> Coef {
-    let coef = 1.0 / (2.0 * PI * int.value);
-    let rel = int.err / int.value;
+    let coef = int.coef;
+    let rel = int.rel_err;
     Coef {
         coef,
         coef_err: coef * (rel / (1.0 - rel).max(f64::MIN_POSITIVE) + 2.0 * EPS),

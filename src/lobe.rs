@@ -15,10 +15,18 @@
 use crate::error::{Error, Result};
 use std::f64::consts::FRAC_PI_2;
 
-/// `arccos(Q^(1/m))` from `ln Q`, without cancellation (see the module documentation).
+/// `arccos(Q^(1/m))` from `ln Q`, without cancellation (see the module documentation). Where
+/// `ln Q / m` is so small that `expm1` of it is itself (below 1e-17 in size), `sqrt(e / 2)` is
+/// `sqrt(-ln Q / 2) / sqrt(m)`, never forming the quotient, which for `m` near `f64::MAX` and
+/// `Q` near 1 is subnormal and has lost its digits.
 pub fn acos_root(ln_q: f64, m: f64) -> f64 {
-    let e = -(ln_q / m).exp_m1();
-    2.0 * (0.5 * e).sqrt().asin()
+    let t = ln_q / m;
+    let half_e_sqrt = if t.abs() < 1e-17 {
+        (-0.5 * ln_q).sqrt() / m.sqrt()
+    } else {
+        (-0.5 * t.exp_m1()).sqrt()
+    };
+    2.0 * half_e_sqrt.asin()
 }
 
 /// Checks `n > 0` finite: the specular exponent.

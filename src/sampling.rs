@@ -29,13 +29,20 @@
 //!   panel, where real `k` puts an algebraic singularity `(U - u)^k`, integrates the tail
 //!   `[v, U]` by tanh-sinh instead (so `1 - C` keeps its digits there).
 //!
-//! [`Sampler::inverse_cdf`] inverts `C` by Newton's method in `u`, safeguarded by bisection
-//! inside a bracket that starts as one panel: it stops when a step or the bracket is within
-//! 2 ulps, which for every material normfit accepts puts `theta` within `1e-12 theta_max` of the
-//! root of the computed `C` (the tests check `1e-9` against an independent mpmath/scipy
-//! inversion, `scripts/reference_sampling.py`). `u <= 0` gives `theta = 0` and `u >= 1`
-//! gives `theta_max`, exactly.
-
+//! [`Sampler::inverse_cdf`] inverts `C` by Newton's method, safeguarded by bisection inside a
+//! bracket that starts as one panel: below the panel holding half the mass it solves
+//! `J(v) = u J(U)` for `v`; from that panel on it solves `J(U) - J(v) = (1 - u) J(U)` for the
+//! distance `d = U - v` to the end (`1 - u` is exact there, and the last panel's mass is
+//! integrated in that distance), so the upper tail keeps its digits up to `u = 1 - 2^-53`. It
+//! stops when a step or the bracket is within 2 ulps of the unknown. The two sides meet at a panel
+//! boundary and pick their panels in order of `u`, so `theta` never decreases as `u` grows.
+//! [`Sampler::sample`] computes the density from `d` where the end is near (a direction inside
+//! the cap never gets density 0 because `theta` rounded to `theta_max`). Against an independent
+//! mpmath inversion (`scripts/reference_extremes.py`, materials down to `k = 1e-9` and up to
+//! `n = 1e9`, `u` from `1e-12` to `1 - 2^-53`) `theta` is within `1e-15 theta_max` of the root
+//! and the density within `1e-14` of its value there (the tests check `1e-9` and `1e-6`; the
+//! scipy inversion `scripts/reference_sampling.py` checks `1e-9` over 10^4 points).
+//! `u <= 0` gives `theta = 0` and `u >= 1` gives `theta_max`, exactly.
 use crate::error::{Error, Result};
 use crate::furnace::Use;
 use crate::integral::{self, Normalization, Scaled};
@@ -89,6 +96,9 @@ struct Panel {
     before: f64,
     /// `J(hi) - J(lo)`.
     mass: f64,
+    /// `J(U) - J(hi)`: the masses of the panels after it, summed from the end (so it keeps its
+    /// digits where it is small).
+    after: f64,
     method: Method,
 }
 
@@ -105,6 +115,8 @@ pub struct Sampler {
     /// `J(U)` by the closed form, where it holds.
     closed_total: Option<f64>,
     panels: Vec<Panel>,
+    /// The panel holding half the mass: from it on, `u` is inverted from the upper end.
+    mid: usize,
 }
 
 /// 20-point Gauss-Legendre nodes and weights on `[-1, 1]`.
@@ -165,6 +177,7 @@ impl Sampler {
             closed_total,
             scaled,
             panels: Vec::new(),
+            mid: 0,
         };
         s.build_panels();
         // coef = 1 / (2 pi Int), Int = J(U) / (2a).
@@ -189,6 +202,22 @@ impl Sampler {
             },
             lo,
             hi,
+            1e-15,
+            48.0,
+        )
+        .value
+    }
+
+    /// `J(U) - J(U - d)` by tanh-sinh in the distance `x = U - u` from the end, `x` in
+    /// `[0, d]`: the integrand sees `U - u` as the node's own distance to 0, never as a difference
+    /// of two nearly equal angles, so the mass keeps its digits however small `d` is (where real
+    /// `k` makes the density `(U - u)^k`).
+    fn end_mass(&self, d: f64) -> f64 {
+        let up = self.scaled.upper;
+        tanh_sinh(
+            |p| self.scaled.density(up - p.from_lo, p.from_lo),
+            0.0,
+            d,
             1e-15,
             48.0,
         )
@@ -243,6 +272,7 @@ impl Sampler {
                 lo_to_upper,
                 before: 0.0,
                 mass: ts,
+                after: 0.0,
                 method,
             });
         }
@@ -251,7 +281,15 @@ impl Sampler {
             p.before = before;
             before += p.mass;
         }
+        let mut after = 0.0;
+        for p in panels.iter_mut().rev() {
+            p.after = after;
+            after += p.mass;
+        }
         self.total = before;
+        self.mid = panels
+            .partition_point(|p| p.before + p.mass <= 0.5 * before)
+            .min(panels.len().saturating_sub(1));
         self.panels = panels;
     }
 
@@ -328,6 +366,23 @@ impl Sampler {
         }
     }
 
+    /// `J(U) - J(v)` from the panels, given `to_upper = U - v`: the panels after `v`'s own
+    /// summed from the end, and the rest of its own integrated from `v` (never a difference of
+    /// two large masses, so `1 - C` keeps its digits as `C -> 1`).
+    fn tail_panels(&self, v: f64, to_upper: f64) -> f64 {
+        let i = self.panels.partition_point(|p| p.hi <= v);
+        let Some(p) = self.panels.get(i) else {
+            return 0.0;
+        };
+        let hi = p.hi.min(self.scaled.upper);
+        let rest = match p.method {
+            Method::Gauss => self.gauss_mass(v, hi, to_upper),
+            Method::TanhSinh => self.tanh_sinh_mass(v, hi, to_upper),
+            Method::Tail => self.end_mass(to_upper),
+        };
+        p.after + rest
+    }
+
     /// `C(v)` in the scaled angle.
     fn cdf_v(&self, v: f64) -> f64 {
         if v.is_nan() || v <= 0.0 {
@@ -357,59 +412,144 @@ impl Sampler {
     /// The `theta` with `C(theta) = u` (see the module documentation for the tolerance);
     /// `u <= 0` gives 0 and `u >= 1` gives `theta_max` exactly; NaN gives NaN.
     pub fn inverse_cdf(&self, u: f64) -> f64 {
+        self.invert(u).theta
+    }
+
+    /// The root of `C = u` as `theta`, its scaled angle `v = a theta` and `U - v` (each
+    /// accurate to a few ulps of itself). Below the panel holding half the mass it solves
+    /// `J(v) = u J(U)`; from that panel on it solves `J(U) - J(v) = (1 - u) J(U)` for the
+    /// distance `d = U - v` (`1 - u` is exact there), so near the end `d` keeps its digits where
+    /// `theta` rounds to `theta_max`. Each side brackets the root inside one panel, the panels
+    /// are picked in order of `u` and the two sides meet at a panel boundary, so `theta` never
+    /// decreases as `u` grows.
+    fn invert(&self, u: f64) -> Root {
+        let up = self.scaled.upper;
         if u.is_nan() {
-            return f64::NAN;
+            return Root::nan();
         }
         if u <= 0.0 {
-            return 0.0;
+            return Root {
+                theta: 0.0,
+                v: 0.0,
+                to_upper: up,
+            };
         }
         if u >= 1.0 {
-            return self.theta_max;
+            return Root {
+                theta: self.theta_max,
+                v: up,
+                to_upper: 0.0,
+            };
         }
-        let up = self.scaled.upper;
-        // The bracket: the panel holding the mass u J(U).
-        let target = u * self.total;
+        let from_top = self
+            .panels
+            .get(self.mid)
+            .is_some_and(|p| u * self.total >= p.before);
+        let density_scale = 1.0 / self.closed_total.unwrap_or(self.total);
+        // Newton in the unknown x (v from below, d = U - v from above; g increases with x
+        // either way), safeguarded by bisection.
+        let newton = |mut lo: f64, mut hi: f64, mut x: f64, g: &dyn Fn(f64) -> f64, top: bool| {
+            for _ in 0..MAX_ITERATIONS {
+                let gx = g(x);
+                if gx == 0.0 {
+                    break;
+                }
+                if gx > 0.0 {
+                    hi = x;
+                } else {
+                    lo = x;
+                }
+                let (v, d) = if top { (up - x, x) } else { (x, up - x) };
+                let slope = self.scaled.density(v, d) * density_scale;
+                let mut next = x - gx / slope;
+                if !(next > lo && next < hi) {
+                    next = 0.5 * (lo + hi);
+                }
+                let done = (next - x).abs() <= 2.0 * f64::EPSILON * next.abs()
+                    || hi - lo <= 2.0 * f64::EPSILON * hi;
+                x = next;
+                if done {
+                    break;
+                }
+            }
+            x
+        };
+        if !from_top {
+            let target = u * self.total;
+            let i = self
+                .panels
+                .partition_point(|p| p.before + p.mass <= target)
+                .min(self.mid.saturating_sub(1));
+            let (lo, hi, v0) = match self.panels.get(i) {
+                Some(p) => {
+                    let t = ((target - p.before) / p.mass).clamp(0.0, 1.0);
+                    (p.lo, p.hi.min(up), p.lo + t * (p.hi - p.lo))
+                }
+                None => (0.0, up, 0.5 * up),
+            };
+            let v = newton(lo, hi, v0, &|v| self.cdf_v(v) - u, false);
+            return Root {
+                theta: (v / self.lobe.a).clamp(0.0, self.theta_max),
+                v,
+                to_upper: up - v,
+            };
+        }
+        let w = 1.0 - u;
+        let target = w * self.total;
+        // The last panel (from the end) whose tail reaches the mass w J(U), at or after `mid`.
         let i = self
             .panels
-            .partition_point(|p| p.before + p.mass <= target)
-            .min(self.panels.len().saturating_sub(1));
-        let (mut lo, mut hi, mut v) = match self.panels.get(i) {
+            .iter()
+            .rposition(|p| p.after + p.mass >= target)
+            .unwrap_or(0)
+            .max(self.mid);
+        let (dlo, dhi, d0) = match self.panels.get(i) {
             Some(p) => {
-                let t = ((target - p.before) / p.mass).clamp(0.0, 1.0);
-                (p.lo, p.hi.min(up), p.lo + t * (p.hi - p.lo))
+                let hi_to_upper = (p.lo_to_upper - (p.hi - p.lo)).max(0.0);
+                let t = ((target - p.after) / p.mass).clamp(0.0, 1.0);
+                (
+                    hi_to_upper,
+                    p.lo_to_upper,
+                    hi_to_upper + t * (p.lo_to_upper - hi_to_upper),
+                )
             }
             None => (0.0, up, 0.5 * up),
         };
-        let density_scale = 1.0 / self.closed_total.unwrap_or(self.total);
-        for _ in 0..MAX_ITERATIONS {
-            let g = self.cdf_v(v) - u;
-            if g == 0.0 {
-                break;
-            }
-            if g > 0.0 {
-                hi = v;
-            } else {
-                lo = v;
-            }
-            let d = self.scaled.density(v, up - v) * density_scale;
-            let mut next = v - g / d;
-            if !(next > lo && next < hi) {
-                next = 0.5 * (lo + hi);
-            }
-            let done = (next - v).abs() <= 2.0 * f64::EPSILON * next.abs()
-                || hi - lo <= 2.0 * f64::EPSILON * hi;
-            v = next;
-            if done {
-                break;
-            }
+        let tail = |d: f64| self.tail_panels(up - d, d) / self.total - w;
+        let d = newton(dlo, dhi, d0, &tail, true);
+        let v = up - d;
+        Root {
+            theta: (v / self.lobe.a).clamp(0.0, self.theta_max),
+            v,
+            to_upper: d,
         }
-        (v / self.lobe.a).clamp(0.0, self.theta_max)
+    }
+
+    /// The density per solid angle at a root of the inverse: `coef F(theta) cos(theta)` with
+    /// `F` and `cos(theta)` from the distance to the end where that is small, so a direction
+    /// the sampler returns inside the cap never gets density 0 from the rounding of `theta`.
+    fn pdf_at(&self, r: &Root) -> f64 {
+        if r.theta.is_nan() {
+            return f64::NAN;
+        }
+        if r.to_upper <= 0.0 || r.v <= 0.0 && r.theta > 0.0 {
+            return self.pdf_theta(r.theta);
+        }
+        let f = (self.lobe.k * self.scaled.ln_cos(r.v, r.to_upper)).exp();
+        let cos_theta = if self.scaled.clipped() {
+            // theta_max = pi / 2 = U / a: cos(theta) = sin((U - v) / a).
+            (r.to_upper / self.lobe.a).sin()
+        } else {
+            r.theta.cos()
+        };
+        self.coef * f * cos_theta.max(0.0)
     }
 
     /// A sample from `(u1, u2)` in `[0, 1]^2` (values outside are clamped): `theta` by
     /// [`Sampler::inverse_cdf`]`(u1)`, `phi = 2 pi u2`, and the density there.
     pub fn sample(&self, u1: f64, u2: f64) -> Sample {
-        let theta = self.inverse_cdf(clamp01(u1));
+        let root = self.invert(clamp01(u1));
+        let theta = root.theta;
         let phi = 2.0 * PI * clamp01(u2);
         let (st, ct) = theta.sin_cos();
         let (sp, cp) = phi.sin_cos();
@@ -417,7 +557,25 @@ impl Sampler {
             theta,
             phi,
             dir: [st * cp, st * sp, ct],
-            pdf: self.pdf_theta(theta),
+            pdf: self.pdf_at(&root),
+        }
+    }
+}
+
+/// A root of the inverse CDF: `theta`, `v = a theta` and `U - v`.
+#[derive(Debug, Clone, Copy)]
+struct Root {
+    theta: f64,
+    v: f64,
+    to_upper: f64,
+}
+
+impl Root {
+    fn nan() -> Root {
+        Root {
+            theta: f64::NAN,
+            v: f64::NAN,
+            to_upper: f64::NAN,
         }
     }
 }

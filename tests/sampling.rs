@@ -41,6 +41,100 @@ fn the_inverse_cdf_agrees_with_an_independent_inversion_to_1e_9_in_theta() {
     eprintln!("{rows} points, largest difference in theta {worst:e}");
 }
 
+/// Rows of `data/reference_extremes.csv` (`scripts/reference_extremes.py`, mpmath alone).
+fn extremes() -> Vec<Vec<String>> {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/data/reference_extremes.csv"
+    ))
+    .unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect()
+}
+
+fn num(s: &str) -> f64 {
+    s.parse().unwrap()
+}
+
+#[test]
+fn the_coefficient_is_exact_to_1e_12_at_the_extremes_of_n_and_q() {
+    let mut checked = 0;
+    for r in extremes().iter().filter(|r| r[0] == "coef") {
+        let (n, k, q, want) = (num(&r[1]), num(&r[2]), num(&r[3]), num(&r[5]));
+        let c = normfit::integral::coef(n, k, q).unwrap();
+        let rel = (c.coef - want).abs() / want;
+        assert!(
+            rel <= 1e-12,
+            "n {n} k {k} Q {q}: coef {} against {want} ({rel:e})",
+            c.coef
+        );
+        // The stated bound holds and is not inflated by a subnormal Int.
+        assert!(
+            c.coef_err >= (c.coef - want).abs() && c.coef_err <= 1e-11 * want,
+            "{r:?}"
+        );
+        checked += 1;
+    }
+    assert!(checked >= 8);
+}
+
+#[test]
+fn the_sampler_is_exact_monotone_and_positive_up_to_u_1_minus_2_pow_53() {
+    let rows = extremes();
+    let mut checked = 0;
+    let mut worst_theta = 0.0f64;
+    let mut worst_pdf = 0.0f64;
+    for r in rows.iter().filter(|r| r[0] == "sample") {
+        let (n, k, q, u) = (num(&r[1]), num(&r[2]), num(&r[3]), num(&r[4]));
+        let (theta, theta_max, pdf) = (num(&r[5]), num(&r[6]), num(&r[7]));
+        let s = Sampler::new(n, k, q, Use::Phong).unwrap();
+        let got = s.sample(u, 0.25);
+        let d = (got.theta - theta).abs() / theta_max;
+        assert!(d <= 1e-9, "{r:?}: theta {} ({d:e} of theta_max)", got.theta);
+        assert!(got.pdf > 0.0, "{r:?}: pdf 0 at u < 1");
+        let rel = (got.pdf - pdf).abs() / pdf;
+        assert!(
+            rel <= 1e-6,
+            "{r:?}: pdf {} against {pdf} ({rel:e})",
+            got.pdf
+        );
+        worst_theta = worst_theta.max(d);
+        worst_pdf = worst_pdf.max(rel);
+        checked += 1;
+    }
+    assert!(checked >= 50, "{checked}");
+    eprintln!(
+        "{checked} roots: theta within {worst_theta:e} of theta_max, pdf within {worst_pdf:e}"
+    );
+    // Monotone in u over a grid that crowds both ends, at every material of the file.
+    let mut mats: Vec<(f64, f64, f64)> = rows
+        .iter()
+        .filter(|r| r[0] == "sample")
+        .map(|r| (num(&r[1]), num(&r[2]), num(&r[3])))
+        .collect();
+    mats.dedup();
+    let mut us: Vec<f64> = (1..=53).map(|i| 0.5f64.powi(i)).collect();
+    us.extend((1..=53).map(|i| 1.0 - 0.5f64.powi(i)));
+    us.extend((1..1000).map(|i| i as f64 / 1000.0));
+    us.sort_by(f64::total_cmp);
+    for (n, k, q) in mats {
+        let s = Sampler::new(n, k, q, Use::Phong).unwrap();
+        let mut last = 0.0;
+        for &u in &us {
+            let t = s.sample(u, 0.5);
+            assert!(
+                t.theta >= last,
+                "({n}, {k}, {q}): theta({u}) = {} < {last}",
+                t.theta
+            );
+            assert!(t.pdf > 0.0, "({n}, {k}, {q}): pdf 0 at u = {u}");
+            last = t.theta;
+        }
+    }
+}
+
 use common::chi2;
 use normfit::codegen::{MaterialSampler, Scene, SceneMaterial};
 use normfit::lobe::Lobe;
