@@ -104,9 +104,22 @@ impl Cell {
     /// The cell for `(q, k)` over the integers `n` in `[n_lo, n_hi]` (the two ends when there
     /// is no integer between them), for `norm`.
     pub fn span(q: f64, k: f64, n_lo: f64, n_hi: f64, norm: Normalization) -> Result<Cell> {
+        Cell::span_at_most(q, k, n_lo, n_hi, norm, CELL_INTEGERS)
+    }
+
+    /// [`Cell::span`] with at most `cap` values of `n` (every integer up to `cap` of them, else
+    /// the first tenth of them and then log-spaced ones).
+    pub fn span_at_most(
+        q: f64,
+        k: f64,
+        n_lo: f64,
+        n_hi: f64,
+        norm: Normalization,
+        cap: usize,
+    ) -> Result<Cell> {
         let (lo, hi) = (n_lo.ceil(), n_hi.floor());
         let mut n: Vec<f64> = if lo <= hi {
-            cell_integers(lo, hi)
+            cell_integers(lo, hi, cap.max(10))
         } else {
             vec![n_lo, n_hi]
         };
@@ -155,14 +168,14 @@ impl Cell {
 /// Every integer of `[lo, hi]` up to [`CELL_INTEGERS`] of them; beyond, the first
 /// `CELL_INTEGERS / 10` and then log-spaced integers up to `hi` (`hi` always included), so a
 /// cell over `n` up to 10^12 stays bounded.
-fn cell_integers(lo: f64, hi: f64) -> Vec<f64> {
-    if hi - lo < CELL_INTEGERS as f64 {
+fn cell_integers(lo: f64, hi: f64, cap: usize) -> Vec<f64> {
+    if hi - lo < cap as f64 {
         return (lo as i64..=hi as i64).map(|v| v as f64).collect();
     }
-    let head = CELL_INTEGERS / 10;
+    let head = cap / 10;
     let mut v: Vec<f64> = (0..head).map(|i| lo + i as f64).collect();
     let from = lo + head as f64;
-    let steps = CELL_INTEGERS - head;
+    let steps = cap - head;
     let ratio = (hi / from).powf(1.0 / steps as f64);
     v.extend((0..=steps).map(|i| (from * ratio.powi(i as i32)).round().min(hi)));
     v.push(hi);
@@ -172,6 +185,12 @@ fn cell_integers(lo: f64, hi: f64) -> Vec<f64> {
 
 /// The most integers a Table 2 cell takes in full (beyond, a log-spaced sample).
 pub const CELL_INTEGERS: usize = 20_000;
+
+/// The most integrals a fit's domain-wide check ([`domain_cells`]) computes: past it (a
+/// record whose domain says `n` up to 1e12 at a hundred levels of `k`), each cell takes an equal
+/// share, the first tenth of it consecutive integers and the rest log-spaced, and the domain's
+/// text says so ([`cells_text`]).
+pub const DOMAIN_INTEGRALS: usize = 200_000;
 
 /// Whether a cell's `n` are every integer of their span (else a log-spaced sample).
 fn every_integer(c: &Cell) -> bool {
@@ -197,9 +216,18 @@ pub fn domain_cells(fit: &Fit) -> Result<Vec<Cell>> {
         }
     }
     let norm = fit.record.normalization;
+    let wanted: f64 = specs
+        .iter()
+        .map(|&(_, _, lo, hi)| (hi.floor() - lo.ceil() + 1.0).clamp(1.0, CELL_INTEGERS as f64))
+        .sum();
+    let cap = if wanted > DOMAIN_INTEGRALS as f64 {
+        (DOMAIN_INTEGRALS / specs.len().max(1)).max(100)
+    } else {
+        CELL_INTEGERS
+    };
     specs
         .par_iter()
-        .map(|&(q, k, lo, hi)| Cell::span(q, k, lo, hi, norm))
+        .map(|&(q, k, lo, hi)| Cell::span_at_most(q, k, lo, hi, norm, cap))
         .collect()
 }
 
@@ -235,10 +263,14 @@ pub fn cells_text(cells: &[Cell]) -> String {
     let sampled = if cells.iter().all(every_integer) {
         String::new()
     } else {
-        format!(
-            " (the first {} integers, then log-spaced ones)",
-            CELL_INTEGERS / 10
-        )
+        // The leading run of consecutive integers of the sampled cells.
+        let head = cells
+            .iter()
+            .filter(|c| !every_integer(c))
+            .map(|c| c.n.windows(2).take_while(|w| w[1] - w[0] == 1.0).count() + 1)
+            .min()
+            .unwrap_or(0);
+        format!(" (the first {head} integers, then log-spaced ones)")
     };
     format!(
         "k = {}; Q = {}; integer n in [{n_from}, {}]{sampled}",

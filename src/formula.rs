@@ -10,6 +10,12 @@ use serde::Serialize;
 
 /// Random domain points the formula is checked on.
 pub const RANDOM_POINTS: usize = 10_000;
+/// Node evaluations the check of a formula may spend (points times the formula's nodes): a
+/// formula of 500,000 nodes is checked at 64 points (the training rows first), one of 100 nodes
+/// at every training row and [`RANDOM_POINTS`] random ones. The output says how many.
+pub const CHECK_BUDGET: usize = 20_000_000;
+/// Points a formula is checked at, however long it is.
+pub const MIN_CHECK_POINTS: usize = 64;
 /// The seed of those points.
 const SEED: u64 = 15;
 /// The largest relative difference accepted without `--allow-diff`.
@@ -81,16 +87,20 @@ pub fn formula(fit: &Fit) -> Result<Formula> {
     let s = simplify::simplify(&fit.program, &domain);
     // The feature columns once, for the program and the formula: the training rows and random
     // points of the domain (of the material, or of the family's parameters).
+    // The check's points within its budget: the training rows, then random ones.
+    let allowed = (CHECK_BUDGET / (2 * s.ops + 1)).max(MIN_CHECK_POINTS);
     let (cols, count, ops_inputs) = match fit.family() {
         None => {
             let (mut pts, _) = fit.training_data()?;
-            pts.extend(fit.random_points(RANDOM_POINTS, SEED));
+            pts.truncate(allowed);
+            pts.extend(fit.random_points(RANDOM_POINTS.min(allowed - pts.len()), SEED));
             (fit.feature_columns(&pts)?, pts.len(), None)
         }
         Some(fam) => {
             let f = fam.family();
             let (mut pts, _) = fit.family_training(f)?;
-            pts.extend(fit.family_random(f, RANDOM_POINTS, SEED));
+            pts.truncate(allowed);
+            pts.extend(fit.family_random(f, RANDOM_POINTS.min(allowed - pts.len()), SEED));
             let inputs = fit
                 .record
                 .columns

@@ -116,10 +116,13 @@ fn shader_function(
 ) -> Result<String> {
     let low = shader::lower(dag, root, spec.inputs);
     shader::check_literals(&low)?;
+    // Within the check budget of a formula (points times operations), as `formula` checks.
+    let count = (crate::formula::CHECK_BUDGET / (2 * low.ops() + 1))
+        .clamp(crate::formula::MIN_CHECK_POINTS, F32_POINTS);
     let (pts, where_) = match &spec.over {
-        Some((m, text)) => (m.random_points(F32_POINTS, 15), text.clone()),
+        Some((m, text)) => (m.random_points(count, 15), text.clone()),
         None => (
-            spec.fit.random_points(F32_POINTS, 15),
+            spec.fit.random_points(count, 15),
             format!("its domain ({})", spec.fit.domain_text()),
         ),
     };

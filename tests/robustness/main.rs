@@ -3,5 +3,6 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod bounded;
 mod fuzz;
 mod hostile;

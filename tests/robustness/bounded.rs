@@ -1,0 +1,134 @@
+//! Bounded work on legal but huge records: a program of 2^19 - 1 nodes (every leaf distinct, so
+//! nothing deduplicates) and a domain of n up to 1e12 with k up to 1e6. Every consumer's checks
+//! have a budget proportional to what they can afford and say what they sampled; none grinds.
+
+use crate::common::{normfit, root, s, stdout, temp_dir};
+use std::path::{Path, PathBuf};
+
+/// A balanced tree of depth `d` over `n, k, Q` and distinct constants.
+fn tree(d: u32, count: &mut u64, out: &mut String) {
+    if d == 0 {
+        *count += 1;
+        let leaf = match *count % 4 {
+            0 => "X0".to_string(),
+            1 => "X1".to_string(),
+            2 => "X2".to_string(),
+            _ => format!("{:?}", 1.0 + *count as f64 * 1e-7),
+        };
+        out.push_str(&leaf);
+        return;
+    }
+    out.push_str(["add(", "mul(", "sub("][d as usize % 3]);
+    tree(d - 1, count, out);
+    out.push_str(", ");
+    tree(d - 1, count, out);
+    out.push(')');
+}
+
+/// `fits/paper_low.json` with `edit` applied, written into `dir`.
+fn record(dir: &Path, name: &str, edit: impl Fn(&mut serde_json::Value)) -> PathBuf {
+    let text = std::fs::read_to_string(root().join("fits/paper_low.json")).unwrap();
+    let mut r: serde_json::Value = serde_json::from_str(&text).unwrap();
+    r["data"] = serde_json::json!(root().join("data/grid_low.csv").display().to_string());
+    edit(&mut r);
+    let p = dir.join(name);
+    std::fs::write(&p, serde_json::to_string(&r).unwrap()).unwrap();
+    p
+}
+
+fn huge(dir: &Path) -> PathBuf {
+    let mut px = String::new();
+    tree(18, &mut 0, &mut px);
+    record(dir, "huge.json", |r| {
+        let named = px.replace("X0", "n").replace("X1", "k").replace("X2", "Q");
+        r["program_x"] = serde_json::json!(px);
+        r["program"] = serde_json::json!(named);
+        r["length"] = serde_json::json!((1u64 << 19) - 1);
+        r["depth"] = serde_json::json!(18);
+    })
+}
+
+#[test]
+fn a_program_of_half_a_million_nodes_is_checked_at_a_budgeted_number_of_points() {
+    let dir = temp_dir("bounded-huge");
+    let fit = huge(&dir);
+    let out = normfit(&["formula", "--fit", s(&fit), "--json", "--allow-diff"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+    let points = j["points"].as_u64().unwrap() as usize;
+    let ops = j["ops"].as_u64().unwrap() as usize;
+    // The check's budget: points times nodes at most normfit::formula::CHECK_BUDGET (every
+    // training row and 10^4 random points were checked before, whatever the length).
+    assert!(ops > 100_000, "{ops}");
+    assert!(points >= normfit::formula::MIN_CHECK_POINTS, "{points}");
+    assert!(points * (2 * ops + 1) <= normfit::formula::CHECK_BUDGET.max(64 * (2 * ops + 1)));
+    assert!(points < 1000, "{points} points for {ops} operations");
+    // The shader's f32 error is measured within the same budget, and says at how many points.
+    let wgsl = dir.join("huge.wgsl");
+    let out = normfit(&[
+        "codegen",
+        "--fits",
+        s(&fit),
+        "--lang",
+        "wgsl",
+        "--out",
+        s(&wgsl),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let code = std::fs::read_to_string(&wgsl).unwrap();
+    assert!(
+        code.contains(" random points of its domain"),
+        "{}",
+        &code[..400.min(code.len())]
+    );
+    assert!(
+        !code.contains("10000 random points"),
+        "the full 10^4 points were measured"
+    );
+    let report = dir.join("report");
+    let out = normfit(&["report", "--fits", s(&fit), "--out", s(&report)]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn a_domain_of_n_up_to_1e12_and_k_up_to_1e6_is_sampled_within_the_budget_and_says_so() {
+    let dir = temp_dir("bounded-wide");
+    let fit = record(&dir, "wide.json", |r| {
+        r["domain"]["n"] = serde_json::json!([1.0, 1e12]);
+        r["domain"]["k"] = serde_json::json!([1.0, 1e6]);
+    });
+    let loaded = normfit::record::Fit::load(&fit).unwrap();
+    let cells = normfit::accuracy::domain_cells(&loaded).unwrap();
+    let total: usize = cells.iter().map(|c| c.n.len()).sum();
+    assert!(
+        total <= normfit::accuracy::DOMAIN_INTEGRALS + 2 * cells.len(),
+        "{total} integrals over {} cells",
+        cells.len()
+    );
+    let text = normfit::accuracy::cells_text(&cells);
+    assert!(text.contains("then log-spaced ones"), "{text}");
+    let rs = dir.join("wide.rs");
+    let out = normfit(&["codegen", "--fits", s(&fit), "--out", s(&rs)]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let code = std::fs::read_to_string(&rs).unwrap();
+    assert!(
+        code.contains("then log-spaced ones"),
+        "the sampling is not stated"
+    );
+}
