@@ -46,11 +46,14 @@ class Sampler:
         if np.isscalar(u1) and np.isscalar(u2):
             x, y, z, pdf = self._s.sample(float(u1), float(u2))
             return (x, y, z), pdf
-        a = np.ascontiguousarray(u1, dtype=np.float64)
-        b = np.ascontiguousarray(u2, dtype=np.float64)
+        # np.asarray keeps a 0-d input 0-d (ascontiguousarray would make it 1-d): numpy's
+        # convention, an input of shape S gives directions (*S, 3) and densities S.
+        a = np.asarray(u1, dtype=np.float64)
+        b = np.asarray(u2, dtype=np.float64)
         if a.shape != b.shape:
             raise ValueError("u1 and u2 must have one shape")
-        cols = [np.frombuffer(c, dtype=np.float64) for c in self._s.sample_many(a.ravel(), b.ravel())]
+        flat = [np.ascontiguousarray(v.ravel()) for v in (a, b)]
+        cols = [np.frombuffer(c, dtype=np.float64) for c in self._s.sample_many(*flat)]
         dirs = np.stack(cols[:3], axis=-1).reshape(a.shape + (3,))
         return dirs, cols[3].reshape(a.shape)
 

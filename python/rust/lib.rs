@@ -231,6 +231,8 @@ impl Engine {
         })?;
         let n_features = data.2;
         let Read { cols, n_rows, y, w } = data.read()?;
+        // The CLI's refusal of a target whose variance overflows (R^2 means nothing there).
+        normfit::record::check_target_scale(&y, "y").map_err(value_error)?;
         let mut reg = match self.reg.take() {
             Some(mut r) if p.warm_start && self.n_features == n_features => {
                 r.params = p;
@@ -383,6 +385,8 @@ impl Engine {
             )));
         }
         let Read { cols, n_rows, y, w } = data.read()?;
+        // The CLI's refusal of a target whose variance overflows (R^2 means nothing there).
+        normfit::record::check_target_scale(&y, "y").map_err(value_error)?;
         normfit::gp::program::check_feature_names(&columns_, "feature_names")
             .map_err(value_error)?;
         let mut header: Vec<&str> = columns_.iter().map(String::as_str).collect();
@@ -534,9 +538,11 @@ impl PySampler {
     }
 
     /// `(x, y, z, pdf)`: a direction in the lobe's frame and its density per solid angle.
-    fn sample(&self, u1: f64, u2: f64) -> (f64, f64, f64, f64) {
+    fn sample(&self, u1: f64, u2: f64) -> PyResult<(f64, f64, f64, f64)> {
+        let u1 = normfit::sampling::check_unit("u1", u1).map_err(value_error)?;
+        let u2 = normfit::sampling::check_unit("u2", u2).map_err(value_error)?;
         let x = self.s.sample(u1, u2);
-        (x.dir[0], x.dir[1], x.dir[2], x.pdf)
+        Ok((x.dir[0], x.dir[1], x.dir[2], x.pdf))
     }
 
     /// Many samples: float64 bytes of `x, y, z, pdf` (four arrays) from two float64 buffers.
@@ -549,6 +555,12 @@ impl PySampler {
         let (u1, u2) = (floats(u1)?, floats(u2)?);
         if u1.len() != u2.len() {
             return Err(PyValueError::new_err("u1 and u2 must have one length"));
+        }
+        // The CLI's validation of random numbers, one value at a time (the first bad one named).
+        for (name, us) in [("u1", &u1), ("u2", &u2)] {
+            for &u in us.iter() {
+                normfit::sampling::check_unit(name, u).map_err(value_error)?;
+            }
         }
         let out: Vec<_> = py.detach(|| {
             u1.iter()

@@ -130,3 +130,9 @@ def test_predict_raises_what_the_callable_raises():
         prog.execute(X)
     state["fail"] = False
     np.testing.assert_array_equal(prog.execute(X), X[:, 0])
+
+
+def test_a_target_whose_variance_overflows_is_refused_as_the_cli_refuses_it():
+    X, y = data()
+    with pytest.raises(ValueError, match=r"column 'y'.*variance is finite"):
+        SymbolicRegressor(**SMALL).fit(X, y * 1e200)

@@ -75,3 +75,24 @@ def test_the_furnace_render_agrees_with_normfit_furnace():
     r = run_script("furnace_render.py", "--quick")
     assert r.returncode == 0, r.stderr
     assert '"passed": true' in r.stdout
+
+
+@pytest.mark.parametrize("u1,u2,named", [(float("nan"), 0.5, "u1"), (1.5, 0.5, "u1"),
+                                         (-1e-300, 0.5, "u1"), (0.5, float("nan"), "u2"),
+                                         (0.5, 2.0, "u2")])
+def test_the_sampler_validates_its_random_numbers_as_the_cli_does(u1, u2, named):
+    s = normfit.Sampler(50, 3, 0.5)
+    with pytest.raises(ValueError, match=rf"invalid {named} = .*: allowed 0 <= u <= 1"):
+        s.sample(u1, u2)
+    with pytest.raises(ValueError, match=rf"invalid {named}"):
+        s.sample(np.array([0.25, u1]), np.array([0.25, u2]))
+
+
+def test_sample_keeps_numpys_shapes_a_0_d_input_included():
+    s = normfit.Sampler(50, 3, 0.5)
+    for shape in [(), (1,), (4,), (2, 3)]:
+        u = np.full(shape, 0.4)
+        d, p = s.sample(u, u)
+        assert d.shape == shape + (3,) and np.shape(p) == shape
+    d, p = s.sample(0.4, 0.4)
+    assert len(d) == 3 and isinstance(p, float)

@@ -92,8 +92,14 @@ pub(super) fn fit_doc(info: &FitInfo, ops_before: usize, fig: &Figures) -> Strin
     );
     let _ = writeln!(
         d,
-        "///\n/// * R^2 on its training data: {:.12}\n/// * Max energy error |coef * 2 pi * Int - 1| ({} normalization) over its domain's\n///   {}: {}",
-        f.record.r2,
+        "///\n/// * R^2 on its training data: {}\n/// * Max energy error |coef * 2 pi * Int - 1| ({} normalization) over its domain's\n///   {}: {}",
+        match info.r2 {
+            Some(r2) => format!("{r2:.12}"),
+            None => format!(
+                "{:.12} (as recorded: its training data is not at hand to recompute it)",
+                f.record.r2
+            ),
+        },
         f.record.normalization.name(),
         info.cells_text,
         if info.max_energy_error.is_nan() {

@@ -16,6 +16,9 @@ pub struct FitInfo {
     pub max_energy_error: f64,
     /// Those cells, in words.
     pub cells_text: String,
+    /// R^2 of its program on its training data, recomputed (`None` where that data is not at
+    /// hand: the doc then quotes the record's, saying so).
+    pub r2: Option<f64>,
 }
 
 impl FitInfo {
@@ -31,13 +34,39 @@ impl FitInfo {
             ));
         }
         input_map(&fit)?;
+        let r2 = recomputed_r2(&fit)?;
         let cells = accuracy::domain_cells(&fit)?;
         Ok(FitInfo {
             max_energy_error: accuracy::max_energy_error(&fit, &cells)?,
             cells_text: accuracy::cells_text(&cells),
+            r2,
             fit,
         })
     }
+}
+
+/// R^2 of the fit's program on its training data where that data can be read, checked against
+/// the record's: a record whose `r2` its program does not give (an edited program) is refused,
+/// so no comment quotes a figure the code does not have.
+fn recomputed_r2(fit: &Fit) -> Result<Option<f64>> {
+    let Ok((pts, y)) = fit.training_data() else {
+        return Ok(None);
+    };
+    let r2 = crate::gp::fitness::r2_score(&y, &fit.eval(&pts)?, None);
+    let says = fit.record.r2;
+    let same = r2 == says || (r2 - says).abs() <= 1e-9 * says.abs().max(1.0);
+    if !same {
+        return Err(Error::data(
+            fit.path.display(),
+            format!(
+                "field 'r2': the record says {}, but its program gives {} on its training data \
+                 (the program was edited after the fit): refit, or restore the saved program",
+                crate::io::fmt_f64(says),
+                crate::io::fmt_f64(r2)
+            ),
+        ));
+    }
+    Ok(Some(r2))
 }
 
 /// Loads fits and computes their max energy error over the Table 2 cells of their Q range.

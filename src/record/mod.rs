@@ -308,7 +308,7 @@ impl FitRecord {
                 &format!("one per feature ({})", self.features.len()),
             ));
         }
-        self.program()?;
+        self.check_program_texts()?;
         self.settings
             .validate()
             .map_err(|e| Error::data("field 'settings'", e))?;
@@ -360,6 +360,36 @@ impl FitRecord {
                     &p.allowed(),
                 ));
             }
+        }
+        Ok(())
+    }
+
+    /// The program's other texts and figures agree with `program`: `program_x` is the same
+    /// program, `length` and `depth` are its own, and `infix` is what it prints (a record whose
+    /// program was edited and nothing else is refused, naming the field that disagrees).
+    fn check_program_texts(&self) -> Result<()> {
+        let p = self.program()?;
+        let px = Program::parse(&self.program_x, None)
+            .map_err(|e| Error::data("field 'program_x'", e))?;
+        let differs = |field: &str, says: String, is: String| {
+            Error::param(
+                field,
+                crate::gp::text::short(&says),
+                &format!("what field 'program' gives ({})", crate::gp::text::short(&is)),
+            )
+        };
+        if px != p {
+            return Err(differs("field 'program_x'", self.program_x.clone(), p.to_gplearn(None)));
+        }
+        if self.length != p.len() {
+            return Err(differs("field 'length'", self.length.to_string(), p.len().to_string()));
+        }
+        if self.depth != p.depth() {
+            return Err(differs("field 'depth'", self.depth.to_string(), p.depth().to_string()));
+        }
+        let infix = p.to_infix(Some(&self.features));
+        if self.infix != infix {
+            return Err(differs("field 'infix'", self.infix.clone(), infix));
         }
         Ok(())
     }

@@ -4,5 +4,6 @@
 mod common;
 
 mod bounded;
+mod edited;
 mod fuzz;
 mod hostile;
