@@ -339,9 +339,15 @@ pub fn random_points_in(count: usize, seed: u64, domain: &RandomDomain) -> Vec<M
 pub fn parse_list(name: &str, text: &str) -> Result<Vec<f64>> {
     let vals: Vec<f64> = text
         .split(',')
-        .map(|t| t.trim().parse::<f64>())
-        .collect::<std::result::Result<_, _>>()
-        .map_err(|_| Error::param(name, text, "a comma-separated list of numbers"))?;
+        .map(crate::io::parse_number)
+        .collect::<Option<_>>()
+        .ok_or_else(|| {
+            Error::param(
+                name,
+                text,
+                "a comma-separated list of numbers, each representable in f64",
+            )
+        })?;
     if vals.is_empty() {
         return Err(Error::param(name, text, "a non-empty list of numbers"));
     }

@@ -323,6 +323,16 @@ pub mod finite_or_text {
     }
 }
 
+/// A number from text as every input reads one: `None` for text that is not a number, or a
+/// nonzero number below the smallest f64 (`1e-400` would otherwise read as 0, silently).
+pub fn parse_number(text: &str) -> Option<f64> {
+    let t = text.trim();
+    let v: f64 = t.parse().ok()?;
+    let mantissa = t.split(['e', 'E']).next().unwrap_or("");
+    let nonzero = mantissa.chars().any(|c| ('1'..='9').contains(&c));
+    (v != 0.0 || !nonzero).then_some(v)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -192,13 +192,19 @@ pub(crate) fn number(
     check: fn(f64) -> normfit::Result<f64>,
 ) -> impl Fn(&str) -> Result<f64, String> + Clone {
     move |s: &str| {
-        // Text that is not a number is checked as NaN, so the message still names the range.
-        let v: f64 = s.trim().parse().unwrap_or(f64::NAN);
-        check(v).map_err(|e| match e {
+        // Text that is not a number (or underflows to 0) is checked as NaN, so the message
+        // still names the range.
+        let parsed = normfit::io::parse_number(s);
+        let underflow = parsed.is_none() && s.trim().parse::<f64>().is_ok();
+        check(parsed.unwrap_or(f64::NAN)).map_err(|e| match e {
             Error::Param { name, allowed, .. } => Error::Param {
                 name,
                 value: s.to_string(),
-                allowed,
+                allowed: if underflow {
+                    format!("{allowed}, in f64 (nonzero values below 4.9e-324 would read as 0)")
+                } else {
+                    allowed
+                },
             }
             .to_string(),
             other => other.to_string(),
@@ -230,6 +236,25 @@ where
 
 /// Writes `text` to `path` atomically, or to stdout when `path` is `-`. A closed stdout pipe
 /// ends quietly (as Unix tools do); any other write error is a typed error.
+/// Writes `pieces` to stdout as they come (memory bounded by one piece, whatever the total): a
+/// closed pipe ends it quietly, and the pieces after it are never computed.
+pub(crate) fn stream_stdout(pieces: impl Iterator<Item = String>) -> normfit::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+    for piece in pieces {
+        match out.write_all(piece.as_bytes()) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => return Ok(()),
+            Err(e) => return Err(Error::io("stdout", format!("cannot write: {e}"))),
+        }
+    }
+    match out.flush() {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        Err(e) => Err(Error::io("stdout", format!("cannot write: {e}"))),
+    }
+}
+
 pub(crate) fn write_output(path: &std::path::Path, text: &str) -> normfit::Result<()> {
     if path.as_os_str() != "-" {
         return normfit::io::write_atomic(path, text.as_bytes());

@@ -7,7 +7,6 @@ use normfit::furnace::Use;
 use normfit::io::fmt_f64;
 use normfit::sampling::{self, Sampler};
 use rayon::prelude::*;
-use std::path::Path;
 
 /// Samples at most (the JSON of 10^6 samples is about 200 MB).
 const MAX_COUNT: usize = 1_000_000;
@@ -52,6 +51,10 @@ enum SampleUse {
     Microfacet,
 }
 
+/// Samples computed and written per block: the output streams (memory does not grow with
+/// `--count`) and a closed pipe stops the work.
+const BLOCK: usize = 4096;
+
 pub fn run(a: Args) -> Result<()> {
     let use_ = match a.use_ {
         SampleUse::Phong => Use::Phong,
@@ -59,26 +62,19 @@ pub fn run(a: Args) -> Result<()> {
     };
     let pairs = pairs(&a)?;
     let s = Sampler::new(a.at.n, a.at.k, a.at.q, use_)?;
-    let samples: Vec<_> = pairs.par_iter().map(|&(u1, u2)| s.sample(u1, u2)).collect();
-    let out = if a.json {
-        let rows: Vec<serde_json::Value> = pairs
-            .iter()
-            .zip(&samples)
-            .map(|(&(u1, u2), x)| {
-                serde_json::json!({
-                    "u1": u1, "u2": u2, "theta": x.theta, "phi": x.phi,
-                    "x": x.dir[0], "y": x.dir[1], "z": x.dir[2], "pdf": x.pdf,
-                })
-            })
-            .collect();
-        serde_json::json!({
-            "n": a.at.n, "k": a.at.k, "Q": a.at.q, "use": use_.name(), "coef": s.coef(),
-            "samples": rows,
-        })
-        .to_string()
-            + "\n"
+    let json = a.json;
+    let head = if json {
+        // serde_json's object order (its keys sorted), as one document wrote it before.
+        let num = |v: f64| serde_json::json!(v).to_string();
+        format!(
+            "{{\"Q\":{},\"coef\":{},\"k\":{},\"n\":{},\"samples\":[",
+            num(a.at.q),
+            num(s.coef()),
+            num(a.at.k),
+            num(a.at.n)
+        )
     } else {
-        let mut text = format!(
+        format!(
             "lobe sampler: n = {}, k = {}, Q = {}, {} use ({}), coef = {}, theta_max = {}\nu1,u2,theta,phi,x,y,z,pdf\n",
             fmt_f64(a.at.n),
             fmt_f64(a.at.k),
@@ -91,16 +87,40 @@ pub fn run(a: Args) -> Result<()> {
             },
             fmt_f64(s.coef()),
             fmt_f64(s.theta_max())
-        );
-        for (&(u1, u2), x) in pairs.iter().zip(&samples) {
-            let cells = [u1, u2, x.theta, x.phi, x.dir[0], x.dir[1], x.dir[2], x.pdf];
-            let cells: Vec<String> = cells.iter().map(|&v| fmt_f64(v)).collect();
-            text += &cells.join(",");
-            text.push('\n');
+        )
+    };
+    let tail = if json {
+        format!("],\"use\":{}}}\n", serde_json::json!(use_.name()))
+    } else {
+        String::new()
+    };
+    let blocks = pairs.chunks(BLOCK).enumerate().map(|(b, block)| {
+        let samples: Vec<_> = block.par_iter().map(|&(u1, u2)| s.sample(u1, u2)).collect();
+        let mut text = String::new();
+        for (i, (&(u1, u2), x)) in block.iter().zip(&samples).enumerate() {
+            if json {
+                if b > 0 || i > 0 {
+                    text.push(',');
+                }
+                let row = serde_json::json!({
+                    "u1": u1, "u2": u2, "theta": x.theta, "phi": x.phi,
+                    "x": x.dir[0], "y": x.dir[1], "z": x.dir[2], "pdf": x.pdf,
+                });
+                text += &row.to_string();
+            } else {
+                let cells = [u1, u2, x.theta, x.phi, x.dir[0], x.dir[1], x.dir[2], x.pdf];
+                let cells: Vec<String> = cells.iter().map(|&v| fmt_f64(v)).collect();
+                text += &cells.join(",");
+                text.push('\n');
+            }
         }
         text
-    };
-    super::write_output(Path::new("-"), &out)
+    });
+    super::stream_stdout(
+        std::iter::once(head)
+            .chain(blocks)
+            .chain(std::iter::once(tail)),
+    )
 }
 
 /// The `(u1, u2)` pairs: the lists given, or `count` drawn from `seed`.

@@ -375,17 +375,32 @@ impl FitRecord {
             Error::param(
                 field,
                 crate::gp::text::short(&says),
-                &format!("what field 'program' gives ({})", crate::gp::text::short(&is)),
+                &format!(
+                    "what field 'program' gives ({})",
+                    crate::gp::text::short(&is)
+                ),
             )
         };
         if px != p {
-            return Err(differs("field 'program_x'", self.program_x.clone(), p.to_gplearn(None)));
+            return Err(differs(
+                "field 'program_x'",
+                self.program_x.clone(),
+                p.to_gplearn(None),
+            ));
         }
         if self.length != p.len() {
-            return Err(differs("field 'length'", self.length.to_string(), p.len().to_string()));
+            return Err(differs(
+                "field 'length'",
+                self.length.to_string(),
+                p.len().to_string(),
+            ));
         }
         if self.depth != p.depth() {
-            return Err(differs("field 'depth'", self.depth.to_string(), p.depth().to_string()));
+            return Err(differs(
+                "field 'depth'",
+                self.depth.to_string(),
+                p.depth().to_string(),
+            ));
         }
         let infix = p.to_infix(Some(&self.features));
         if self.infix != infix {

@@ -132,3 +132,72 @@ fn a_domain_of_n_up_to_1e12_and_k_up_to_1e6_is_sampled_within_the_budget_and_say
         "the sampling is not stated"
     );
 }
+
+#[test]
+fn sample_streams_a_million_json_samples_in_bounded_memory_and_stops_at_a_closed_pipe() {
+    use std::io::Read as _;
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_normfit"))
+        .args([
+            "sample", "--n", "50", "--k", "3", "--Q", "0.5", "--use", "phong",
+        ])
+        .args(["--count", "1000000", "--json"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdout = child.stdout.take().unwrap();
+    let mut first = [0u8; 100];
+    stdout.read_exact(&mut first).unwrap();
+    assert!(
+        first.starts_with(b"{\"Q\":0.5,\"coef\":"),
+        "{}",
+        String::from_utf8_lossy(&first)
+    );
+    // The child is now blocked on the full pipe: its peak memory so far is what it holds.
+    let status = std::fs::read_to_string(format!("/proc/{}/status", child.id()));
+    if let Ok(status) = status {
+        let hwm_kb: u64 = status
+            .lines()
+            .find_map(|l| l.strip_prefix("VmHWM:"))
+            .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+            .unwrap_or(0);
+        assert!(
+            hwm_kb < 100 * 1024,
+            "peak memory {hwm_kb} kB before 100 bytes were read"
+        );
+    }
+    drop(stdout);
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "{:?}", out.status);
+    assert!(
+        out.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn streamed_json_is_one_document_with_every_sample() {
+    let out = normfit(&[
+        "sample",
+        "--n",
+        "50",
+        "--k",
+        "3",
+        "--Q",
+        "0.5",
+        "--use",
+        "microfacet",
+        "--count",
+        "10000",
+        "--seed",
+        "4",
+        "--json",
+    ]);
+    assert!(out.status.success());
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["use"], "microfacet");
+    let samples = j["samples"].as_array().unwrap();
+    assert_eq!(samples.len(), 10_000);
+    assert!(samples.iter().all(|r| r["pdf"].as_f64().unwrap() > 0.0));
+}

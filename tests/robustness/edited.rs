@@ -36,7 +36,17 @@ fn a_record_whose_program_disagrees_with_its_program_x_is_refused_by_every_consu
         vec!["codegen", "--fits", s(&fit), "--out", s(&out_rs)],
         vec!["formula", "--fit", s(&fit)],
         vec!["score", "--fit", s(&fit)],
-        vec!["coef", "--n", "50", "--k", "3", "--Q", "0.2", "--fit", s(&fit)],
+        vec![
+            "coef",
+            "--n",
+            "50",
+            "--k",
+            "3",
+            "--Q",
+            "0.2",
+            "--fit",
+            s(&fit),
+        ],
     ] {
         let out = normfit(&args);
         assert_usage_error(&out, "field 'program_x'");
@@ -54,7 +64,15 @@ fn codegen_refuses_a_record_whose_r2_its_program_does_not_give() {
     // The unedited record generates, quoting the R^2 it recomputed (the record's own).
     let good = root().join("fits/paper_low.json");
     let out = normfit(&["codegen", "--fits", s(&good), "--out", s(&out_rs)]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let code = std::fs::read_to_string(&out_rs).unwrap();
-    assert!(code.contains("R^2 on its training data: 0.99986"), "{}", &code[..600]);
+    assert!(
+        code.contains("R^2 on its training data: 0.99986"),
+        "{}",
+        &code[..600]
+    );
 }

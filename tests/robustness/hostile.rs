@@ -1137,3 +1137,27 @@ fn messages_quote_no_file_contents_and_fifos_never_block() {
         assert!(err.contains("fifo"), "{err}");
     }
 }
+
+#[test]
+fn a_number_that_underflows_to_zero_is_refused_not_read_as_zero() {
+    for args in [
+        vec![
+            "sample", "--n", "50", "--k", "3", "--Q", "0.5", "--use", "phong", "--u1", "1e-400",
+            "--u2", "0.5",
+        ],
+        vec!["coef", "--n", "1e-400", "--k", "3", "--Q", "0.5"],
+    ] {
+        let out = normfit(&args);
+        assert_usage_error(&out, "would read as 0");
+    }
+    // A zero written as zero stays zero.
+    let out = normfit(&[
+        "sample", "--n", "50", "--k", "3", "--Q", "0.5", "--use", "phong", "--u1", "0e-400",
+        "--u2", "0.5",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
