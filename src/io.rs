@@ -253,6 +253,65 @@ pub fn csv_text<S: AsRef<str>>(header: &[&str], rows: &[Vec<S>]) -> Result<Strin
     String::from_utf8(bytes).map_err(|e| Error::data("csv", e))
 }
 
+/// How old a `.normfit-*` temporary must be before [`FolderWriter`] takes it for a leftover of
+/// a killed writer and removes it (a live writer's temporary is seconds old).
+pub const STALE_TEMPORARY: std::time::Duration = std::time::Duration::from_secs(3600);
+
+/// One writer's hold on an output folder (`normfit report --out`): an advisory lock on the
+/// folder itself, released when the writer ends, however it ends (`kill -9` included). While it
+/// is held a second writer is refused, so two reports never leave one folder mixed. Taking it
+/// removes the `.normfit-*` temporaries a killed writer left there ([`STALE_TEMPORARY`]).
+#[derive(Debug)]
+pub struct FolderWriter {
+    _lock: std::fs::File,
+}
+
+impl FolderWriter {
+    /// Creates `dir` if needed and holds it; a typed error if another writer holds it.
+    pub fn hold(dir: &Path) -> Result<FolderWriter> {
+        ensure_dir(dir)?;
+        let lock = std::fs::File::open(dir)
+            .map_err(|e| Error::io(dir, format!("cannot open the folder: {e}")))?;
+        match lock.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                return Err(Error::io(
+                    dir,
+                    "another normfit is writing a report into this folder: wait for it, or give another --out",
+                ));
+            }
+            Err(std::fs::TryLockError::Error(e)) => {
+                return Err(Error::io(dir, format!("cannot lock the folder: {e}")));
+            }
+        }
+        remove_stale_temporaries(dir);
+        Ok(FolderWriter { _lock: lock })
+    }
+}
+
+/// Removes the `.normfit-*` regular files of `dir` older than [`STALE_TEMPORARY`] (what a killed
+/// writer leaves); what it cannot remove it leaves.
+pub fn remove_stale_temporaries(dir: &Path) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        if !name.to_string_lossy().starts_with(".normfit-") {
+            continue;
+        }
+        let Ok(meta) = e.metadata() else { continue };
+        let old = meta
+            .modified()
+            .ok()
+            .and_then(|m| m.elapsed().ok())
+            .is_some_and(|age| age >= STALE_TEMPORARY);
+        if meta.file_type().is_file() && old {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+}
+
 /// Creates `dir` (and its parents) for output; an existing regular file there is an error.
 pub fn ensure_dir(dir: &Path) -> Result<()> {
     if dir.exists() && !dir.is_dir() {

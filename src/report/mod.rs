@@ -19,7 +19,7 @@ mod plots;
 mod tables;
 
 use crate::error::Result;
-use crate::io::{ensure_dir, write_atomic};
+use crate::io::write_atomic;
 use crate::paper;
 pub use model::{FitReport, Options, Report};
 use std::path::{Path, PathBuf};
@@ -43,7 +43,8 @@ pub fn write_report(
     progress: &dyn Fn(&str),
 ) -> Result<Report> {
     let fits = model::load_fits(fit_paths, opts)?;
-    ensure_dir(out)?;
+    // Held until every file is written: no second report mixes its files in.
+    let _writer = crate::io::FolderWriter::hold(out)?;
     let report = model::build(fits, opts, progress)?;
     csv_out::write_all(&report, out)?;
     #[cfg(feature = "plots")]

@@ -1161,3 +1161,34 @@ fn a_number_that_underflows_to_zero_is_refused_not_read_as_zero() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+#[test]
+fn a_second_report_into_a_folder_another_is_writing_is_refused_and_stale_temporaries_go() {
+    let dir = temp_dir("report-lock");
+    let out = dir.join("rep");
+    std::fs::create_dir_all(&out).unwrap();
+    // A temporary a killed writer left two hours ago, and one a live writer made just now.
+    let stale = out.join(".normfit-AbC123.png");
+    let fresh = out.join(".normfit-XyZ789.png");
+    std::fs::write(&stale, b"partial").unwrap();
+    std::fs::write(&fresh, b"partial").unwrap();
+    let two_hours_ago = std::time::SystemTime::now() - std::time::Duration::from_secs(7200);
+    std::fs::File::options()
+        .write(true)
+        .open(&stale)
+        .unwrap()
+        .set_modified(two_hours_ago)
+        .unwrap();
+    // Another writer holds the folder.
+    let held = normfit::io::FolderWriter::hold(&out).unwrap();
+    let fit = root().join("fits/paper_low.json");
+    let r = normfit(&["report", "--fits", s(&fit), "--out", s(&out)]);
+    assert_usage_error(&r, "another normfit is writing a report into this folder");
+    assert!(!out.join("report.md").exists());
+    drop(held);
+    let r = normfit(&["report", "--fits", s(&fit), "--out", s(&out)]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(out.join("report.md").exists());
+    assert!(!stale.exists(), "the stale temporary was left");
+    assert!(fresh.exists(), "a live writer's temporary was removed");
+}
