@@ -342,7 +342,7 @@ fn scene_items(
     check_scene_names(scene, target)?;
     let mut items = Vec::new();
     for m in &scene.materials {
-        items.push(fixed_item(m, fits, scene.fixed, target.lang.syntax())?);
+        items.push(fixed_item(m, fits, scene.fixed, target.lang.syntax()).map_err(at(m))?);
     }
     for m in &scene.textured {
         let choice = scene::choose(m, fits)?;
@@ -363,12 +363,24 @@ fn scene_items(
             inputs: [m.n.fixed(), m.k.fixed(), m.q.fixed()],
             over: Some((m, over)),
         };
-        items.push(function(target, &spec, printer)?);
+        items.push(function(target, &spec, printer).map_err(at(m))?);
     }
     if target.samplers == Samplers::With {
         items.extend(sampler_items(scene, printer)?);
     }
     Ok(items)
+}
+
+/// A code-generation error (a constant no f32 holds, ...) named after the material it came
+/// from: `scene material 'car_paint': the constant 1.82e299 is not a finite f32`.
+fn at(m: &SceneMaterial) -> impl Fn(Error) -> Error + '_ {
+    move |e| match e {
+        Error::Data { origin, message } if origin == "codegen" => Error::data(
+            format!("scene material '{}'", crate::io::short(&m.name)),
+            message,
+        ),
+        other => other,
+    }
 }
 
 /// Every name a material gives the output, checked once for the language.
@@ -430,11 +442,11 @@ fn sampler_items(scene: &Scene, printer: &mut Printer) -> Result<Vec<String>> {
     let mut items = Vec::new();
     let all: Vec<&SceneMaterial> = scene.materials.iter().chain(&scene.textured).collect();
     for m in &all {
-        let s = sampling::MaterialSampler::new(m)?;
+        let s = sampling::MaterialSampler::new(m).map_err(at(m))?;
         if s.sample.uses_expm1() {
             printer.uses([Helper::Expm1]);
         }
-        items.push(s.source(lang, m)?);
+        items.push(s.source(lang, m).map_err(at(m))?);
     }
     if all.iter().any(|m| m.use_ != crate::furnace::Use::Phong) {
         items.push(sampling::reflected_pdf(lang));

@@ -1192,3 +1192,31 @@ fn a_second_report_into_a_folder_another_is_writing_is_refused_and_stale_tempora
     assert!(!stale.exists(), "the stale temporary was left");
     assert!(fresh.exists(), "a live writer's temporary was removed");
 }
+
+#[test]
+fn a_constant_no_f32_holds_is_refused_naming_the_scene_material() {
+    let dir = temp_dir("f32-material");
+    let scene = dir.join("scene.json");
+    std::fs::write(
+        &scene,
+        r#"{"materials": [{"name": "mirror_like", "n": 1e300, "k": 3, "Q": 0.5}]}"#,
+    )
+    .unwrap();
+    let out_path = dir.join("out.wgsl");
+    let fit = root().join("fits/best_full.json");
+    let out = normfit(&[
+        "codegen",
+        "--fits",
+        s(&fit),
+        "--scene",
+        s(&scene),
+        "--fixed",
+        "exact",
+        "--lang",
+        "wgsl",
+        "--out",
+        s(&out_path),
+    ]);
+    assert_usage_error(&out, "scene material 'mirror_like': the constant 1.8");
+    assert!(!out_path.exists());
+}
