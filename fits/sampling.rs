@@ -3699,7 +3699,7 @@ pub fn car_paint_sample(n: f64, q: f64, u1: f64, u2: f64) -> ([f64; 3], f64) {
     let up_s: usize = select(u <= ws, 0, 1);
     let u_los = u / f64::max(ws, 1e-30);
     let u_his = (u - ws) / f64::max(ts, 1e-30);
-    u = f64::clamp(select(u <= ws, u_los, u_his), 0.0, 1.0);
+    u = f64::clamp(select(u <= ws, u_los, u_his), 0.0, 0.9999999403953552);
     let row: usize = up_s * 65;
     let mut lo: usize = 0;
     lo = select(cdf[(row + lo) + 32] <= u, lo + 32, lo);
@@ -7741,12 +7741,12 @@ pub fn brushed_sample(n: f64, k: f64, q: f64, u1: f64, u2: f64) -> ([f64; 3], f6
     let up_k: usize = select(u <= wk, 0, 1);
     let u_lok = u / f64::max(wk, 1e-30);
     let u_hik = (u - wk) / f64::max(tk, 1e-30);
-    u = f64::clamp(select(u <= wk, u_lok, u_hik), 0.0, 1.0);
+    u = f64::clamp(select(u <= wk, u_lok, u_hik), 0.0, 0.9999999403953552);
     let ws = 1.0 - ts;
     let up_s: usize = select(u <= ws, 0, 1);
     let u_los = u / f64::max(ws, 1e-30);
     let u_his = (u - ws) / f64::max(ts, 1e-30);
-    u = f64::clamp(select(u <= ws, u_los, u_his), 0.0, 1.0);
+    u = f64::clamp(select(u <= ws, u_los, u_his), 0.0, 0.9999999403953552);
     let row: usize = ((ik + up_k) * 130) + (up_s * 65);
     let mut lo: usize = 0;
     lo = select(cdf[(row + lo) + 32] <= u, lo + 32, lo);

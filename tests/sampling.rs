@@ -578,3 +578,83 @@ fn codegen_emits_samplers_only_for_the_scenes_materials_and_uses() {
         "--scene",
     );
 }
+
+/// The largest relative difference between the pdf a generated f64 sampler returns and its
+/// `_pdf` at the returned direction's `z`, over `count` samples.
+fn pdf_consistency(m: &SceneMaterial, count: usize) -> f64 {
+    let s = MaterialSampler::new(m).unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let mut worst = 0.0f64;
+    for _ in 0..count {
+        let (u1, u2): (f64, f64) = (rng.random(), rng.random());
+        let (d, p) = s.sample_in::<f64>(&[], u1, u2);
+        assert!(p > 0.0, "pdf 0 for a returned direction at u1 = {u1}");
+        let q = s.pdf_in::<f64>(&[], d[2]);
+        worst = worst.max((q - p).abs() / p);
+    }
+    worst
+}
+
+#[test]
+fn a_generated_pdf_is_the_density_its_sampler_returned_up_to_the_narrowest_accepted_lobe() {
+    let scene = |n: f64| {
+        Scene::parse(
+            &format!(r#"{{"materials": [{{"name": "m", "n": {n:e}, "k": 3, "Q": 0.5}}]}}"#),
+            "test",
+        )
+        .unwrap()
+    };
+    // The narrowest lobes a sampler of cos(theta) serves: 1 - cos(theta_max) >= 1e-9.
+    for n in [50.0, 1e4, 1e6, 1e9] {
+        let sc = scene(n);
+        let worst = pdf_consistency(&sc.materials[0], 20_000);
+        assert!(
+            worst <= 1e-6,
+            "n = {n}: _pdf differs from the returned pdf by {worst:e}"
+        );
+    }
+    // Beyond, the material is refused, naming why (the z of a direction no longer tells
+    // where in the lobe it lies).
+    for n in [1e12, 1e16, 1e20] {
+        let sc = scene(n);
+        let e = MaterialSampler::new(&sc.materials[0])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("too narrow"), "n = {n}: {e}");
+    }
+}
+
+#[test]
+fn the_f32_row_pick_never_rescales_u1_to_one_so_no_returned_direction_has_pdf_0() {
+    let scene = scene();
+    let car = scene
+        .textured
+        .iter()
+        .find(|m| m.name == "car_paint")
+        .unwrap();
+    let s = MaterialSampler::new(car).unwrap();
+    // The point and u1 of the attack: u1 / lo_w rounded to 1 in f32 (theta_max, pdf 0).
+    let (_, p) = s.sample_in::<f32>(&[36.5, 0.643], 0.495_257_38, 0.5);
+    assert!(p > 0.0, "pdf 0 at the attack's u1");
+    // Every 24-bit u1 around the row pick's boundaries, at points over the ranges: there the
+    // rescaled u1 runs up to 1 and restarts at 0, so theta falls (z rises) from one coarse step
+    // to the next; each such window is scanned at every 24-bit value.
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+    const STEP: u32 = 1 << 10;
+    for _ in 0..8 {
+        let (n, q) = (rng.random_range(20.0..400.0), rng.random_range(0.5..0.7));
+        let z = |u: u32| s.sample_in::<f32>(&[n, q], u as f64 / 16_777_216.0, 0.3).0[2];
+        let mut checked = 0;
+        for c in (0..(1u32 << 24) - STEP).step_by(STEP as usize) {
+            if z(c + STEP) <= z(c) {
+                continue;
+            }
+            for u in c..=c + STEP {
+                let (_, p) = s.sample_in::<f32>(&[n, q], u as f64 / 16_777_216.0, 0.3);
+                assert!(p > 0.0, "pdf 0 at n {n} Q {q} u1 {u}/2^24");
+                checked += 1;
+            }
+        }
+        assert!(checked > 0);
+    }
+}

@@ -200,6 +200,9 @@ impl Build<'_> {
     }
 }
 
+/// The largest f32 below 1, `1 - 2^-24`: the top of a rescaled random number.
+const ONE_BELOW: f64 = 1.0 - 1.0 / 16_777_216.0;
+
 /// `u` picks the upper of two rows with probability `t`; returns whether it did (as an index
 /// 0 or 1) and rescales `u` into `[0, 1]` within the pick.
 pub(super) fn pick(k: &mut Kernel, u: &E, t: &E, tag: &str) -> E {
@@ -220,7 +223,10 @@ pub(super) fn pick(k: &mut Kernel, u: &E, t: &E, tag: &str) -> E {
         div(sub(u.clone(), lo_w.clone()), max(t.clone(), f(1e-30))),
     );
     let rescaled = select(u.clone(), Cmp::Le, lo_w, below, above);
-    k.set(u, clamp(rescaled, 0.0, 1.0));
+    // Below 1: where `u / lo_w` rounds to 1 (f32, u just under lo_w) the sample would be
+    // theta_max, whose density is 0. 1 - 2^-24 is the largest f32 below 1 (an f64 kernel gives
+    // up the last 6e-8 of the range, where the density vanishes anyway).
+    k.set(u, clamp(rescaled, 0.0, ONE_BELOW));
     up
 }
 

@@ -145,6 +145,32 @@ fn measure(
     Ok((tv, rel, tables, pdf))
 }
 
+/// The smallest `1 - cos(theta_max)` a generated sampler serves: its `_pdf` takes
+/// `cos(theta)`, whose f64 rounding (1.1e-16) moves a direction within the lobe by that over
+/// `1 - cos(theta_max)`; at 1e-9 the `_pdf` of a returned direction is the pdf returned with it
+/// to 1e-6 (measured), narrower lobes (`n` above about 1e9 at `k = 3`, `Q = 0.5`) are refused.
+pub const MIN_CAP: f64 = 1e-9;
+
+/// A typed error where the lobe of `(n, k, q)` is narrower than [`MIN_CAP`].
+fn check_cap(n: f64, k: f64, q: f64) -> Result<()> {
+    let theta_max = Lobe::new(n, k, q)?.upper();
+    let cap = 2.0 * (0.5 * theta_max).sin().powi(2);
+    if cap >= MIN_CAP {
+        return Ok(());
+    }
+    Err(Error::data(
+        "codegen",
+        format!(
+            "at n = {}, k = {}, Q = {} its lobe is too narrow for a sampler whose pdf takes \
+             cos(theta): 1 - cos(theta_max) = {cap:.2e}, allowed at least {MIN_CAP:e} (a \
+             smaller n, or the library's exact sampler, normfit::sampling::Sampler)",
+            fmt_f64(n),
+            fmt_f64(k),
+            fmt_f64(q)
+        ),
+    ))
+}
+
 impl MaterialSampler {
     /// The sampler of a scene material (a typed error where its lobe has no mass to sample).
     pub fn new(m: &SceneMaterial) -> Result<MaterialSampler> {
@@ -170,6 +196,7 @@ impl MaterialSampler {
             let s = s_of(n, k, q)?;
             s_lo = s_lo.min(s);
             s_hi = s_hi.max(s);
+            check_cap(n, k, q)?;
         }
         for p in &points {
             let s = s_of(p.n, p.k, p.q)?;
