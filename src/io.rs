@@ -277,7 +277,7 @@ impl FolderWriter {
             Err(std::fs::TryLockError::WouldBlock) => {
                 return Err(Error::io(
                     dir,
-                    "another normfit is writing a report into this folder: wait for it, or give another --out",
+                    "another normfit is writing a report into this folder: wait for it, or write this one elsewhere",
                 ));
             }
             Err(std::fs::TryLockError::Error(e)) => {

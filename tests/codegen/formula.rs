@@ -65,7 +65,7 @@ fn a_formula_that_differs_from_its_program_is_an_error_unless_allowed() {
     let dir = temp_dir("formula-diff");
     let mut v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string("fits/paper_low.json").unwrap()).unwrap();
-    v["program"] = "sub(add(Q, 10000000000.0), 10000000000.0)".into();
+    common::set_program(&mut v, "sub(add(Q, 10000000000.0), 10000000000.0)");
     v["data"] = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("data/grid_low.csv")
         .to_str()

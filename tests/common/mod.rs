@@ -115,3 +115,30 @@ pub fn assert_clippy_clean_crate(dir: &std::path::Path, name: &str, src: &str) {
         String::from_utf8_lossy(&clippy.stderr)
     );
 }
+
+/// Sets a fit record's `program` (JSON) and, where it parses in the record's features, the
+/// fields every consumer checks against it (`program_x`, `infix`, `length`, `depth`), as a
+/// record `fit` wrote would have them; a program that does not parse is set alone (for tests
+/// of its refusal).
+pub fn set_program(v: &mut serde_json::Value, program: &str) {
+    v["program"] = serde_json::json!(program);
+    let features: Vec<String> = serde_json::from_value(v["features"].clone()).unwrap_or_default();
+    if let Ok(p) = normfit::gp::Program::parse(program, Some(&features)) {
+        v["program_x"] = serde_json::json!(p.to_gplearn(None));
+        v["infix"] = serde_json::json!(p.to_infix(Some(&features)));
+        v["length"] = serde_json::json!(p.len());
+        v["depth"] = serde_json::json!(p.depth());
+        // And its R^2 on its training data, where the record names that data absolutely.
+        let here = std::path::Path::new("/nonexistent/record.json");
+        if let Ok(fit) = normfit::record::Fit::parse(&v.to_string(), here)
+            && let Ok((pts, y)) = fit.training_data()
+            && let Ok(pred) = fit.eval(&pts)
+        {
+            let mut rec = fit.record.clone();
+            rec.r2 = normfit::gp::fitness::r2_score(&y, &pred, None);
+            if let Ok(r2) = serde_json::to_value(&rec).map(|r| r["r2"].clone()) {
+                v["r2"] = r2;
+            }
+        }
+    }
+}

@@ -41,10 +41,7 @@ fn huge(dir: &Path) -> PathBuf {
     tree(18, &mut 0, &mut px);
     record(dir, "huge.json", |r| {
         let named = px.replace("X0", "n").replace("X1", "k").replace("X2", "Q");
-        r["program_x"] = serde_json::json!(px);
-        r["program"] = serde_json::json!(named);
-        r["length"] = serde_json::json!((1u64 << 19) - 1);
-        r["depth"] = serde_json::json!(18);
+        crate::common::set_program(r, &named);
     })
 }
 

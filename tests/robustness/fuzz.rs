@@ -174,7 +174,7 @@ fn fit_records_never_panic_and_accepted_ones_generate_compiling_code() {
             v[&key] = json_value(&mut g);
         }
         if i % 7 == 0 {
-            v["program"] = serde_json::json!(program_text(&mut g));
+            common::set_program(&mut v, &program_text(&mut g));
         }
         let text = serde_json::to_string(&v).unwrap();
         let src = FitRecord::parse(&text, &path)

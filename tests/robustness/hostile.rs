@@ -43,7 +43,7 @@ fn non_ascii_program_text_is_an_error_not_a_panic() {
         std::fs::write(&p, format!("{prog}\n")).unwrap();
         let o = normfit(&["score", "--programs", s(&p), "--data", "data/grid_low.csv"]);
         assert_usage_error(&o, "progs.txt");
-        let f = record_with(&dir, "fit.json", |v| v["program"] = serde_json::json!(prog));
+        let f = record_with(&dir, "fit.json", |v| set_program(v, prog));
         let o = normfit(&["codegen", "--fits", s(&f), "--out", s(&dir.join("x.rs"))]);
         assert_usage_error(&o, "field 'program'");
     }
@@ -138,9 +138,7 @@ fn stdout_failures_exit_2_and_a_closed_pipe_ends_quietly() {
 fn deep_programs_get_one_bound_everywhere() {
     let dir = temp_dir("hostile-3");
     let deep = |n: usize| "add(n, ".repeat(n) + "k" + &")".repeat(n);
-    let f = record_with(&dir, "deep.json", |v| {
-        v["program"] = serde_json::json!(deep(30_000))
-    });
+    let f = record_with(&dir, "deep.json", |v| set_program(v, &deep(30_000)));
     for args in [
         vec!["report", "--fits", s(&f), "--out", s(&dir)],
         vec!["codegen", "--fits", s(&f), "--out", s(&dir.join("x.rs"))],
@@ -161,7 +159,7 @@ fn deep_programs_get_one_bound_everywhere() {
     assert_usage_error(&o, "nested deeper than 1000");
     // At the bound, everything works.
     let f = record_with(&dir, "ok.json", |v| {
-        v["program"] = serde_json::json!(deep(1000));
+        set_program(v, &deep(1000));
         v["log"] = serde_json::json!([]);
     });
     let o = normfit(&["codegen", "--fits", s(&f), "--out", s(&dir.join("ok.rs"))]);
@@ -170,7 +168,7 @@ fn deep_programs_get_one_bound_everywhere() {
     // denominators reach 0 in the domain (each stays protected; the proofs share one budget).
     let divs = "div(".repeat(999) + "n" + &", sub(k, 2.0))".repeat(999);
     record_with(&dir, "divs.json", |v| {
-        v["program"] = serde_json::json!(divs);
+        set_program(v, &divs);
         v["log"] = serde_json::json!([]);
     });
     for fit in ["ok.json", "divs.json"] {
@@ -666,9 +664,7 @@ fn the_algebra_is_bounded_by_the_programs_size_in_every_command() {
     let dir = temp_dir("hostile-10");
     for m in [10, 14, 50] {
         let prog = product_of_sums(m);
-        let f = record_with(&dir, &format!("prod{m}.json"), |v| {
-            v["program"] = serde_json::json!(prog)
-        });
+        let f = record_with(&dir, &format!("prod{m}.json"), |v| set_program(v, &prog));
         // Before the budget: 2.7 s at m = 10, 155 s at m = 14, an allocation abort at m = 50.
         let (o, secs) = timed(&["formula", "--fit", s(&f), "--json"]);
         assert!(
@@ -868,7 +864,7 @@ fn f32_constants_are_emitted_only_where_representable() {
         ("1e39", false),
     ] {
         let f = record_with(&dir, "big.json", |v| {
-            v["program"] = serde_json::json!(format!("add(mul(n, 1e-40), mul(k, {c}))"));
+            set_program(v, &format!("add(mul(n, 1e-40), mul(k, {c}))"));
         });
         for lang in ["wgsl", "glsl"] {
             let out = dir.join(format!("big.{lang}"));
