@@ -3673,9 +3673,9 @@ static CAR_PAINT_SAMPLING_PDF: [f64; 130] = [
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 64 pieces, 2
 /// rows mixed bilinearly over the lobe's shape (1/a^2) (knots: the exact density coef F(theta)
 /// cos(theta)) and sampled exactly, so the pdf returned is the density of the directions
-/// returned. Against the exact density (the largest over 52 points of its ranges: random ones
-/// and its corners): total variation distance 5.5e-5, largest relative difference 3.9e-3 where
-/// it is at least 1% of its peak.
+/// returned. Against the exact density (the largest over 48 random points of its ranges): total
+/// variation distance 5.3e-5, largest relative difference 3.8e-3 where it is at least 1% of its
+/// peak.
 ///
 /// Only meaningful inside its ranges (outside them the nearest rows are used).
 #[allow(clippy::approx_constant)]
@@ -3749,9 +3749,9 @@ pub fn car_paint_sample(n: f64, q: f64, u1: f64, u2: f64) -> ([f64; 3], f64) {
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 64 pieces, 2
 /// rows mixed bilinearly over the lobe's shape (1/a^2) (knots: the exact density coef F(theta)
 /// cos(theta)) and sampled exactly, so the pdf returned is the density of the directions
-/// returned. Against the exact density (the largest over 52 points of its ranges: random ones
-/// and its corners): total variation distance 5.5e-5, largest relative difference 3.9e-3 where
-/// it is at least 1% of its peak.
+/// returned. Against the exact density (the largest over 48 random points of its ranges): total
+/// variation distance 5.3e-5, largest relative difference 3.8e-3 where it is at least 1% of its
+/// peak.
 ///
 /// Only meaningful inside its ranges (outside them the nearest rows are used).
 #[allow(clippy::approx_constant)]
@@ -7711,9 +7711,9 @@ static BRUSHED_SAMPLING_PDF: [f64; 1950] = [
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 64 pieces,
 /// 30 rows mixed bilinearly over the lobe's shape (1/a^2 and k) (knots: the exact density coef
 /// F(theta) cos(theta)) and sampled exactly, so the pdf returned is the density of the
-/// directions returned. Against the exact density (the largest over 56 points of its ranges:
-/// random ones and its corners): total variation distance 1.7e-3, largest relative difference
-/// 1.2e-1 where it is at least 1% of its peak.
+/// directions returned. Against the exact density (the largest over 48 random points of its
+/// ranges): total variation distance 1.2e-3, largest relative difference 1.2e-1 where it is at
+/// least 1% of its peak.
 ///
 /// Only meaningful inside its ranges (outside them the nearest rows are used).
 #[allow(clippy::approx_constant)]
@@ -7805,9 +7805,9 @@ pub fn brushed_sample(n: f64, k: f64, q: f64, u1: f64, u2: f64) -> ([f64; 3], f6
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 64 pieces,
 /// 30 rows mixed bilinearly over the lobe's shape (1/a^2 and k) (knots: the exact density coef
 /// F(theta) cos(theta)) and sampled exactly, so the pdf returned is the density of the
-/// directions returned. Against the exact density (the largest over 56 points of its ranges:
-/// random ones and its corners): total variation distance 1.7e-3, largest relative difference
-/// 1.2e-1 where it is at least 1% of its peak.
+/// directions returned. Against the exact density (the largest over 48 random points of its
+/// ranges): total variation distance 1.2e-3, largest relative difference 1.2e-1 where it is at
+/// least 1% of its peak.
 ///
 /// Only meaningful inside its ranges (outside them the nearest rows are used).
 #[allow(clippy::approx_constant)]

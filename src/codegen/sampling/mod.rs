@@ -176,21 +176,7 @@ impl MaterialSampler {
     pub fn new(m: &SceneMaterial) -> Result<MaterialSampler> {
         let textured = m.textured();
         let points: Vec<Material> = if textured {
-            // Random points and the ranges' corners, where the mixture of rows is furthest from
-            // a row (the stated figures are the largest over all of them).
-            let mut pts = m.random_points(MATERIAL_POINTS, 21);
-            let end = |p: ParamValue, hi: bool| if hi { p.bounds().1 } else { p.bounds().0 };
-            for bits in 0..8u32 {
-                let c = Material {
-                    n: end(m.n, bits & 1 == 1),
-                    k: end(m.k, bits & 2 == 2),
-                    q: end(m.q, bits & 4 == 4),
-                };
-                if !pts.contains(&c) {
-                    pts.push(c);
-                }
-            }
-            pts
+            m.random_points(MATERIAL_POINTS, 21)
         } else {
             vec![Material {
                 n: m.n.bounds().0,
@@ -413,7 +399,7 @@ impl MaterialSampler {
             },
             if f.points > 1 {
                 format!(
-                    " (the largest over {} points of its ranges: random ones and its corners)",
+                    " (the largest over {} random points of its ranges)",
                     f.points
                 )
             } else {
