@@ -238,11 +238,13 @@ where
 /// ends quietly (as Unix tools do); any other write error is a typed error.
 /// Writes `pieces` to stdout as they come (memory bounded by one piece, whatever the total): a
 /// closed pipe ends it quietly, and the pieces after it are never computed.
-pub(crate) fn stream_stdout(pieces: impl Iterator<Item = String>) -> normfit::Result<()> {
+pub(crate) fn stream_stdout<T: AsRef<[u8]>>(
+    pieces: impl IntoIterator<Item = T>,
+) -> normfit::Result<()> {
     use std::io::Write;
     let mut out = std::io::BufWriter::new(std::io::stdout().lock());
     for piece in pieces {
-        match out.write_all(piece.as_bytes()) {
+        match out.write_all(piece.as_ref()) {
             Ok(()) => {}
             Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => return Ok(()),
             Err(e) => return Err(Error::io("stdout", format!("cannot write: {e}"))),
@@ -259,11 +261,5 @@ pub(crate) fn write_output(path: &std::path::Path, text: &str) -> normfit::Resul
     if path.as_os_str() != "-" {
         return normfit::io::write_atomic(path, text.as_bytes());
     }
-    use std::io::Write;
-    let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
-        Ok(()) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        Err(e) => Err(Error::io("stdout", format!("cannot write: {e}"))),
-    }
+    stream_stdout([text])
 }
