@@ -319,7 +319,7 @@ static NARROW_PHONG_SAMPLING_PDF: [f64; 65] = [
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 64 pieces
 /// (knots: the exact density coef F(theta) cos(theta)) and sampled exactly, so the pdf returned
 /// is the density of the directions returned. Against the exact density: total variation
-/// distance 8.4e-5, largest relative difference 3.0e-3 where it is at least 1% of its peak.
+/// distance 8.5e-5, largest relative difference 3.0e-3 where it is at least 1% of its peak.
 #[allow(clippy::approx_constant)]
 pub fn narrow_phong_sample(u1: f64, u2: f64) -> ([f64; 3], f64) {
     let cdf = &NARROW_PHONG_SAMPLING_CDF;
@@ -365,7 +365,7 @@ pub fn narrow_phong_sample(u1: f64, u2: f64) -> ([f64; 3], f64) {
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 64 pieces
 /// (knots: the exact density coef F(theta) cos(theta)) and sampled exactly, so the pdf returned
 /// is the density of the directions returned. Against the exact density: total variation
-/// distance 8.4e-5, largest relative difference 3.0e-3 where it is at least 1% of its peak.
+/// distance 8.5e-5, largest relative difference 3.0e-3 where it is at least 1% of its peak.
 #[allow(clippy::approx_constant)]
 pub fn narrow_phong_pdf(cos_theta: f64) -> f64 {
     let pdf = &NARROW_PHONG_SAMPLING_PDF;
@@ -534,7 +534,7 @@ static NARROW_MICRO_SAMPLING_PDF: [f64; 65] = [
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 64 pieces
 /// (knots: the exact density coef F(theta) cos(theta)) and sampled exactly, so the pdf returned
 /// is the density of the directions returned. Against the exact density: total variation
-/// distance 8.4e-5, largest relative difference 3.0e-3 where it is at least 1% of its peak.
+/// distance 8.5e-5, largest relative difference 3.0e-3 where it is at least 1% of its peak.
 #[allow(clippy::approx_constant)]
 pub fn narrow_micro_sample(u1: f64, u2: f64) -> ([f64; 3], f64) {
     let cdf = &NARROW_MICRO_SAMPLING_CDF;
@@ -580,7 +580,7 @@ pub fn narrow_micro_sample(u1: f64, u2: f64) -> ([f64; 3], f64) {
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 64 pieces
 /// (knots: the exact density coef F(theta) cos(theta)) and sampled exactly, so the pdf returned
 /// is the density of the directions returned. Against the exact density: total variation
-/// distance 8.4e-5, largest relative difference 3.0e-3 where it is at least 1% of its peak.
+/// distance 8.5e-5, largest relative difference 3.0e-3 where it is at least 1% of its peak.
 #[allow(clippy::approx_constant)]
 pub fn narrow_micro_pdf(cos_theta: f64) -> f64 {
     let pdf = &NARROW_MICRO_SAMPLING_PDF;
@@ -749,7 +749,7 @@ static MID_PHONG_SAMPLING_PDF: [f64; 65] = [
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 64 pieces
 /// (knots: the exact density coef F(theta) cos(theta)) and sampled exactly, so the pdf returned
 /// is the density of the directions returned. Against the exact density: total variation
-/// distance 8.5e-5, largest relative difference 2.7e-3 where it is at least 1% of its peak.
+/// distance 8.6e-5, largest relative difference 2.8e-3 where it is at least 1% of its peak.
 #[allow(clippy::approx_constant)]
 pub fn mid_phong_sample(u1: f64, u2: f64) -> ([f64; 3], f64) {
     let cdf = &MID_PHONG_SAMPLING_CDF;
@@ -795,7 +795,7 @@ pub fn mid_phong_sample(u1: f64, u2: f64) -> ([f64; 3], f64) {
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 64 pieces
 /// (knots: the exact density coef F(theta) cos(theta)) and sampled exactly, so the pdf returned
 /// is the density of the directions returned. Against the exact density: total variation
-/// distance 8.5e-5, largest relative difference 2.7e-3 where it is at least 1% of its peak.
+/// distance 8.6e-5, largest relative difference 2.8e-3 where it is at least 1% of its peak.
 #[allow(clippy::approx_constant)]
 pub fn mid_phong_pdf(cos_theta: f64) -> f64 {
     let pdf = &MID_PHONG_SAMPLING_PDF;
@@ -964,7 +964,7 @@ static REAL_K_MICRO_SAMPLING_PDF: [f64; 65] = [
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 64 pieces
 /// (knots: the exact density coef F(theta) cos(theta)) and sampled exactly, so the pdf returned
 /// is the density of the directions returned. Against the exact density: total variation
-/// distance 6.8e-5, largest relative difference 3.3e-3 where it is at least 1% of its peak.
+/// distance 6.9e-5, largest relative difference 3.3e-3 where it is at least 1% of its peak.
 #[allow(clippy::approx_constant)]
 pub fn real_k_micro_sample(u1: f64, u2: f64) -> ([f64; 3], f64) {
     let cdf = &REAL_K_MICRO_SAMPLING_CDF;
@@ -1010,7 +1010,7 @@ pub fn real_k_micro_sample(u1: f64, u2: f64) -> ([f64; 3], f64) {
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 64 pieces
 /// (knots: the exact density coef F(theta) cos(theta)) and sampled exactly, so the pdf returned
 /// is the density of the directions returned. Against the exact density: total variation
-/// distance 6.8e-5, largest relative difference 3.3e-3 where it is at least 1% of its peak.
+/// distance 6.9e-5, largest relative difference 3.3e-3 where it is at least 1% of its peak.
 #[allow(clippy::approx_constant)]
 pub fn real_k_micro_pdf(cos_theta: f64) -> f64 {
     let pdf = &REAL_K_MICRO_SAMPLING_PDF;
@@ -1179,7 +1179,7 @@ static WIDE_PHONG_SAMPLING_PDF: [f64; 65] = [
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 64 pieces
 /// (knots: the exact density coef F(theta) cos(theta)) and sampled exactly, so the pdf returned
 /// is the density of the directions returned. Against the exact density: total variation
-/// distance 6.5e-5, largest relative difference 2.3e-3 where it is at least 1% of its peak.
+/// distance 6.6e-5, largest relative difference 2.3e-3 where it is at least 1% of its peak.
 #[allow(clippy::approx_constant)]
 pub fn wide_phong_sample(u1: f64, u2: f64) -> ([f64; 3], f64) {
     let cdf = &WIDE_PHONG_SAMPLING_CDF;
@@ -1225,7 +1225,7 @@ pub fn wide_phong_sample(u1: f64, u2: f64) -> ([f64; 3], f64) {
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 64 pieces
 /// (knots: the exact density coef F(theta) cos(theta)) and sampled exactly, so the pdf returned
 /// is the density of the directions returned. Against the exact density: total variation
-/// distance 6.5e-5, largest relative difference 2.3e-3 where it is at least 1% of its peak.
+/// distance 6.6e-5, largest relative difference 2.3e-3 where it is at least 1% of its peak.
 #[allow(clippy::approx_constant)]
 pub fn wide_phong_pdf(cos_theta: f64) -> f64 {
     let pdf = &WIDE_PHONG_SAMPLING_PDF;
@@ -1394,7 +1394,7 @@ static COSINE_MICRO_SAMPLING_PDF: [f64; 65] = [
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 64 pieces
 /// (knots: the exact density coef F(theta) cos(theta)) and sampled exactly, so the pdf returned
 /// is the density of the directions returned. Against the exact density: total variation
-/// distance 5.1e-5, largest relative difference 5.8e-3 where it is at least 1% of its peak.
+/// distance 5.1e-5, largest relative difference 5.9e-3 where it is at least 1% of its peak.
 #[allow(clippy::approx_constant)]
 pub fn cosine_micro_sample(u1: f64, u2: f64) -> ([f64; 3], f64) {
     let cdf = &COSINE_MICRO_SAMPLING_CDF;
@@ -1440,7 +1440,7 @@ pub fn cosine_micro_sample(u1: f64, u2: f64) -> ([f64; 3], f64) {
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 64 pieces
 /// (knots: the exact density coef F(theta) cos(theta)) and sampled exactly, so the pdf returned
 /// is the density of the directions returned. Against the exact density: total variation
-/// distance 5.1e-5, largest relative difference 5.8e-3 where it is at least 1% of its peak.
+/// distance 5.1e-5, largest relative difference 5.9e-3 where it is at least 1% of its peak.
 #[allow(clippy::approx_constant)]
 pub fn cosine_micro_pdf(cos_theta: f64) -> f64 {
     let pdf = &COSINE_MICRO_SAMPLING_PDF;
@@ -1609,7 +1609,7 @@ static WIDE_REAL_PHONG_SAMPLING_PDF: [f64; 65] = [
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 64 pieces
 /// (knots: the exact density coef F(theta) cos(theta)) and sampled exactly, so the pdf returned
 /// is the density of the directions returned. Against the exact density: total variation
-/// distance 9.0e-5, largest relative difference 2.0e-3 where it is at least 1% of its peak.
+/// distance 9.1e-5, largest relative difference 2.1e-3 where it is at least 1% of its peak.
 #[allow(clippy::approx_constant)]
 pub fn wide_real_phong_sample(u1: f64, u2: f64) -> ([f64; 3], f64) {
     let cdf = &WIDE_REAL_PHONG_SAMPLING_CDF;
@@ -1655,7 +1655,7 @@ pub fn wide_real_phong_sample(u1: f64, u2: f64) -> ([f64; 3], f64) {
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 64 pieces
 /// (knots: the exact density coef F(theta) cos(theta)) and sampled exactly, so the pdf returned
 /// is the density of the directions returned. Against the exact density: total variation
-/// distance 9.0e-5, largest relative difference 2.0e-3 where it is at least 1% of its peak.
+/// distance 9.1e-5, largest relative difference 2.1e-3 where it is at least 1% of its peak.
 #[allow(clippy::approx_constant)]
 pub fn wide_real_phong_pdf(cos_theta: f64) -> f64 {
     let pdf = &WIDE_REAL_PHONG_SAMPLING_PDF;
@@ -1952,7 +1952,7 @@ static STIFF_PHONG_SAMPLING_PDF: [f64; 129] = [
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 128 pieces
 /// (knots: the exact density coef F(theta) cos(theta)) and sampled exactly, so the pdf returned
 /// is the density of the directions returned. Against the exact density: total variation
-/// distance 1.8e-4, largest relative difference 7.8e-1 where it is at least 1% of its peak.
+/// distance 1.9e-4, largest relative difference 8.8e-1 where it is at least 1% of its peak.
 #[allow(clippy::approx_constant)]
 pub fn stiff_phong_sample(u1: f64, u2: f64) -> ([f64; 3], f64) {
     let cdf = &STIFF_PHONG_SAMPLING_CDF;
@@ -1999,7 +1999,7 @@ pub fn stiff_phong_sample(u1: f64, u2: f64) -> ([f64; 3], f64) {
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 128 pieces
 /// (knots: the exact density coef F(theta) cos(theta)) and sampled exactly, so the pdf returned
 /// is the density of the directions returned. Against the exact density: total variation
-/// distance 1.8e-4, largest relative difference 7.8e-1 where it is at least 1% of its peak.
+/// distance 1.9e-4, largest relative difference 8.8e-1 where it is at least 1% of its peak.
 #[allow(clippy::approx_constant)]
 pub fn stiff_phong_pdf(cos_theta: f64) -> f64 {
     let pdf = &STIFF_PHONG_SAMPLING_PDF;
@@ -2296,7 +2296,7 @@ static HALF_K_MICRO_SAMPLING_PDF: [f64; 129] = [
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 128 pieces
 /// (knots: the exact density coef F(theta) cos(theta)) and sampled exactly, so the pdf returned
 /// is the density of the directions returned. Against the exact density: total variation
-/// distance 1.8e-4, largest relative difference 7.8e-1 where it is at least 1% of its peak.
+/// distance 1.9e-4, largest relative difference 8.8e-1 where it is at least 1% of its peak.
 #[allow(clippy::approx_constant)]
 pub fn half_k_micro_sample(u1: f64, u2: f64) -> ([f64; 3], f64) {
     let cdf = &HALF_K_MICRO_SAMPLING_CDF;
@@ -2343,7 +2343,7 @@ pub fn half_k_micro_sample(u1: f64, u2: f64) -> ([f64; 3], f64) {
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 128 pieces
 /// (knots: the exact density coef F(theta) cos(theta)) and sampled exactly, so the pdf returned
 /// is the density of the directions returned. Against the exact density: total variation
-/// distance 1.8e-4, largest relative difference 7.8e-1 where it is at least 1% of its peak.
+/// distance 1.9e-4, largest relative difference 8.8e-1 where it is at least 1% of its peak.
 #[allow(clippy::approx_constant)]
 pub fn half_k_micro_pdf(cos_theta: f64) -> f64 {
     let pdf = &HALF_K_MICRO_SAMPLING_PDF;
@@ -2512,7 +2512,7 @@ static REAL_PHONG_SAMPLING_PDF: [f64; 65] = [
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 64 pieces
 /// (knots: the exact density coef F(theta) cos(theta)) and sampled exactly, so the pdf returned
 /// is the density of the directions returned. Against the exact density: total variation
-/// distance 4.8e-5, largest relative difference 4.0e-3 where it is at least 1% of its peak.
+/// distance 4.8e-5, largest relative difference 4.1e-3 where it is at least 1% of its peak.
 #[allow(clippy::approx_constant)]
 pub fn real_phong_sample(u1: f64, u2: f64) -> ([f64; 3], f64) {
     let cdf = &REAL_PHONG_SAMPLING_CDF;
@@ -2558,7 +2558,7 @@ pub fn real_phong_sample(u1: f64, u2: f64) -> ([f64; 3], f64) {
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 64 pieces
 /// (knots: the exact density coef F(theta) cos(theta)) and sampled exactly, so the pdf returned
 /// is the density of the directions returned. Against the exact density: total variation
-/// distance 4.8e-5, largest relative difference 4.0e-3 where it is at least 1% of its peak.
+/// distance 4.8e-5, largest relative difference 4.1e-3 where it is at least 1% of its peak.
 #[allow(clippy::approx_constant)]
 pub fn real_phong_pdf(cos_theta: f64) -> f64 {
     let pdf = &REAL_PHONG_SAMPLING_PDF;
@@ -3111,7 +3111,7 @@ static SHARP_MICRO_SAMPLING_PDF: [f64; 257] = [
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 256 pieces
 /// (knots: the exact density coef F(theta) cos(theta)) and sampled exactly, so the pdf returned
 /// is the density of the directions returned. Against the exact density: total variation
-/// distance 1.5e-4, largest relative difference 7.2e-4 where it is at least 1% of its peak.
+/// distance 1.6e-4, largest relative difference 7.9e-4 where it is at least 1% of its peak.
 #[allow(clippy::approx_constant)]
 pub fn sharp_micro_sample(u1: f64, u2: f64) -> ([f64; 3], f64) {
     let cdf = &SHARP_MICRO_SAMPLING_CDF;
@@ -3159,7 +3159,7 @@ pub fn sharp_micro_sample(u1: f64, u2: f64) -> ([f64; 3], f64) {
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 256 pieces
 /// (knots: the exact density coef F(theta) cos(theta)) and sampled exactly, so the pdf returned
 /// is the density of the directions returned. Against the exact density: total variation
-/// distance 1.5e-4, largest relative difference 7.2e-4 where it is at least 1% of its peak.
+/// distance 1.6e-4, largest relative difference 7.9e-4 where it is at least 1% of its peak.
 #[allow(clippy::approx_constant)]
 pub fn sharp_micro_pdf(cos_theta: f64) -> f64 {
     let pdf = &SHARP_MICRO_SAMPLING_PDF;
@@ -3673,9 +3673,9 @@ static CAR_PAINT_SAMPLING_PDF: [f64; 130] = [
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 64 pieces, 2
 /// rows mixed bilinearly over the lobe's shape (1/a^2) (knots: the exact density coef F(theta)
 /// cos(theta)) and sampled exactly, so the pdf returned is the density of the directions
-/// returned. Against the exact density (the largest over 48 random points of its ranges): total
-/// variation distance 5.3e-5, largest relative difference 3.8e-3 where it is at least 1% of its
-/// peak.
+/// returned. Against the exact density (the largest over 52 points of its ranges: its corners
+/// and random ones): total variation distance 5.5e-5, largest relative difference 3.9e-3 where
+/// it is at least 1% of its peak.
 ///
 /// Only meaningful inside its ranges (outside them the nearest rows are used).
 #[allow(clippy::approx_constant)]
@@ -3749,9 +3749,9 @@ pub fn car_paint_sample(n: f64, q: f64, u1: f64, u2: f64) -> ([f64; 3], f64) {
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 64 pieces, 2
 /// rows mixed bilinearly over the lobe's shape (1/a^2) (knots: the exact density coef F(theta)
 /// cos(theta)) and sampled exactly, so the pdf returned is the density of the directions
-/// returned. Against the exact density (the largest over 48 random points of its ranges): total
-/// variation distance 5.3e-5, largest relative difference 3.8e-3 where it is at least 1% of its
-/// peak.
+/// returned. Against the exact density (the largest over 52 points of its ranges: its corners
+/// and random ones): total variation distance 5.5e-5, largest relative difference 3.9e-3 where
+/// it is at least 1% of its peak.
 ///
 /// Only meaningful inside its ranges (outside them the nearest rows are used).
 #[allow(clippy::approx_constant)]
@@ -7711,9 +7711,9 @@ static BRUSHED_SAMPLING_PDF: [f64; 1950] = [
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 64 pieces,
 /// 30 rows mixed bilinearly over the lobe's shape (1/a^2 and k) (knots: the exact density coef
 /// F(theta) cos(theta)) and sampled exactly, so the pdf returned is the density of the
-/// directions returned. Against the exact density (the largest over 48 random points of its
-/// ranges): total variation distance 1.2e-3, largest relative difference 1.2e-1 where it is at
-/// least 1% of its peak.
+/// directions returned. Against the exact density (the largest over 56 points of its ranges:
+/// its corners and random ones): total variation distance 1.8e-3, largest relative difference
+/// 1.3e-1 where it is at least 1% of its peak.
 ///
 /// Only meaningful inside its ranges (outside them the nearest rows are used).
 #[allow(clippy::approx_constant)]
@@ -7805,9 +7805,9 @@ pub fn brushed_sample(n: f64, k: f64, q: f64, u1: f64, u2: f64) -> ([f64; 3], f6
 /// The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on 64 pieces,
 /// 30 rows mixed bilinearly over the lobe's shape (1/a^2 and k) (knots: the exact density coef
 /// F(theta) cos(theta)) and sampled exactly, so the pdf returned is the density of the
-/// directions returned. Against the exact density (the largest over 48 random points of its
-/// ranges): total variation distance 1.2e-3, largest relative difference 1.2e-1 where it is at
-/// least 1% of its peak.
+/// directions returned. Against the exact density (the largest over 56 points of its ranges:
+/// its corners and random ones): total variation distance 1.8e-3, largest relative difference
+/// 1.3e-1 where it is at least 1% of its peak.
 ///
 /// Only meaningful inside its ranges (outside them the nearest rows are used).
 #[allow(clippy::approx_constant)]

@@ -658,3 +658,85 @@ fn the_f32_row_pick_never_rescales_u1_to_one_so_no_returned_direction_has_pdf_0(
         assert!(checked > 0);
     }
 }
+
+/// An independent measurement of a generated density against the exact one at a material point:
+/// (total variation by the midpoint rule on 200,000 points of z, largest relative difference
+/// over those points where the exact density is at least 1% of its peak).
+fn measured_distance(
+    s: &MaterialSampler,
+    m: &SceneMaterial,
+    (n, k, q): (f64, f64, f64),
+) -> (f64, f64) {
+    let args: Vec<f64> = [(m.n, n), (m.k, k), (m.q, q)]
+        .iter()
+        .filter(|(r, _)| r.fixed().is_none())
+        .map(|&(_, v)| v)
+        .collect();
+    let exact = normfit::sampling::Sampler::new(n, k, q, m.use_).unwrap();
+    let cap = 1.0 - Lobe::new(n, k, q).unwrap().upper().cos();
+    let peak = exact.pdf(1.0);
+    const Z: usize = 200_000;
+    let (mut tv, mut rel) = (0.0, 0.0f64);
+    for i in 0..Z {
+        let ct = 1.0 - (i as f64 + 0.5) / Z as f64 * cap;
+        let (got, want) = (s.pdf_in::<f64>(&args, ct), exact.pdf(ct));
+        tv += (got - want).abs() * 2.0 * std::f64::consts::PI * cap / Z as f64;
+        if want >= 0.01 * peak {
+            rel = rel.max((got - want).abs() / want);
+        }
+    }
+    (0.5 * tv, rel)
+}
+
+/// The (total variation, largest relative difference) a generated function's comment states.
+fn stated_distance(src: &str) -> (f64, f64) {
+    let text = src
+        .replace("///", " ")
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ");
+    let after = |key: &str| -> f64 {
+        let rest = &text[text.find(key).unwrap_or_else(|| panic!("no {key:?}")) + key.len()..];
+        rest.split([',', ' ']).next().unwrap().parse().unwrap()
+    };
+    (
+        after("total variation distance "),
+        after("largest relative difference "),
+    )
+}
+
+#[test]
+fn stated_figures_hold_at_the_peak_the_corners_and_held_out_points() {
+    // The attack's cases: a lobe of n = k = 200 whose largest relative difference is at a knot,
+    // a textured material whose largest total variation is at its corner (10, 0.5, 0.1), and a
+    // lobe of k < 1 whose density falls to 0 like a square root at the cap's edge.
+    let scene = Scene::parse(
+        r#"{"materials": [{"name": "peak", "n": 200, "k": 200, "Q": 0.5},
+                          {"name": "half", "n": 10, "k": 0.5, "Q": 0.1}],
+            "textured": [{"name": "wide", "n": [10, 1000], "k": [0.5, 5], "Q": [0.1, 0.9]}]}"#,
+        "test",
+    )
+    .unwrap();
+    for m in scene.materials.iter().chain(&scene.textured) {
+        let s = MaterialSampler::new(m).unwrap();
+        let src = s.source(normfit::codegen::Lang::Rust, m).unwrap();
+        let (tv, rel) = stated_distance(&src);
+        // The corners, and points none of the figures were measured on.
+        let mut points: Vec<(f64, f64, f64)> =
+            m.corners().iter().map(|c| (c.n, c.k, c.q)).collect();
+        points.extend(m.random_points(8, 1234).iter().map(|c| (c.n, c.k, c.q)));
+        for p in points {
+            let (t, r) = measured_distance(&s, m, p);
+            assert!(
+                t <= tv,
+                "{} at {p:?}: total variation {t:e} above the stated {tv:e}",
+                m.name
+            );
+            assert!(
+                r <= rel,
+                "{} at {p:?}: relative difference {r:e} above the stated {rel:e}",
+                m.name
+            );
+        }
+    }
+}

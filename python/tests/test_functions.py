@@ -101,6 +101,23 @@ def test_system_exit_raised_by_a_callable_reaches_the_caller():
         SymbolicRegressor(function_set=("add", f), **SMALL).fit(X, y)
 
 
+def test_keyboard_interrupt_raised_by_a_callable_reaches_the_caller_and_keeps_no_program():
+    X, y = data()
+    state = {"armed": False}
+
+    def stop(x):
+        if state["armed"]:
+            raise KeyboardInterrupt
+        return x
+
+    f = make_function(function=stop, name="stop", arity=1)
+    state["armed"] = True
+    est = SymbolicRegressor(function_set=("add", f), **SMALL)
+    with pytest.raises(KeyboardInterrupt):
+        est.fit(X, y)
+    assert not hasattr(est, "_program")
+
+
 def test_a_result_of_the_wrong_shape_is_an_error_naming_the_function():
     X, y = data()
 

@@ -519,6 +519,23 @@ impl SceneMaterial {
     pub fn random_points(&self, count: usize, seed: u64) -> Vec<Material> {
         random_points(self, count, seed)
     }
+
+    /// The corners of the material's ranges, each once (one point for a fixed material).
+    pub fn corners(&self) -> Vec<Material> {
+        let end = |p: ParamValue, hi: bool| if hi { p.bounds().1 } else { p.bounds().0 };
+        let mut out: Vec<Material> = Vec::with_capacity(8);
+        for bits in 0..8u32 {
+            let c = Material {
+                n: end(self.n, bits & 1 == 1),
+                k: end(self.k, bits & 2 == 2),
+                q: end(self.q, bits & 4 == 4),
+            };
+            if !out.contains(&c) {
+                out.push(c);
+            }
+        }
+        out
+    }
 }
 
 /// [`SceneMaterial::random_points`].

@@ -33,6 +33,7 @@ use crate::io::fmt_f64;
 use crate::lobe::Lobe;
 use crate::material::Material;
 use crate::sampling::Sampler;
+use rayon::prelude::*;
 use std::f64::consts::{FRAC_PI_2, PI};
 use std::fmt::Write as _;
 
@@ -98,24 +99,87 @@ fn exact_pdf(s: &Sampler, cos_theta: f64) -> f64 {
 
 /// The distances of the kernel's density from the exact one at a material point: (total
 /// variation, largest relative difference where the exact density is >= 1% of its peak).
-fn distance(pdf: &Kernel, tables: &[Table], args: &[f64], exact: &Sampler) -> (f64, f64) {
+///
+/// Both are measured where they are largest: on `count` equally spaced points of `z` (a
+/// multiple of the pieces: the knots are among them) (a convex
+/// lobe's largest relative difference is at a knot, where the trapezoid normalization shows;
+/// elsewhere it is mid-piece), the total variation by the trapezoid rule over them; then the
+/// relative difference is maximized around the largest of those points (golden section between
+/// their neighbours) and at the ends of the region where the density is >= 1% of its peak
+/// (bisection), where a lobe of `k < 1` falls to 0 faster than a linear piece.
+fn distance(
+    pdf: &Kernel,
+    tables: &[Table],
+    args: &[f64],
+    exact: &Sampler,
+    count: usize,
+) -> (f64, f64) {
     let c = cap(exact.lobe());
-    let peak = exact_pdf(exact, 1.0);
-    let (mut tv, mut rel) = (0.0, 0.0f64);
-    let dz = 1.0 / Z_POINTS as f64;
-    for i in 0..Z_POINTS {
-        let z = (i as f64 + 0.5) * dz;
+    let floor = 0.01 * exact_pdf(exact, 1.0);
+    let mut a = args.to_vec();
+    a.push(0.0);
+    let last = args.len();
+    let mut at = |z: f64| {
         let ct = 1.0 - z * c;
-        let mut a = args.to_vec();
-        a.push(ct);
-        let got = pdf.run::<f64>(tables, &a)[0];
-        let want = exact_pdf(exact, ct);
-        tv += (got - want).abs() * 2.0 * PI * c * dz;
-        if want >= 0.01 * peak {
-            rel = rel.max(((got - want) / want).abs());
+        a[last] = ct;
+        (pdf.run::<f64>(tables, &a)[0], exact_pdf(exact, ct))
+    };
+    let rel = |(got, want): (f64, f64)| (want >= floor).then(|| ((got - want) / want).abs());
+    let z_of = |i: usize| i as f64 / count as f64;
+    let vals: Vec<(f64, f64)> = (0..=count).map(|i| at(z_of(i))).collect();
+    let diff = |v: &(f64, f64)| (v.0 - v.1).abs();
+    let tv = vals
+        .windows(2)
+        .map(|w| diff(&w[0]) + diff(&w[1]))
+        .sum::<f64>()
+        * 0.5
+        * (2.0 * PI * c / count as f64);
+    let rels: Vec<Option<f64>> = vals.iter().map(|&v| rel(v)).collect();
+    let mut best = rels.iter().flatten().fold(0.0f64, |m, &r| m.max(r));
+    // The largest points' neighbourhoods.
+    let mut peaks: Vec<(f64, usize)> = (0..=count)
+        .filter_map(|i| rels[i].map(|r| (r, i)))
+        .filter(|&(r, i)| {
+            let left = i.checked_sub(1).and_then(|j| rels[j]).unwrap_or(0.0);
+            let right = rels.get(i + 1).copied().flatten().unwrap_or(0.0);
+            r >= left && r >= right
+        })
+        .collect();
+    peaks.sort_by(|x, y| y.0.total_cmp(&x.0));
+    for &(_, i) in peaks.iter().take(REFINED_PEAKS) {
+        let (mut lo, mut hi) = (z_of(i.saturating_sub(1)), z_of((i + 1).min(count)));
+        let g = 0.5 * (5f64.sqrt() - 1.0);
+        for _ in 0..60 {
+            let (x1, x2) = (hi - g * (hi - lo), lo + g * (hi - lo));
+            let (r1, r2) = (rel(at(x1)).unwrap_or(0.0), rel(at(x2)).unwrap_or(0.0));
+            best = best.max(r1).max(r2);
+            if r1 >= r2 {
+                hi = x2;
+            } else {
+                lo = x1;
+            }
         }
     }
-    (0.5 * tv, rel)
+    // The ends of the region >= 1% of the peak, between grid points on either side of one.
+    for i in 0..count {
+        let (inside, outside) = match (rels[i].is_some(), rels[i + 1].is_some()) {
+            (true, false) => (z_of(i), z_of(i + 1)),
+            (false, true) => (z_of(i + 1), z_of(i)),
+            _ => continue,
+        };
+        let (mut lo, mut hi) = (inside, outside);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            match rel(at(mid)) {
+                Some(r) => {
+                    best = best.max(r);
+                    lo = mid;
+                }
+                None => hi = mid,
+            }
+        }
+    }
+    (0.5 * tv, best)
 }
 
 /// The material's arguments at a point (its ranges, in order).
@@ -127,21 +191,29 @@ fn point_args(m: &SceneMaterial, p: Material) -> Vec<f64> {
         .collect()
 }
 
-/// Measures a layout over the material's points: (largest TV, largest relative difference).
+/// Measures a layout over the material's points on `count` points of `z` each: (largest TV,
+/// largest relative difference, the tables, the pdf kernel).
 fn measure(
     m: &SceneMaterial,
     layout: Layout,
     points: &[Material],
+    count: usize,
 ) -> Result<(f64, f64, Vec<Table>, Kernel)> {
     let tables = tables_for(m, layout)?;
     let pdf = pdf_kernel(m, layout);
-    let (mut tv, mut rel) = (0.0f64, 0.0f64);
-    for &p in points {
-        let exact = Sampler::new(p.n, p.k, p.q, m.use_)?;
-        let (t, r) = distance(&pdf, &tables, &point_args(m, p), &exact);
-        tv = tv.max(t);
-        rel = rel.max(r);
-    }
+    // The points in parallel: their largest figures do not depend on the order.
+    let each = points
+        .par_iter()
+        .map(|&p| {
+            let exact = Sampler::new(p.n, p.k, p.q, m.use_)?;
+            Ok(distance(&pdf, &tables, &point_args(m, p), &exact, count))
+        })
+        .collect::<Result<Vec<(f64, f64)>>>()?;
+    let (tv, rel) = each
+        .into_iter()
+        .fold((0.0f64, 0.0f64), |(tv, rel), (t, r)| {
+            (tv.max(t), rel.max(r))
+        });
     Ok((tv, rel, tables, pdf))
 }
 
@@ -175,29 +247,19 @@ impl MaterialSampler {
     /// The sampler of a scene material (a typed error where its lobe has no mass to sample).
     pub fn new(m: &SceneMaterial) -> Result<MaterialSampler> {
         let textured = m.textured();
-        let points: Vec<Material> = if textured {
-            m.random_points(MATERIAL_POINTS, 21)
-        } else {
-            vec![Material {
-                n: m.n.bounds().0,
-                k: m.k.bounds().0,
-                q: m.q.bounds().0,
-            }]
-        };
+        let corners = m.corners();
+        for c in &corners {
+            check_cap(c.n, c.k, c.q)?;
+        }
+        // A textured material is measured at random points and its ranges' corners, where the
+        // mixture of rows and the lobe's shape are at their extremes (the stated figures are the
+        // largest over all of them); a fixed one at its one point.
+        let mut points = corners;
+        if textured {
+            points.extend(m.random_points(MATERIAL_POINTS, 21));
+        }
         // The s range over the material's corners and points.
         let (mut s_lo, mut s_hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        let corner = |p: ParamValue, hi: bool| if hi { p.bounds().1 } else { p.bounds().0 };
-        for bits in 0..8u32 {
-            let (n, k, q) = (
-                corner(m.n, bits & 1 == 1),
-                corner(m.k, bits & 2 == 2),
-                corner(m.q, bits & 4 == 4),
-            );
-            let s = s_of(n, k, q)?;
-            s_lo = s_lo.min(s);
-            s_hi = s_hi.max(s);
-            check_cap(n, k, q)?;
-        }
         for p in &points {
             let s = s_of(p.n, p.k, p.q)?;
             s_lo = s_lo.min(s);
@@ -214,7 +276,7 @@ impl MaterialSampler {
             s_axis: s_range.map(|(lo, hi)| Axis { lo, hi, count: sc }),
         };
         let mut layout = axes(2, 2, PIECES);
-        let mut best = measure(m, layout, &points)?;
+        let mut best = measure(m, layout, &points, search_points(layout.pieces))?;
         if textured {
             // Rows are added along the axis that helps more, while the distance from the exact
             // density is above the target and the tables stay within their budget.
@@ -239,7 +301,7 @@ impl MaterialSampler {
                     let grows_k = nk > kc && k_range.is_some();
                     let next = axes(nk, ns, PIECES);
                     if (grows_s || grows_k) && next.rows() <= MAX_ROWS {
-                        tries.push((next, measure(m, next, &points)?));
+                        tries.push((next, measure(m, next, &points, search_points(next.pieces))?));
                     }
                 }
                 let Some((next, got)) = tries.into_iter().min_by(|a, b| a.1.0.total_cmp(&b.1.0))
@@ -256,11 +318,12 @@ impl MaterialSampler {
             // A fixed material's table is one row: more pieces until the target.
             while best.0 > TARGET_TV && layout.pieces < MAX_PIECES {
                 let next = axes(2, 2, 2 * layout.pieces);
-                best = measure(m, next, &points)?;
+                best = measure(m, next, &points, search_points(next.pieces))?;
                 layout = next;
             }
         }
-        let (tv, max_rel, tables, pdf) = best;
+        // The stated figures, measured finer than the search's.
+        let (tv, max_rel, tables, pdf) = measure(m, layout, &points, stated_points(layout.pieces))?;
         Ok(MaterialSampler {
             ident: m.ident.clone(),
             use_: m.use_,
@@ -381,7 +444,7 @@ impl MaterialSampler {
             "The density is piecewise linear in z = (1 - cos theta) / (1 - cos theta_max) on \
              {} pieces{} (knots: the exact density coef F(theta) cos(theta)) and sampled \
              exactly, so the pdf returned is the density of the directions returned. Against the \
-             exact density{}: total variation distance {:.1e}, largest relative difference {:.1e} \
+             exact density{}: total variation distance {}, largest relative difference {} \
              where it is at least 1% of its peak.",
             f.pieces,
             if f.rows > 1 {
@@ -399,25 +462,25 @@ impl MaterialSampler {
             },
             if f.points > 1 {
                 format!(
-                    " (the largest over {} random points of its ranges)",
+                    " (the largest over {} points of its ranges: its corners and random ones)",
                     f.points
                 )
             } else {
                 String::new()
             },
-            f.tv,
-            f.max_rel
+            up(f.tv),
+            up(f.max_rel)
         ));
         if let Some(e) = f32_err {
             paras.push(format!(
                 "f32 (IEEE, measured in Rust; a GPU's sin, cos and sqrt may add a few ulps): for \
                  99.9% of {F32_SAMPLES} random samples, the pdf `_sample` returns is within \
-                 {:.1e} of the f64 function's (relative, where at least 1% of its peak) and the \
-                 direction's components within {:.1e}; `_pdf` at the sample's cos(theta) in f32 \
-                 is within {:.1e}{}.",
-                e.sample_pdf,
-                e.direction,
-                e.pdf_at_cos,
+                 {} of the f64 function's (relative, where at least 1% of its peak) and the \
+                 direction's components within {}; `_pdf` at the sample's cos(theta) in f32 \
+                 is within {}{}.",
+                up(e.sample_pdf),
+                up(e.direction),
+                up(e.pdf_at_cos),
                 if e.pdf_at_cos > 1e-2 {
                     " (this lobe is too narrow for f32's cos(theta): prefer the pdf that \
                      `_sample` returns)"
@@ -514,6 +577,26 @@ fn doc_paragraphs(paras: &[String]) -> String {
         }
     }
     out
+}
+
+/// A measured figure in two significant digits, rounded up (`1.61e-4` is `1.7e-4`): a stated
+/// figure is never below what was measured.
+fn up(x: f64) -> String {
+    let s = format!("{x:.1e}");
+    let parts = s
+        .split_once('e')
+        .and_then(|(m, e)| Some((m.parse::<f64>().ok()?, e.parse::<i32>().ok()?)));
+    match parts {
+        Some((m, e)) if x.is_finite() && s.parse::<f64>().is_ok_and(|r| r < x) => {
+            let (m, e) = if m + 0.1 >= 9.95 {
+                (1.0, e + 1)
+            } else {
+                (m + 0.1, e)
+            };
+            format!("{m:.1}e{e}")
+        }
+        _ => s,
+    }
 }
 
 /// The `q`-quantile of `v` (NaN for none).
@@ -631,6 +714,17 @@ mod tests {
             assert!(e.sample_pdf < 2e-3 && e.direction < 2e-4, "{e:?}");
             assert!(e.pdf_at_cos < 2e-3, "{e:?}");
         }
+    }
+
+    #[test]
+    fn stated_figures_are_rounded_up_to_two_digits() {
+        assert_eq!(up(1.61e-4), "1.7e-4");
+        assert_eq!(up(1.6e-4), "1.6e-4");
+        assert_eq!(up(1.64e-4), "1.7e-4");
+        assert_eq!(up(9.96e-3), "1.0e-2");
+        assert_eq!(up(9.91e-3), "1.0e-2");
+        assert_eq!(up(0.0), "0.0e0");
+        assert_eq!(up(f64::NAN), "NaN");
     }
 
     #[test]

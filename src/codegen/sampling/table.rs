@@ -17,8 +17,26 @@ pub(super) const MAX_K_ROWS: usize = 17;
 pub(super) const MAX_ROWS: usize = 31;
 /// Pieces and rows are added until the total variation distance is below this.
 pub const TARGET_TV: f64 = 2e-4;
-/// Points of `z` the errors are measured on.
+/// The fewest points of `z` a layout is measured on while its pieces and rows are chosen, over
+/// the whole cap.
 pub(super) const Z_POINTS: usize = 4096;
+/// The fewest points of `z` per piece a layout is measured on (a power of two: the knots and
+/// midpoints are among them).
+pub(super) const PIECE_POINTS: usize = 32;
+
+/// Points of `z` a layout of `pieces` is measured on while pieces and rows are chosen.
+pub(super) fn search_points(pieces: usize) -> usize {
+    pieces * (Z_POINTS / pieces).max(PIECE_POINTS)
+}
+
+/// Points of `z` the stated figures are measured on: four times the search's (the total
+/// variation's trapezoid rule is then within about 0.03% where a lobe of `k < 1` falls to 0
+/// like a square root, 0.3% at the search's).
+pub(super) fn stated_points(pieces: usize) -> usize {
+    4 * search_points(pieces)
+}
+/// The largest points of the relative difference refined (golden section around each).
+pub(super) const REFINED_PEAKS: usize = 8;
 /// Random material points a textured material's errors are measured on.
 pub(super) const MATERIAL_POINTS: usize = 48;
 /// Random samples of the f32 comparison.
