@@ -31,11 +31,7 @@ pub struct Args {
 pub fn run(a: Args) -> Result<()> {
     let fit = a.programs.fit()?;
     let data = a.data.load(fit.as_ref(), Purpose::Predict)?;
-    let names = match &fit {
-        Some(f) => f.features().to_vec(),
-        None => data.feature_names(),
-    };
-    let programs = a.programs.load(&names, fit.as_ref())?;
+    let programs = a.programs.load(&data.feature_names(), fit.as_ref())?;
     let slices = data.feature_slices();
     let x = Columns::from_slices(&slices, data.table.n_rows())?;
     let preds: Vec<Vec<f64>> = programs

@@ -115,8 +115,9 @@ impl ProgramArgs {
         self.fit.as_deref().map(Fit::load).transpose()
     }
 
-    /// The programs, parsed against the feature names (X0.. always work; a fit's programs use
-    /// its own feature names) and checked against the number of features.
+    /// The programs, parsed against the feature names of the data they run on (X0.. always
+    /// work; a fit's program is its own, already parsed), each checked against the number of
+    /// those features (a fit's `--features` may name fewer columns than its program reads).
     pub fn load(&self, names: &[String], fit: Option<&Fit>) -> Result<Vec<Program>> {
         if let Some(f) = fit {
             normfit::gp::check_features(&f.program, names.len())

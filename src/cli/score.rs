@@ -51,11 +51,7 @@ pub fn run(a: Args) -> Result<()> {
     let data = a.data.load(fit.as_ref(), Purpose::Score)?;
     let slices = data.feature_slices();
     let problem = data.problem(&slices)?;
-    let names = match &fit {
-        Some(f) => f.features().to_vec(),
-        None => data.feature_names(),
-    };
-    let programs = a.programs.load(&names, fit.as_ref())?;
+    let programs = a.programs.load(&data.feature_names(), fit.as_ref())?;
     let (x, y, w) = (problem.x(), problem.y(), problem.w());
     let n = problem.n_rows();
     let t0 = Instant::now();

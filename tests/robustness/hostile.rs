@@ -632,6 +632,36 @@ fn messages_name_the_flag_and_what_it_takes() {
     assert_usage_error(&o, "a command is required");
 }
 
+#[test]
+fn a_fit_over_fewer_feature_columns_than_its_program_reads_is_refused_not_a_panic() {
+    // The DFG fit reads n_dot_v, roughness, alpha and one_minus_mu (X0..X3); `--features`
+    // naming only the parameters leaves X2 and X3 without a column.
+    for cmd in ["eval-program", "score"] {
+        let o = normfit(&[
+            cmd,
+            "--fit",
+            "fits/dfg/a.json",
+            "--data",
+            "data/grid_dfg.csv",
+            "--features",
+            "n_dot_v,roughness",
+            "--target",
+            "A",
+        ]);
+        assert_usage_error(&o, "uses X3 but the data has 2 feature columns");
+        assert_usage_error(&o, "fits/dfg/a.json");
+    }
+    // Without --features the fit's derived inputs are computed from the parameters.
+    let o = normfit(&[
+        "eval-program",
+        "--fit",
+        "fits/dfg/a.json",
+        "--data",
+        "data/grid_dfg.csv",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
 // Bounded work and messages that stay one line.
 
 /// `n, k, Q` in turn, for programs over many terms.
