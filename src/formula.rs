@@ -108,7 +108,7 @@ pub fn formula(fit: &Fit) -> Result<Formula> {
                 .enumerate()
                 .filter(|(i, _)| s.expr.reads(*i))
                 .filter_map(|(_, c)| f.derived_named(c))
-                .map(|d| d.ops())
+                .map(|d| d.ops(f))
                 .sum();
             (fit.family_columns(f, &pts)?, pts.len(), Some(inputs))
         }

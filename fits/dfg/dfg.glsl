@@ -2,21 +2,29 @@
 // Do not edit; regenerate with normfit codegen.
 
 // ggx_dfg_a: A of ggx-dfg (visibility schlick), from fits/dfg/a.json.
-// 37 operations (35 in the formula, 2 for its derived inputs).
-// Largest |error| against the exact integral over n_dot_v in [0.02, 1] x roughness in [0.05, 1] (33 x 33 grid): 2.608e-2 in f64, 2.608e-2 as written in f32 (at 0.23437499999999997, 0.37656249999999997).
+// 43 operations (37 in the formula, 6 for its derived inputs).
+// Largest |error| against the exact integral over n_dot_v in [0.02, 1] x roughness in [0.05, 1] (33 x 33 grid): 1.888e-2 in f64, 1.888e-2 as written in f32 (at 0.050625, 1).
 float ggx_dfg_a(float n_dot_v, float roughness) {
     float alpha = roughness * roughness;
     float one_minus_mu = 1.0 - n_dot_v;
-    return (((((roughness + (0.92290604 * one_minus_mu)) - 0.82261336) * ((roughness - (0.7243062 * alpha)) * ((2.120968 * n_dot_v) - (0.74142295 * one_minus_mu)))) + ((((0.5105775 * roughness) - (3.5587077 * n_dot_v)) - (0.38248694 * alpha)) - 0.43584254)) / (one_minus_mu - 1.3673608)) + (((((-1.1244919) * n_dot_v) - (0.038993694 * roughness)) / (n_dot_v + (0.39811707 * alpha))) + ((((0.93276346 * sqrt(abs(9.255173e-9 * one_minus_mu))) - (0.8589539 * n_dot_v)) - (0.7802798 * alpha)) + 0.0015009763));
+    float one_minus_mu_5_0 = 1.0 - n_dot_v;
+    float one_minus_mu_5_1 = one_minus_mu_5_0 * one_minus_mu_5_0;
+    float one_minus_mu_5_2 = one_minus_mu_5_1 * one_minus_mu_5_1;
+    float one_minus_mu_5 = one_minus_mu_5_2 * one_minus_mu_5_0;
+    return (roughness * (0.9946746 - (1.5498381 / ((roughness * (alpha + (2.1984746 * one_minus_mu_5))) + ((1.4356613 - (1.290534 * one_minus_mu)) - (0.13563521 * one_minus_mu_5)))))) + ((one_minus_mu_5 * (((-0.03130673) * alpha) - 1.2341752)) + ((sqrt(abs(0.43195495 * roughness)) * ((1.3295767 * one_minus_mu) - (4.9787283 * alpha))) + (((((1.4259244 * n_dot_v) + (1.0551071 * (alpha * alpha))) + (0.8368251 * sqrt(abs((5.176646 * alpha) + 1.5510136)))) - (0.8368251 * sqrt(abs(6.6853724 * n_dot_v)))) + 0.7150494)));
 }
 
 // ggx_dfg_b: B of ggx-dfg (visibility schlick), from fits/dfg/b.json.
-// 31 operations (29 in the formula, 2 for its derived inputs).
-// Largest |error| against the exact integral over n_dot_v in [0.02, 1] x roughness in [0.05, 1] (33 x 33 grid): 5.250e-2 in f64, 5.250e-2 as written in f32 (at 0.050625, 0.05).
+// 38 operations (32 in the formula, 6 for its derived inputs).
+// Largest |error| against the exact integral over n_dot_v in [0.02, 1] x roughness in [0.05, 1] (33 x 33 grid): 1.667e-2 in f64, 1.667e-2 as written in f32 (at 0.02, 1).
 float ggx_dfg_b(float n_dot_v, float roughness) {
     float alpha = roughness * roughness;
     float one_minus_mu = 1.0 - n_dot_v;
-    return 0.019109568 - (2.110912 * ((roughness - 1.1108849) * (one_minus_mu * ((((alpha + (0.24167503 * one_minus_mu)) - (0.33977276 * sqrt(abs((roughness * ((12.178222 * n_dot_v) + (6.965051 * one_minus_mu))) + (((0.4382382 * one_minus_mu) - (11.817415 * alpha)) - sqrt(abs((-11.94704) * n_dot_v))))))) + 0.78381723) * ((n_dot_v - (1.085878 * one_minus_mu)) * ((roughness - (0.58869874 * alpha)) - 0.43328798))))));
+    float one_minus_mu_5_0 = 1.0 - n_dot_v;
+    float one_minus_mu_5_1 = one_minus_mu_5_0 * one_minus_mu_5_0;
+    float one_minus_mu_5_2 = one_minus_mu_5_1 * one_minus_mu_5_1;
+    float one_minus_mu_5 = one_minus_mu_5_2 * one_minus_mu_5_0;
+    return 0.011026186 - (0.13151936 * ((alpha - 5.4012494) * (((n_dot_v * one_minus_mu_5) - (0.00013652688 * (((((alpha / n_dot_v) + (1.7506641 * alpha)) + (218.61288 * one_minus_mu)) - (280.81726 * one_minus_mu_5)) * (((one_minus_mu_5 * sqrt(abs(0.44011998 * n_dot_v))) / roughness) + (1.8322505 * ((n_dot_v + (14.59745 * one_minus_mu_5)) * ((roughness - (0.50478464 * one_minus_mu)) + (0.38534108 * one_minus_mu_5)))))))) / ((alpha - (0.80677533 * one_minus_mu)) + 0.80111456))));
 }
 
 // The split sum's scale and bias (F0 * A + B), in the shape of Bevy's F_AB.

@@ -15,7 +15,7 @@ use super::names::doc_text;
 use super::syntax::{Lang, literal32};
 use crate::error::{Error, Result};
 use crate::family::measure::{Errors, Sample};
-use crate::family::{FamilyRef, Op};
+use crate::family::{Derived, Family, FamilyRef, Src, Step};
 use crate::formula::{self, Formula};
 use crate::gp::Function;
 use crate::io::fmt_f64;
@@ -133,22 +133,43 @@ pub fn eval_f32(e: &Expr, x: &[f32]) -> f32 {
 /// The fit's inputs at a point in f32, as the generated function computes them.
 fn inputs_f32(fit: &Fit, fam: &FamilyRef, point: &[f64]) -> Vec<f32> {
     let f = fam.family();
-    let p32: Vec<f32> = point.iter().map(|v| *v as f32).collect();
     fit.record
         .columns
         .iter()
         .map(|c| {
             if let Some(i) = f.param_index(c) {
-                return p32[i];
+                return point[i] as f32;
             }
-            match f.derived_named(c).map(|d| d.definition(f)) {
-                Some((Op::Mul, a, b)) => {
-                    let get = |n: &str| f.param_index(n).map_or(f32::NAN, |i| p32[i]);
-                    get(a) * get(b)
-                }
-                Some((Op::OneMinus, a, _)) => 1.0 - f.param_index(a).map_or(f32::NAN, |i| p32[i]),
-                None => f32::NAN,
-            }
+            f.derived_named(c)
+                .map_or(f32::NAN, |d| d.value_in::<f32>(f, point))
+        })
+        .collect()
+}
+
+/// The statements computing a derived input, `(local, value)` in order, the last one named
+/// `name` (one statement for a one-step input: `alpha = roughness * roughness`).
+fn derived_statements(d: Derived, f: &Family, name: &str) -> Vec<(String, String)> {
+    let steps = d.steps(f);
+    let local = |i: usize| {
+        if i + 1 == steps.len() {
+            name.to_string()
+        } else {
+            format!("{name}_{i}")
+        }
+    };
+    let src = |s: Src| match s {
+        Src::Param(p) => p.to_string(),
+        Src::Step(i) => local(i),
+    };
+    steps
+        .iter()
+        .enumerate()
+        .map(|(i, step)| {
+            let v = match *step {
+                Step::Mul(x, y) => format!("{} * {}", src(x), src(y)),
+                Step::OneMinus(x) => format!("1.0 - {}", src(x)),
+            };
+            (local(i), v)
         })
         .collect()
 }
@@ -475,11 +496,9 @@ pub fn generate(fits: &[Fit], lang: Lang) -> Result<(String, Vec<Served>)> {
                 continue;
             }
             if let Some(d) = f.derived_named(c) {
-                let v = match d.definition(f) {
-                    (Op::Mul, a, b) => format!("{a} * {b}"),
-                    (Op::OneMinus, a, _) => format!("1.0 - {a}"),
-                };
-                body += &sp.local(c, &v);
+                for (local, v) in derived_statements(d, f, c) {
+                    body += &sp.local(&local, &v);
+                }
             }
         }
         for (n, v) in &locals {

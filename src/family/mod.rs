@@ -64,13 +64,36 @@ impl ParamDef {
     }
 }
 
-/// An input a fit may take beside the parameters, computed from them.
+/// An input a fit may take beside the parameters, computed from them. Each is one list of
+/// [`Step`]s ([`Derived::steps`]): its f64 and f32 values, the generated code's statements and
+/// its operation count all come from that list.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Derived {
     /// `alpha = roughness^2` (GGX's own roughness).
     Alpha,
     /// `1 - x` of the first parameter (`1 - n_dot_v`).
     OneMinus,
+    /// `(1 - x)^5` of the first parameter: Schlick's Fresnel weight at normal incidence of
+    /// the view (`pow5(1 - NoV)`, which renderers compute anyway).
+    OneMinusPow5,
+}
+
+/// One operation of a derived input: on the family's parameters and the earlier steps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Step {
+    /// `x * y`.
+    Mul(Src, Src),
+    /// `1 - x`.
+    OneMinus(Src),
+}
+
+/// An operand of a [`Step`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Src {
+    /// The family's parameter of this name.
+    Param(&'static str),
+    /// The result of an earlier step (its index).
+    Step(usize),
 }
 
 impl Derived {
@@ -79,41 +102,73 @@ impl Derived {
         match self {
             Derived::Alpha => "alpha",
             Derived::OneMinus => "one_minus_mu",
+            Derived::OneMinusPow5 => "one_minus_mu_5",
+        }
+    }
+
+    /// Its steps, in the family's parameter names; the last one's result is its value.
+    pub fn steps(self, family: &Family) -> Vec<Step> {
+        let first = Src::Param(family.params[0].name);
+        match self {
+            Derived::Alpha => vec![Step::Mul(Src::Param("roughness"), Src::Param("roughness"))],
+            Derived::OneMinus => vec![Step::OneMinus(first)],
+            Derived::OneMinusPow5 => vec![
+                Step::OneMinus(first),
+                Step::Mul(Src::Step(0), Src::Step(0)),
+                Step::Mul(Src::Step(1), Src::Step(1)),
+                Step::Mul(Src::Step(2), Src::Step(0)),
+            ],
         }
     }
 
     /// Operations it costs.
-    pub fn ops(self) -> usize {
-        1
+    pub fn ops(self, family: &Family) -> usize {
+        self.steps(family).len()
+    }
+
+    /// Its value at a point of the family's parameters, in the arithmetic of `T` (the
+    /// parameters rounded to it first): f64 for grids and fits, f32 as a shader computes it.
+    pub fn value_in<T: DerivedFloat>(self, family: &Family, point: &[f64]) -> T {
+        let mut done: Vec<T> = Vec::new();
+        for step in self.steps(family) {
+            let get = |s: Src, done: &[T]| match s {
+                Src::Param(name) => family
+                    .param_index(name)
+                    .and_then(|i| point.get(i))
+                    .map_or(T::from_f64(f64::NAN), |v| T::from_f64(*v)),
+                Src::Step(i) => done.get(i).copied().unwrap_or(T::from_f64(f64::NAN)),
+            };
+            let v = match step {
+                Step::Mul(x, y) => get(x, &done) * get(y, &done),
+                Step::OneMinus(x) => T::from_f64(1.0) - get(x, &done),
+            };
+            done.push(v);
+        }
+        done.last().copied().unwrap_or(T::from_f64(f64::NAN))
     }
 
     /// Its value at a point of the family's parameters.
     pub fn value(self, family: &Family, point: &[f64]) -> f64 {
-        let rough = family
-            .param_index("roughness")
-            .map_or(f64::NAN, |i| point[i]);
-        match self {
-            Derived::Alpha => rough * rough,
-            Derived::OneMinus => 1.0 - point[0],
-        }
-    }
-
-    /// Its definition in the family's parameter names (`roughness * roughness`).
-    pub fn definition(self, family: &Family) -> (Op, &'static str, &'static str) {
-        match self {
-            Derived::Alpha => (Op::Mul, "roughness", "roughness"),
-            Derived::OneMinus => (Op::OneMinus, family.params[0].name, ""),
-        }
+        self.value_in::<f64>(family, point)
     }
 }
 
-/// The operation of a derived input, for code generation.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Op {
-    /// `x * y`.
-    Mul,
-    /// `1 - x`.
-    OneMinus,
+/// The arithmetic a derived input is computed in (f64, f32).
+pub trait DerivedFloat: Copy + std::ops::Mul<Output = Self> + std::ops::Sub<Output = Self> {
+    /// `v` rounded to this type.
+    fn from_f64(v: f64) -> Self;
+}
+
+impl DerivedFloat for f64 {
+    fn from_f64(v: f64) -> f64 {
+        v
+    }
+}
+
+impl DerivedFloat for f32 {
+    fn from_f64(v: f64) -> f32 {
+        v as f32
+    }
 }
 
 /// A published approximation of a family's outputs, to compare fits against.
@@ -245,7 +300,7 @@ pub fn all() -> &'static [Family] {
                 about: "the split-sum environment BRDF of GGX: F0 A + B (Karis 2013)",
                 params: &[NOV, ROUGHNESS],
                 outputs: &["A", "B"],
-                derived: &[Derived::Alpha, Derived::OneMinus],
+                derived: &[Derived::Alpha, Derived::OneMinus, Derived::OneMinusPow5],
                 visibility: Some(Visibility::Schlick),
                 published: Some(Published {
                     name: "Karis 2014 (EnvBRDFApprox, Physically Based Shading on Mobile)",
@@ -635,4 +690,38 @@ pub fn to_csv(
         s.push('\n');
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_derived_input_is_its_steps_in_f64_and_f32_and_costs_one_operation_a_step() {
+        let dfg = by_name("ggx-dfg").unwrap();
+        let input = |name: &str| dfg.derived_named(name).unwrap();
+        for &(v, r) in &[(0.02, 0.05), (0.3, 0.5), (1.0, 1.0), (0.999, 0.0)] {
+            let p = [v, r];
+            assert_eq!(input("alpha").value(dfg, &p), r * r);
+            assert_eq!(input("one_minus_mu").value(dfg, &p), 1.0 - v);
+            let want = (1.0 - v).powi(5);
+            let got = input("one_minus_mu_5").value(dfg, &p);
+            assert!(
+                (got - want).abs() <= 4.0 * f64::EPSILON * want,
+                "{v}: {got} {want}"
+            );
+            let t = 1.0 - v as f32;
+            let t2 = t * t;
+            assert_eq!(
+                input("one_minus_mu_5").value_in::<f32>(dfg, &p),
+                t2 * t2 * t
+            );
+        }
+        assert_eq!(input("alpha").ops(dfg), 1);
+        assert_eq!(input("one_minus_mu_5").ops(dfg), 4);
+        // The albedo's first parameter is mu: its one_minus_mu is 1 - mu.
+        let e = by_name("ggx-albedo").unwrap();
+        assert_eq!(e.input("one_minus_mu", &[0.25, 0.5]), Some(0.75));
+        assert!(e.derived_named("one_minus_mu_5").is_none());
+    }
 }
