@@ -634,8 +634,8 @@ fn messages_name_the_flag_and_what_it_takes() {
 
 #[test]
 fn a_fit_over_fewer_feature_columns_than_its_program_reads_is_refused_not_a_panic() {
-    // The DFG fit reads n_dot_v, roughness, alpha and one_minus_mu (X0..X3); `--features`
-    // naming only the parameters leaves X2 and X3 without a column.
+    // The DFG fit reads derived inputs after n_dot_v and roughness (X2 and beyond);
+    // `--features` naming only the parameters leaves them without a column.
     for cmd in ["eval-program", "score"] {
         let o = normfit(&[
             cmd,
@@ -648,7 +648,8 @@ fn a_fit_over_fewer_feature_columns_than_its_program_reads_is_refused_not_a_pani
             "--target",
             "A",
         ]);
-        assert_usage_error(&o, "uses X3 but the data has 2 feature columns");
+        assert_usage_error(&o, "but the data has 2 feature columns");
+        assert_usage_error(&o, "program: uses X");
         assert_usage_error(&o, "fits/dfg/a.json");
     }
     // Without --features the fit's derived inputs are computed from the parameters.
