@@ -100,12 +100,12 @@ fn exact_pdf(s: &Sampler, cos_theta: f64) -> f64 {
 /// The distances of the kernel's density from the exact one at a material point: (total
 /// variation, largest relative difference where the exact density is >= 1% of its peak).
 ///
-/// Both are measured where they are largest: on `count` equally spaced points of `z` (a
-/// multiple of the pieces: the knots are among them) (a convex
-/// lobe's largest relative difference is at a knot, where the trapezoid normalization shows;
-/// elsewhere it is mid-piece), the total variation by the trapezoid rule over them; then the
-/// relative difference is maximized around the largest of those points (golden section between
-/// their neighbours) and at the ends of the region where the density is >= 1% of its peak
+/// Both are measured where they are largest: on `count` equally spaced points of `z`, a
+/// multiple of the pieces so that the knots are among them (a convex lobe's largest relative
+/// difference is at a knot, where the trapezoid normalization shows; elsewhere it is
+/// mid-piece), the total variation by the trapezoid rule over them; then the relative
+/// difference is maximized around the largest of those points (golden section between their
+/// neighbours) and at the ends of the region where the density is >= 1% of its peak
 /// (bisection), where a lobe of `k < 1` falls to 0 faster than a linear piece.
 fn distance(
     pdf: &Kernel,
