@@ -264,7 +264,7 @@ fn every_fenced_command_of_the_readme_and_guide_runs_as_shown_and_leaves_the_tra
         v["program"].as_str().unwrap().to_string()
     };
     assert_eq!(
-        program(&scratch.dir.join("paper_low.json")),
+        program(&scratch.dir.join("target/paper_low.json")),
         program(&root.join("fits/paper_low.json"))
     );
     let tokens = |t: String| -> Vec<String> {
@@ -274,7 +274,7 @@ fn every_fenced_command_of_the_readme_and_guide_runs_as_shown_and_leaves_the_tra
             .collect()
     };
     let (now, then) = (
-        tokens(program(&scratch.dir.join("best_full.json"))),
+        tokens(program(&scratch.dir.join("target/best_full.json"))),
         tokens(program(&root.join("fits/best_full.json"))),
     );
     assert_eq!(now.len(), then.len());
@@ -292,6 +292,38 @@ fn every_fenced_command_of_the_readme_and_guide_runs_as_shown_and_leaves_the_tra
     assert!(
         changed.is_empty(),
         "the documented commands changed tracked files: {changed:?}"
+    );
+    // Nor do they leave files git would show: outputs go under target/ (ignored; `.bin` holds
+    // this harness's binary).
+    let ignored = |rel: &Path| {
+        rel.components().any(|c| {
+            let c = c.as_os_str().to_string_lossy();
+            c == "target"
+                || c == ".bin"
+                || c == "__pycache__"
+                || c == ".venv"
+                || c.starts_with(".normfit-")
+        })
+    };
+    let mut left = Vec::new();
+    let mut stack = vec![scratch.dir.clone()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let path = e.path();
+            let rel = path.strip_prefix(&scratch.dir).unwrap().to_path_buf();
+            if ignored(&rel) {
+                continue;
+            }
+            if path.is_dir() {
+                stack.push(path);
+            } else if !files.contains(&rel) {
+                left.push(rel.display().to_string());
+            }
+        }
+    }
+    assert!(
+        left.is_empty(),
+        "the documented commands left untracked files outside target/: {left:?}"
     );
     let _ = std::fs::remove_dir_all(&scratch.dir);
 }
