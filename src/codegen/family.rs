@@ -168,6 +168,8 @@ fn derived_statements(d: Derived, f: &Family, name: &str) -> Vec<(String, String
             let v = match *step {
                 Step::Mul(x, y) => format!("{} * {}", src(x), src(y)),
                 Step::OneMinus(x) => format!("1.0 - {}", src(x)),
+                Step::Add(x, y) => format!("{} + {}", src(x), src(y)),
+                Step::Div(x, y) => format!("{} / {}", src(x), src(y)),
             };
             (local(i), v)
         })

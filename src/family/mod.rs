@@ -76,6 +76,11 @@ pub enum Derived {
     /// `(1 - x)^5` of the first parameter: Schlick's Fresnel weight at normal incidence of
     /// the view (`pow5(1 - NoV)`, which renderers compute anyway).
     OneMinusPow5,
+    /// `alpha / (alpha + x)` of the first parameter (`x` = NoV or mu): how wide GGX's lobe is
+    /// against the view's cosine, in [0, 1). The albedo of a narrow lobe at grazing turns
+    /// around alpha = mu (E(0.02, roughness) falls from 0.99 to 0.89 and rises again to 0.95
+    /// as roughness goes from 0.05 to 0.3); in this input that turn sits at 1/2 for every mu.
+    AlphaShare,
 }
 
 /// One operation of a derived input: on the family's parameters and the earlier steps.
@@ -85,6 +90,10 @@ pub enum Step {
     Mul(Src, Src),
     /// `1 - x`.
     OneMinus(Src),
+    /// `x + y`.
+    Add(Src, Src),
+    /// `x / y` (IEEE division: the inputs that use it divide by a positive sum on the domain).
+    Div(Src, Src),
 }
 
 /// An operand of a [`Step`].
@@ -103,6 +112,7 @@ impl Derived {
             Derived::Alpha => "alpha",
             Derived::OneMinus => "one_minus_mu",
             Derived::OneMinusPow5 => "one_minus_mu_5",
+            Derived::AlphaShare => "alpha_share",
         }
     }
 
@@ -117,6 +127,11 @@ impl Derived {
                 Step::Mul(Src::Step(0), Src::Step(0)),
                 Step::Mul(Src::Step(1), Src::Step(1)),
                 Step::Mul(Src::Step(2), Src::Step(0)),
+            ],
+            Derived::AlphaShare => vec![
+                Step::Mul(Src::Param("roughness"), Src::Param("roughness")),
+                Step::Add(Src::Step(0), first),
+                Step::Div(Src::Step(0), Src::Step(1)),
             ],
         }
     }
@@ -141,6 +156,8 @@ impl Derived {
             let v = match step {
                 Step::Mul(x, y) => get(x, &done) * get(y, &done),
                 Step::OneMinus(x) => T::from_f64(1.0) - get(x, &done),
+                Step::Add(x, y) => get(x, &done) + get(y, &done),
+                Step::Div(x, y) => get(x, &done) / get(y, &done),
             };
             done.push(v);
         }
@@ -154,7 +171,13 @@ impl Derived {
 }
 
 /// The arithmetic a derived input is computed in (f64, f32).
-pub trait DerivedFloat: Copy + std::ops::Mul<Output = Self> + std::ops::Sub<Output = Self> {
+pub trait DerivedFloat:
+    Copy
+    + std::ops::Mul<Output = Self>
+    + std::ops::Sub<Output = Self>
+    + std::ops::Add<Output = Self>
+    + std::ops::Div<Output = Self>
+{
     /// `v` rounded to this type.
     fn from_f64(v: f64) -> Self;
 }
@@ -300,7 +323,12 @@ pub fn all() -> &'static [Family] {
                 about: "the split-sum environment BRDF of GGX: F0 A + B (Karis 2013)",
                 params: &[NOV, ROUGHNESS],
                 outputs: &["A", "B"],
-                derived: &[Derived::Alpha, Derived::OneMinus, Derived::OneMinusPow5],
+                derived: &[
+                    Derived::Alpha,
+                    Derived::OneMinus,
+                    Derived::OneMinusPow5,
+                    Derived::AlphaShare,
+                ],
                 visibility: Some(Visibility::Schlick),
                 published: Some(Published {
                     name: "Karis 2014 (EnvBRDFApprox, Physically Based Shading on Mobile)",
@@ -316,7 +344,7 @@ pub fn all() -> &'static [Family] {
                 about: "the directional albedo E(mu, roughness) of GGX with F = 1",
                 params: &[MU, ROUGHNESS],
                 outputs: &["E"],
-                derived: &[Derived::Alpha, Derived::OneMinus],
+                derived: &[Derived::Alpha, Derived::OneMinus, Derived::AlphaShare],
                 visibility: Some(Visibility::SmithCorrelated),
                 published: None,
                 report_domain: &[(0.02, 1.0), (0.05, 1.0)],
@@ -723,5 +751,14 @@ mod tests {
         let e = by_name("ggx-albedo").unwrap();
         assert_eq!(e.input("one_minus_mu", &[0.25, 0.5]), Some(0.75));
         assert!(e.derived_named("one_minus_mu_5").is_none());
+        let share = e.derived_named("alpha_share").unwrap();
+        for &(m, r) in &[(0.02, 0.05), (0.3, 0.5), (1.0, 1.0), (0.5, 0.0)] {
+            let a = r * r;
+            assert_eq!(share.value(e, &[m, r]), a / (a + m));
+            let (m32, r32) = (m as f32, r as f32);
+            let a32 = r32 * r32;
+            assert_eq!(share.value_in::<f32>(e, &[m, r]), a32 / (a32 + m32));
+        }
+        assert_eq!(share.ops(e), 3);
     }
 }
