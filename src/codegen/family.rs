@@ -15,7 +15,7 @@ use super::names::doc_text;
 use super::syntax::{Lang, literal32};
 use crate::error::{Error, Result};
 use crate::family::measure::{Errors, Sample};
-use crate::family::{Derived, Family, FamilyRef, Src, Step};
+use crate::family::{DIV_FLOOR, Derived, Family, FamilyRef, Src, Step};
 use crate::formula::{self, Formula};
 use crate::gp::Function;
 use crate::io::fmt_f64;
@@ -148,7 +148,12 @@ fn inputs_f32(fit: &Fit, fam: &FamilyRef, point: &[f64]) -> Vec<f32> {
 
 /// The statements computing a derived input, `(local, value)` in order, the last one named
 /// `name` (one statement for a one-step input: `alpha = roughness * roughness`).
-fn derived_statements(d: Derived, f: &Family, name: &str) -> Vec<(String, String)> {
+fn derived_statements(
+    d: Derived,
+    f: &Family,
+    name: &str,
+    sp: &Spell,
+) -> Result<Vec<(String, String)>> {
     let steps = d.steps(f);
     let local = |i: usize| {
         if i + 1 == steps.len() {
@@ -169,9 +174,13 @@ fn derived_statements(d: Derived, f: &Family, name: &str) -> Vec<(String, String
                 Step::Mul(x, y) => format!("{} * {}", src(x), src(y)),
                 Step::OneMinus(x) => format!("1.0 - {}", src(x)),
                 Step::Add(x, y) => format!("{} + {}", src(x), src(y)),
-                Step::Div(x, y) => format!("{} / {}", src(x), src(y)),
+                Step::Div(x, y) => format!(
+                    "{} / {}",
+                    src(x),
+                    sp.call("max", &[src(y), sp.lit(DIV_FLOOR)?])
+                ),
             };
-            (local(i), v)
+            Ok((local(i), v))
         })
         .collect()
 }
@@ -498,7 +507,7 @@ pub fn generate(fits: &[Fit], lang: Lang) -> Result<(String, Vec<Served>)> {
                 continue;
             }
             if let Some(d) = f.derived_named(c) {
-                for (local, v) in derived_statements(d, f, c) {
+                for (local, v) in derived_statements(d, f, c, &sp)? {
                     body += &sp.local(&local, &v);
                 }
             }

@@ -92,7 +92,10 @@ pub enum Step {
     OneMinus(Src),
     /// `x + y`.
     Add(Src, Src),
-    /// `x / y` (IEEE division: the inputs that use it divide by a positive sum on the domain).
+    /// `x / max(y, 2^-126)`: a share of non-negative terms (`alpha / (alpha + mu)`), whose
+    /// divisor is positive on the domain but underflows to 0 in f32 at its closed corner
+    /// (NoV = roughness = 0): there the share is 0, not NaN. The same floor in f64 and f32, so
+    /// grids, fits and generated code agree.
     Div(Src, Src),
 }
 
@@ -136,9 +139,13 @@ impl Derived {
         }
     }
 
-    /// Operations it costs.
+    /// Operations it costs, as the generated code writes them: one a step, two for a
+    /// [`Step::Div`] (the floor's `max` and the division).
     pub fn ops(self, family: &Family) -> usize {
-        self.steps(family).len()
+        self.steps(family)
+            .iter()
+            .map(|s| if matches!(s, Step::Div(..)) { 2 } else { 1 })
+            .sum()
     }
 
     /// Its value at a point of the family's parameters, in the arithmetic of `T` (the
@@ -157,7 +164,7 @@ impl Derived {
                 Step::Mul(x, y) => get(x, &done) * get(y, &done),
                 Step::OneMinus(x) => T::from_f64(1.0) - get(x, &done),
                 Step::Add(x, y) => get(x, &done) + get(y, &done),
-                Step::Div(x, y) => get(x, &done) / get(y, &done),
+                Step::Div(x, y) => get(x, &done) / get(y, &done).max(T::from_f64(DIV_FLOOR)),
             };
             done.push(v);
         }
@@ -170,6 +177,9 @@ impl Derived {
     }
 }
 
+/// The floor of a [`Step::Div`]'s divisor: the smallest positive normal f32, 2^-126.
+pub const DIV_FLOOR: f64 = f32::MIN_POSITIVE as f64;
+
 /// The arithmetic a derived input is computed in (f64, f32).
 pub trait DerivedFloat:
     Copy
@@ -180,17 +190,25 @@ pub trait DerivedFloat:
 {
     /// `v` rounded to this type.
     fn from_f64(v: f64) -> Self;
+    /// The larger of the two (IEEE `max`: a NaN loses).
+    fn max(self, other: Self) -> Self;
 }
 
 impl DerivedFloat for f64 {
     fn from_f64(v: f64) -> f64 {
         v
     }
+    fn max(self, other: f64) -> f64 {
+        f64::max(self, other)
+    }
 }
 
 impl DerivedFloat for f32 {
     fn from_f64(v: f64) -> f32 {
         v as f32
+    }
+    fn max(self, other: f32) -> f32 {
+        f32::max(self, other)
     }
 }
 
@@ -725,7 +743,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn each_derived_input_is_its_steps_in_f64_and_f32_and_costs_one_operation_a_step() {
+    fn each_derived_input_is_its_steps_in_f64_and_f32_and_costs_the_operations_it_writes() {
         let dfg = by_name("ggx-dfg").unwrap();
         let input = |name: &str| dfg.derived_named(name).unwrap();
         for &(v, r) in &[(0.02, 0.05), (0.3, 0.5), (1.0, 1.0), (0.999, 0.0)] {
@@ -759,6 +777,12 @@ mod tests {
             let a32 = r32 * r32;
             assert_eq!(share.value_in::<f32>(e, &[m, r]), a32 / (a32 + m32));
         }
-        assert_eq!(share.ops(e), 3);
+        // Its divisor underflows to 0 in f32 at the domain's corner: the share is 0, not NaN.
+        assert_eq!(share.value_in::<f32>(e, &[0.0, 0.0]), 0.0);
+        assert_eq!(share.value_in::<f32>(e, &[1e-46, 1e-30]), 0.0);
+        assert_eq!(share.value(e, &[0.0, 0.0]), 0.0);
+        assert_eq!(share.value(e, &[0.0, 0.5]), 1.0);
+        // roughness^2, the sum, the floor's max and the division.
+        assert_eq!(share.ops(e), 4);
     }
 }

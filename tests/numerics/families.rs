@@ -310,3 +310,45 @@ fn the_committed_dfg_code_is_what_codegen_writes_from_the_committed_fits() {
         );
     }
 }
+
+#[test]
+fn the_committed_dfg_code_stays_finite_at_the_closed_corners_of_its_parameters() {
+    // NoV = roughness = 0 makes alpha / (alpha + NoV) a 0 / 0 in f32; the generated code floors
+    // the divisor, so F_AB is finite there and at every other corner and underflowing input.
+    let dir = temp_dir("family-corners");
+    let mut src = std::fs::read_to_string("fits/dfg/dfg.rs").unwrap();
+    src.push_str(
+        r#"
+fn main() {
+    let v = [0.0f32, 1e-45, 1e-20, 0.02, 0.5, 1.0];
+    for &nov in &v {
+        for &r in &v {
+            let ab = F_AB(r, nov);
+            println!("{nov} {r} {} {}", ab[0], ab[1]);
+        }
+    }
+}
+"#,
+    );
+    let main = dir.join("corners.rs");
+    std::fs::write(&main, &src).unwrap();
+    let exe = dir.join("corners");
+    let o = std::process::Command::new("rustc")
+        .args(["--edition", "2021", "-O", "-o"])
+        .arg(&exe)
+        .arg(&main)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = std::process::Command::new(&exe).output().unwrap();
+    assert!(o.status.success());
+    let out = String::from_utf8(o.stdout).unwrap();
+    assert_eq!(out.lines().count(), 36);
+    for line in out.lines() {
+        let w: Vec<f32> = line.split(' ').map(|x| x.parse().unwrap()).collect();
+        assert!(
+            w[2].is_finite() && w[3].is_finite(),
+            "not finite at NoV, roughness: {line}"
+        );
+    }
+}
