@@ -164,7 +164,7 @@ impl Derived {
                 Step::Mul(x, y) => get(x, &done) * get(y, &done),
                 Step::OneMinus(x) => T::from_f64(1.0) - get(x, &done),
                 Step::Add(x, y) => get(x, &done) + get(y, &done),
-                Step::Div(x, y) => get(x, &done) / get(y, &done).max(T::from_f64(DIV_FLOOR)),
+                Step::Div(x, y) => get(x, &done) / get(y, &done).at_least(T::from_f64(DIV_FLOOR)),
             };
             done.push(v);
         }
@@ -190,16 +190,17 @@ pub trait DerivedFloat:
 {
     /// `v` rounded to this type.
     fn from_f64(v: f64) -> Self;
-    /// The larger of the two (IEEE `max`: a NaN loses).
-    fn max(self, other: Self) -> Self;
+    /// `lo` where this is below it, else this (a NaN stays NaN: a missing or invalid
+    /// parameter never turns into a finite input).
+    fn at_least(self, lo: Self) -> Self;
 }
 
 impl DerivedFloat for f64 {
     fn from_f64(v: f64) -> f64 {
         v
     }
-    fn max(self, other: f64) -> f64 {
-        f64::max(self, other)
+    fn at_least(self, lo: f64) -> f64 {
+        if self < lo { lo } else { self }
     }
 }
 
@@ -207,8 +208,8 @@ impl DerivedFloat for f32 {
     fn from_f64(v: f64) -> f32 {
         v as f32
     }
-    fn max(self, other: f32) -> f32 {
-        f32::max(self, other)
+    fn at_least(self, lo: f32) -> f32 {
+        if self < lo { lo } else { self }
     }
 }
 
@@ -782,6 +783,9 @@ mod tests {
         assert_eq!(share.value_in::<f32>(e, &[1e-46, 1e-30]), 0.0);
         assert_eq!(share.value(e, &[0.0, 0.0]), 0.0);
         assert_eq!(share.value(e, &[0.0, 0.5]), 1.0);
+        // A NaN parameter gives NaN, never a finite share of a floored divisor.
+        assert!(share.value(e, &[f64::NAN, 0.5]).is_nan());
+        assert!(share.value_in::<f32>(e, &[f64::NAN, 0.5]).is_nan());
         // roughness^2, the sum, the floor's max and the division.
         assert_eq!(share.ops(e), 4);
     }
