@@ -9,10 +9,17 @@
 //!
 //! `albedo(mu_o) = E_exact(mu_o) + (1 - E_fit(mu_o)) (1 - 2 int_0^1 E_fit(mu) mu dmu) / (1 - E_avg_fit)`
 //!
-//! which is 1 when the fits are exact. The integral over mu uses the fitted E as a renderer
-//! would, by composite Simpson's rule on 1024 intervals of the fit's mu range; below the fit's
-//! lowest mu (where the fit was never trained), E is held at its value there, as a renderer
+//! which is 1 when the fits are exact. The fitted E is held in [0, 1], as a renderer holds an
+//! albedo (above 1 the lobe `1 - E` would turn negative). The integral over mu uses it as a
+//! renderer would, by composite Simpson's rule on 1024 intervals of the fit's mu range; below the
+//! fit's lowest mu (where the fit was never trained), E is held at its value there, as a renderer
 //! clamps NoV. Every point measured lies in both fits' domains.
+//!
+//! E_avg is either a fit of ggx-albedo-avg ([`Average::Fit`]) or the average of the held fitted
+//! E itself ([`Average::OfE`], what a renderer bakes into a 1D table when its E is a formula).
+//! The second makes the compensation lobe's albedo exactly `1 - E_fit(mu_o)`, so the furnace
+//! measures E's own error; the first also measures how far the fitted E_avg is from the fitted
+//! E's average, which at low roughness, where 1 - E_avg is 4e-5, outweighs everything.
 
 use crate::error::{Error, Result};
 use crate::family::{FamilyRef, Tolerance, compute_to};
@@ -69,14 +76,30 @@ fn expect_family(fit: &Fit, name: &str) -> Result<FamilyRef> {
     }
 }
 
-/// The compensated white furnace at `levels` x `levels` points of roughness and mu inside both
+/// Where the furnace's E_avg comes from.
+#[derive(Debug, Clone, Copy)]
+pub enum Average<'a> {
+    /// A fit of ggx-albedo-avg.
+    Fit(&'a Fit),
+    /// The average `2 int E mu dmu` of the held fitted E, by the furnace's Simpson's rule.
+    OfE,
+}
+
+/// The compensated white furnace at `levels` x `levels` points of roughness and mu inside the
 /// fits' domains.
-pub fn furnace(e: &Fit, e_avg: &Fit, levels: usize) -> Result<Furnace> {
+pub fn furnace(e: &Fit, e_avg: Average, levels: usize) -> Result<Furnace> {
     let fe = expect_family(e, "ggx-albedo")?;
-    let fa = expect_family(e_avg, "ggx-albedo-avg")?;
     let (mu_lo, mu_hi) = range_of(e, &fe, "mu")?;
     let (r_lo_e, r_hi_e) = range_of(e, &fe, "roughness")?;
-    let (r_lo_a, r_hi_a) = range_of(e_avg, &fa, "roughness")?;
+    let fitted = match e_avg {
+        Average::Fit(fit) => {
+            let fa = expect_family(fit, "ggx-albedo-avg")?;
+            let range = range_of(fit, &fa, "roughness")?;
+            Some((fit, fa, range))
+        }
+        Average::OfE => None,
+    };
+    let (r_lo_a, r_hi_a) = fitted.as_ref().map_or((r_lo_e, r_hi_e), |f| f.2);
     let (r_lo, r_hi) = (r_lo_e.max(r_lo_a), r_hi_e.min(r_hi_a));
     if r_lo >= r_hi || mu_hi < 1.0 {
         return Err(Error::data(
@@ -92,12 +115,21 @@ pub fn furnace(e: &Fit, e_avg: &Fit, levels: usize) -> Result<Furnace> {
         levels: levels.clamp(2, 200),
         intervals: INTERVALS,
     };
-    compensated(
-        &fe,
-        &grid,
-        |p| e.family_eval(fe.family(), p),
-        |p| e_avg.family_eval(fa.family(), p),
-    )
+    let e_at = |p: &[Vec<f64>]| e.family_eval(fe.family(), p);
+    match fitted {
+        Some((fit, fa, _)) => compensated(
+            &fe,
+            &grid,
+            e_at,
+            Some(|p: &[Vec<f64>]| fit.family_eval(fa.family(), p)),
+        ),
+        None => compensated(
+            &fe,
+            &grid,
+            e_at,
+            None::<fn(&[Vec<f64>]) -> Result<Vec<f64>>>,
+        ),
+    }
 }
 
 /// Where the furnace is measured.
@@ -113,15 +145,18 @@ pub struct Grid {
     pub intervals: usize,
 }
 
-/// The furnace of any E and E_avg: `e` gives E at points `[mu, roughness]`, `e_avg` gives
-/// E_avg at points `[roughness]`; `fe` is the ggx-albedo family whose exact E is the single
-/// scattering.
+/// The furnace of any E and E_avg: `e` gives E at points `[mu, roughness]` (held in [0, 1]),
+/// `e_avg` gives E_avg at points `[roughness]` (`None`: the average of the held E);
+/// `fe` is the ggx-albedo family whose exact E is the single scattering.
 pub fn compensated(
     fe: &FamilyRef,
     grid: &Grid,
     e: impl Fn(&[Vec<f64>]) -> Result<Vec<f64>>,
-    e_avg: impl Fn(&[Vec<f64>]) -> Result<Vec<f64>>,
+    e_avg: Option<impl Fn(&[Vec<f64>]) -> Result<Vec<f64>>>,
 ) -> Result<Furnace> {
+    let e = |p: &[Vec<f64>]| -> Result<Vec<f64>> {
+        Ok(e(p)?.into_iter().map(|v| v.clamp(0.0, 1.0)).collect())
+    };
     let Grid {
         mu: (mu_lo, mu_hi),
         roughness: (r_lo, r_hi),
@@ -153,7 +188,10 @@ pub fn compensated(
         .collect();
     let e_nodes = e(&nodes)?;
     let avg_points: Vec<Vec<f64>> = roughness.iter().map(|&r| vec![r]).collect();
-    let e_avg_at = e_avg(&avg_points)?;
+    let e_avg_at = match &e_avg {
+        Some(f) => Some(f(&avg_points)?),
+        None => None,
+    };
     let mut rows = Vec::with_capacity(points.len());
     for (ri, &r) in roughness.iter().enumerate() {
         let ev = &e_nodes[ri * (intervals + 1)..(ri + 1) * (intervals + 1)];
@@ -176,11 +214,18 @@ pub fn compensated(
         // Held at its value at mu_lo below the fit's range: int_0^mu_lo E(mu_lo) mu dmu.
         let below = ev[0] * mu_lo * mu_lo / 2.0;
         let escaped = 1.0 - 2.0 * (simpson + below);
-        let lost_avg = 1.0 - e_avg_at[ri];
+        // The average of the held E: the lobe's albedo is then 1 - E(mu) itself, and where E is
+        // 1 at every mu (nothing escapes) the lobe is 0.
+        let lost_avg = e_avg_at.as_ref().map_or(escaped, |v| 1.0 - v[ri]);
+        let ratio = if e_avg_at.is_none() && escaped <= 0.0 {
+            0.0
+        } else {
+            escaped / lost_avg
+        };
         for (mi, &mu) in mus.iter().enumerate() {
             let k = ri * levels + mi;
             let single = exact[k][0].0;
-            let compensated = single + (1.0 - e_at[k]) * escaped / lost_avg;
+            let compensated = single + (1.0 - e_at[k]) * ratio;
             rows.push(Row {
                 roughness: r,
                 mu,
@@ -235,7 +280,13 @@ mod tests {
             levels: 2,
             intervals: 64,
         };
-        let f = compensated(&fe, &grid, |p| exact(&fe, p), |p| exact(&fa, p)).unwrap();
+        let f = compensated(
+            &fe,
+            &grid,
+            |p| exact(&fe, p),
+            Some(|p: &[Vec<f64>]| exact(&fa, p)),
+        )
+        .unwrap();
         // The uncompensated BRDF loses energy; compensated with exact tables it loses none.
         assert!(f.worst_loss > 0.3, "{f:?}");
         assert!((f.worst.compensated - 1.0).abs() < 1e-3, "{f:?}");
@@ -244,9 +295,69 @@ mod tests {
             &fe,
             &grid,
             |p| exact(&fe, p),
-            |p| Ok(exact(&fa, p)?.into_iter().map(|v| v * 1.1).collect()),
+            Some(|p: &[Vec<f64>]| Ok(exact(&fa, p)?.into_iter().map(|v| v * 1.1).collect())),
         )
         .unwrap();
         assert!((wrong.worst.compensated - 1.0).abs() > 1e-2, "{wrong:?}");
+        // E_avg as the average of E: exact E passes too.
+        let of_e = compensated(
+            &fe,
+            &grid,
+            |p| exact(&fe, p),
+            None::<fn(&[Vec<f64>]) -> Result<Vec<f64>>>,
+        )
+        .unwrap();
+        assert!((of_e.worst.compensated - 1.0).abs() < 1e-3, "{of_e:?}");
+    }
+
+    #[test]
+    fn with_the_average_of_e_the_furnace_measures_the_held_e_and_nothing_else() {
+        let fe = FamilyRef::new(
+            by_name("ggx-albedo").unwrap(),
+            Some(Visibility::SmithCorrelated),
+        )
+        .unwrap();
+        let grid = Grid {
+            mu: (0.02, 1.0),
+            roughness: (0.05, 1.0),
+            levels: 4,
+            intervals: 64,
+        };
+        let exact = |p: &[Vec<f64>]| -> Result<Vec<f64>> {
+            Ok(compute_to(&fe, p, Tolerance::Measure)?
+                .into_iter()
+                .map(|v| v[0].0)
+                .collect())
+        };
+        // E off by +3e-3 (above 1 at low roughness, as a fit can be): held at 1, the
+        // compensation's albedo is 1 - min(E + 3e-3, 1), so the furnace is off by at most 3e-3.
+        let f = compensated(
+            &fe,
+            &grid,
+            |p| Ok(exact(p)?.into_iter().map(|v| v + 3e-3).collect()),
+            None::<fn(&[Vec<f64>]) -> Result<Vec<f64>>>,
+        )
+        .unwrap();
+        for r in &f.rows {
+            let held = (r.single + 3e-3).min(1.0);
+            assert!(
+                (r.compensated - (1.0 + r.single - held)).abs() < 1e-12,
+                "{r:?}"
+            );
+        }
+        assert!((f.worst.compensated - 1.0).abs() <= 3e-3 + 1e-12, "{f:?}");
+        assert!((f.worst.compensated - 1.0).abs() > 2e-3, "{f:?}");
+        // An E held at 1 everywhere lets nothing escape: no compensation, no division by 0.
+        let one = compensated(
+            &fe,
+            &grid,
+            |p| Ok(vec![1.0; p.len()]),
+            None::<fn(&[Vec<f64>]) -> Result<Vec<f64>>>,
+        )
+        .unwrap();
+        assert!(
+            one.rows.iter().all(|r| r.compensated == r.single),
+            "{one:?}"
+        );
     }
 }

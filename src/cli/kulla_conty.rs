@@ -1,5 +1,6 @@
-//! `normfit kulla-conty --e E.json --e-avg E_AVG.json [--levels N] [--json]`: the white furnace
-//! of GGX with Kulla-Conty compensation built from fits of ggx-albedo and ggx-albedo-avg.
+//! `normfit kulla-conty --e E.json (--e-avg E_AVG.json | --e-avg-of-e) [--levels N] [--json]`:
+//! the white furnace of GGX with Kulla-Conty compensation built from a fit of ggx-albedo and a
+//! fit of ggx-albedo-avg, or the average of the fitted E.
 
 use normfit::Result;
 use normfit::io::fmt_f64;
@@ -8,8 +9,10 @@ use normfit::record::Fit;
 use std::path::{Path, PathBuf};
 
 const AFTER: &str = "Output: the largest |compensated albedo - 1| over a levels x levels grid of roughness \
-and mu inside both fits' domains (and where), the largest loss 1 - E of the uncompensated BRDF, then \
-roughness,mu,single,compensated rows. --json: {\"worst\": {...}, \"worst_loss\", \"rows\": [...]}.";
+and mu inside the fits' domains (and where), the largest loss 1 - E of the uncompensated BRDF, then \
+roughness,mu,single,compensated rows. --json: {\"worst\": {...}, \"worst_loss\", \"rows\": [...]}. \
+The fitted E is held in [0, 1]; with --e-avg-of-e the compensation's albedo is 1 - E itself, so the \
+furnace measures E's error alone.";
 
 #[derive(Debug, clap::Args)]
 #[command(after_help = AFTER)]
@@ -18,8 +21,16 @@ pub struct Args {
     #[arg(long)]
     e: PathBuf,
     /// A fit of ggx-albedo-avg: E_avg(roughness).
+    #[arg(
+        long,
+        required_unless_present = "e_avg_of_e",
+        conflicts_with = "e_avg_of_e"
+    )]
+    e_avg: Option<PathBuf>,
+    /// E_avg as the average 2 int E mu dmu of the fitted E (what a renderer bakes into a 1D
+    /// table from its E) instead of a fit of it.
     #[arg(long)]
-    e_avg: PathBuf,
+    e_avg_of_e: bool,
     /// Levels of roughness and of mu (2 to 200).
     #[arg(long, default_value_t = 17, value_parser = clap::value_parser!(u16).range(2..=200))]
     levels: u16,
@@ -29,13 +40,23 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let f = kulla_conty::furnace(&Fit::load(&a.e)?, &Fit::load(&a.e_avg)?, a.levels as usize)?;
+    let e = Fit::load(&a.e)?;
+    let e_avg = a.e_avg.as_deref().map(Fit::load).transpose()?;
+    let average = e_avg
+        .as_ref()
+        .map_or(kulla_conty::Average::OfE, kulla_conty::Average::Fit);
+    let f = kulla_conty::furnace(&e, average, a.levels as usize)?;
     let out = if a.json {
         serde_json::to_string(&f).map_err(|e| normfit::Error::data("json", e))? + "\n"
     } else {
         let w = &f.worst;
         let mut s = format!(
-            "Kulla-Conty white furnace (F = 1): largest |albedo - 1| = {:.2e} at roughness {}, mu {} (uncompensated: largest loss 1 - E = {:.3})\nroughness,mu,single,compensated\n",
+            "Kulla-Conty white furnace (F = 1, E_avg {}): largest |albedo - 1| = {:.2e} at roughness {}, mu {} (uncompensated: largest loss 1 - E = {:.3})\nroughness,mu,single,compensated\n",
+            if e_avg.is_some() {
+                "fitted"
+            } else {
+                "the fitted E's average"
+            },
             (w.compensated - 1.0).abs(),
             fmt_f64(w.roughness),
             fmt_f64(w.mu),

@@ -275,6 +275,31 @@ fn kulla_conty_furnace_of_the_committed_albedo_fits_is_measured_and_wrong_files_
             assert!(dev(r) < 1.0 - single, "{r}");
         }
     }
+    // With E_avg the average of the fitted E, the furnace measures E alone: the committed E
+    // passes 0.5% at every one of the default 17 x 17 points (4.7e-3 at worst).
+    let o = normfit(&[
+        "kulla-conty",
+        "--e",
+        "fits/albedo/e.json",
+        "--e-avg-of-e",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{o:?}");
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["rows"].as_array().unwrap().len(), 289);
+    assert!(dev(&v["worst"]) < 5e-3, "{}", v["worst"]);
+    // One E_avg, not both, not neither.
+    let o = normfit(&[
+        "kulla-conty",
+        "--e",
+        "fits/albedo/e.json",
+        "--e-avg",
+        "fits/albedo/e_avg.json",
+        "--e-avg-of-e",
+    ]);
+    assert_usage_error(&o, "--e-avg-of-e");
+    let o = normfit(&["kulla-conty", "--e", "fits/albedo/e.json"]);
+    assert_usage_error(&o, "--e-avg");
     // The files swapped: each is named with the family it should be.
     let o = normfit(&[
         "kulla-conty",
