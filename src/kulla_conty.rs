@@ -116,21 +116,14 @@ pub fn furnace(e: &Fit, e_avg: Average, levels: usize) -> Result<Furnace> {
         intervals: INTERVALS,
     };
     let e_at = |p: &[Vec<f64>]| e.family_eval(fe.family(), p);
-    match fitted {
-        Some((fit, fa, _)) => compensated(
-            &fe,
-            &grid,
-            e_at,
-            Some(|p: &[Vec<f64>]| fit.family_eval(fa.family(), p)),
-        ),
-        None => compensated(
-            &fe,
-            &grid,
-            e_at,
-            None::<fn(&[Vec<f64>]) -> Result<Vec<f64>>>,
-        ),
-    }
+    let avg_at = fitted
+        .as_ref()
+        .map(|(fit, fa, _)| move |p: &[Vec<f64>]| fit.family_eval(fa.family(), p));
+    compensated(&fe, &grid, e_at, avg_at.as_ref().map(|f| f as &EvalFn))
 }
+
+/// Values at points: E at `[mu, roughness]`, E_avg at `[roughness]`.
+pub type EvalFn<'a> = dyn Fn(&[Vec<f64>]) -> Result<Vec<f64>> + 'a;
 
 /// Where the furnace is measured.
 #[derive(Debug, Clone, Copy)]
@@ -152,7 +145,7 @@ pub fn compensated(
     fe: &FamilyRef,
     grid: &Grid,
     e: impl Fn(&[Vec<f64>]) -> Result<Vec<f64>>,
-    e_avg: Option<impl Fn(&[Vec<f64>]) -> Result<Vec<f64>>>,
+    e_avg: Option<&EvalFn>,
 ) -> Result<Furnace> {
     let e = |p: &[Vec<f64>]| -> Result<Vec<f64>> {
         Ok(e(p)?.into_iter().map(|v| v.clamp(0.0, 1.0)).collect())
@@ -188,10 +181,7 @@ pub fn compensated(
         .collect();
     let e_nodes = e(&nodes)?;
     let avg_points: Vec<Vec<f64>> = roughness.iter().map(|&r| vec![r]).collect();
-    let e_avg_at = match &e_avg {
-        Some(f) => Some(f(&avg_points)?),
-        None => None,
-    };
+    let e_avg_at = e_avg.map(|f| f(&avg_points)).transpose()?;
     let mut rows = Vec::with_capacity(points.len());
     for (ri, &r) in roughness.iter().enumerate() {
         let ev = &e_nodes[ri * (intervals + 1)..(ri + 1) * (intervals + 1)];
@@ -256,24 +246,22 @@ mod tests {
     use super::*;
     use crate::family::{Visibility, by_name};
 
+    /// The smith-correlated family named `name`.
+    fn family(name: &str) -> FamilyRef {
+        FamilyRef::new(by_name(name).unwrap(), Some(Visibility::SmithCorrelated)).unwrap()
+    }
+
+    /// The family's exact first output at points.
+    fn exact(f: &FamilyRef, p: &[Vec<f64>]) -> Result<Vec<f64>> {
+        Ok(compute_to(f, p, Tolerance::Measure)?
+            .into_iter()
+            .map(|v| v[0].0)
+            .collect())
+    }
+
     #[test]
     fn exact_albedos_pass_the_compensated_furnace() {
-        let fe = FamilyRef::new(
-            by_name("ggx-albedo").unwrap(),
-            Some(Visibility::SmithCorrelated),
-        )
-        .unwrap();
-        let fa = FamilyRef::new(
-            by_name("ggx-albedo-avg").unwrap(),
-            Some(Visibility::SmithCorrelated),
-        )
-        .unwrap();
-        let exact = |f: &FamilyRef, p: &[Vec<f64>]| -> Result<Vec<f64>> {
-            Ok(compute_to(f, p, Tolerance::Measure)?
-                .into_iter()
-                .map(|v| v[0].0)
-                .collect())
-        };
+        let (fe, fa) = (family("ggx-albedo"), family("ggx-albedo-avg"));
         let grid = Grid {
             mu: (1e-3, 1.0),
             roughness: (0.3, 1.0),
@@ -284,7 +272,7 @@ mod tests {
             &fe,
             &grid,
             |p| exact(&fe, p),
-            Some(|p: &[Vec<f64>]| exact(&fa, p)),
+            Some(&|p: &[Vec<f64>]| exact(&fa, p)),
         )
         .unwrap();
         // The uncompensated BRDF loses energy; compensated with exact tables it loses none.
@@ -295,47 +283,31 @@ mod tests {
             &fe,
             &grid,
             |p| exact(&fe, p),
-            Some(|p: &[Vec<f64>]| Ok(exact(&fa, p)?.into_iter().map(|v| v * 1.1).collect())),
+            Some(&|p: &[Vec<f64>]| Ok(exact(&fa, p)?.into_iter().map(|v| v * 1.1).collect())),
         )
         .unwrap();
         assert!((wrong.worst.compensated - 1.0).abs() > 1e-2, "{wrong:?}");
         // E_avg as the average of E: exact E passes too.
-        let of_e = compensated(
-            &fe,
-            &grid,
-            |p| exact(&fe, p),
-            None::<fn(&[Vec<f64>]) -> Result<Vec<f64>>>,
-        )
-        .unwrap();
+        let of_e = compensated(&fe, &grid, |p| exact(&fe, p), None).unwrap();
         assert!((of_e.worst.compensated - 1.0).abs() < 1e-3, "{of_e:?}");
     }
 
     #[test]
     fn with_the_average_of_e_the_furnace_measures_the_held_e_and_nothing_else() {
-        let fe = FamilyRef::new(
-            by_name("ggx-albedo").unwrap(),
-            Some(Visibility::SmithCorrelated),
-        )
-        .unwrap();
+        let fe = family("ggx-albedo");
         let grid = Grid {
             mu: (0.02, 1.0),
             roughness: (0.05, 1.0),
             levels: 4,
             intervals: 64,
         };
-        let exact = |p: &[Vec<f64>]| -> Result<Vec<f64>> {
-            Ok(compute_to(&fe, p, Tolerance::Measure)?
-                .into_iter()
-                .map(|v| v[0].0)
-                .collect())
-        };
         // E off by +3e-3 (above 1 at low roughness, as a fit can be): held at 1, the
         // compensation's albedo is 1 - min(E + 3e-3, 1), so the furnace is off by at most 3e-3.
         let f = compensated(
             &fe,
             &grid,
-            |p| Ok(exact(p)?.into_iter().map(|v| v + 3e-3).collect()),
-            None::<fn(&[Vec<f64>]) -> Result<Vec<f64>>>,
+            |p| Ok(exact(&fe, p)?.into_iter().map(|v| v + 3e-3).collect()),
+            None,
         )
         .unwrap();
         for r in &f.rows {
@@ -348,13 +320,7 @@ mod tests {
         assert!((f.worst.compensated - 1.0).abs() <= 3e-3 + 1e-12, "{f:?}");
         assert!((f.worst.compensated - 1.0).abs() > 2e-3, "{f:?}");
         // An E held at 1 everywhere lets nothing escape: no compensation, no division by 0.
-        let one = compensated(
-            &fe,
-            &grid,
-            |p| Ok(vec![1.0; p.len()]),
-            None::<fn(&[Vec<f64>]) -> Result<Vec<f64>>>,
-        )
-        .unwrap();
+        let one = compensated(&fe, &grid, |p| Ok(vec![1.0; p.len()]), None).unwrap();
         assert!(
             one.rows.iter().all(|r| r.compensated == r.single),
             "{one:?}"

@@ -99,6 +99,17 @@ pub enum Step {
     Div(Src, Src),
 }
 
+impl Step {
+    /// Operations it costs as the generated code writes it: one, two for a [`Step::Div`] (the
+    /// floor's `max` and the division).
+    pub fn ops(self) -> usize {
+        match self {
+            Step::Div(..) => 2,
+            Step::Mul(..) | Step::OneMinus(..) | Step::Add(..) => 1,
+        }
+    }
+}
+
 /// An operand of a [`Step`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Src {
@@ -139,13 +150,9 @@ impl Derived {
         }
     }
 
-    /// Operations it costs, as the generated code writes them: one a step, two for a
-    /// [`Step::Div`] (the floor's `max` and the division).
+    /// Operations it costs, as the generated code writes them.
     pub fn ops(self, family: &Family) -> usize {
-        self.steps(family)
-            .iter()
-            .map(|s| if matches!(s, Step::Div(..)) { 2 } else { 1 })
-            .sum()
+        self.steps(family).iter().map(|s| s.ops()).sum()
     }
 
     /// Its value at a point of the family's parameters, in the arithmetic of `T` (the

@@ -246,20 +246,19 @@ fn family_code_validates_and_compiles_and_states_its_error_in_f64_and_f32() {
     assert_usage_error(&o, "family");
 }
 
+/// `normfit kulla-conty --e fits/albedo/e.json ARGS --json`, parsed.
+fn furnace_json(args: &[&str]) -> serde_json::Value {
+    let mut all = vec!["kulla-conty", "--e", "fits/albedo/e.json"];
+    all.extend(args);
+    all.push("--json");
+    let o = normfit(&all);
+    assert!(o.status.success(), "{o:?}");
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
 #[test]
 fn kulla_conty_furnace_of_the_committed_albedo_fits_is_measured_and_wrong_files_are_refused() {
-    let o = normfit(&[
-        "kulla-conty",
-        "--e",
-        "fits/albedo/e.json",
-        "--e-avg",
-        "fits/albedo/e_avg.json",
-        "--levels",
-        "5",
-        "--json",
-    ]);
-    assert!(o.status.success(), "{o:?}");
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let v = furnace_json(&["--e-avg", "fits/albedo/e_avg.json", "--levels", "5"]);
     let rows = v["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 25);
     // The worst row is the row farthest from 1, and the single scattering loses energy.
@@ -277,15 +276,7 @@ fn kulla_conty_furnace_of_the_committed_albedo_fits_is_measured_and_wrong_files_
     }
     // With E_avg the average of the fitted E, the furnace measures E alone: the committed E
     // passes 0.5% at every one of the default 17 x 17 points (4.7e-3 at worst).
-    let o = normfit(&[
-        "kulla-conty",
-        "--e",
-        "fits/albedo/e.json",
-        "--e-avg-of-e",
-        "--json",
-    ]);
-    assert!(o.status.success(), "{o:?}");
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let v = furnace_json(&["--e-avg-of-e"]);
     assert_eq!(v["rows"].as_array().unwrap().len(), 289);
     assert!(dev(&v["worst"]) < 5e-3, "{}", v["worst"]);
     // One E_avg, not both, not neither.
