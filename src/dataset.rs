@@ -303,10 +303,20 @@ pub struct Dataset {
     pub table: Table,
     /// The features, target and weights chosen.
     pub selection: Selection,
-    /// Relative residuals ([`Dataset::relative`]): the weights of the fit, `w_i / y_i^2` (`w_i`
-    /// the sample weights, 1 without), made in memory.
-    pub relative_weights: Option<Vec<f64>>,
+    /// Relative or loss residuals ([`Dataset::with_residuals`]): which, and the weights of the
+    /// fit, `w_i / y_i^2` or `w_i / clamp(1 - y_i, LOSS_FLOOR, LOSS_CAP)^2` (`w_i` the sample
+    /// weights, 1 without), made in memory.
+    pub relative_weights: Option<(Residuals, Vec<f64>)>,
 }
+
+/// The energy lost below which loss residuals ([`Residuals::Loss`]) stop being relative: a loss
+/// `1 - y` under it counts as this much (rows this close to 1 are fitted to about
+/// `1e-4` times the relative accuracy, in absolute terms).
+pub const LOSS_FLOOR: f64 = 1e-4;
+
+/// The energy lost above which loss residuals ([`Residuals::Loss`]) are absolute (scaled by this
+/// much): an albedo that loses more than 1% is fitted for its absolute error.
+pub const LOSS_CAP: f64 = 1e-2;
 
 /// How a fit measures its residuals: as they are, or relative to the target (`|f - y| / |y|`:
 /// the error that matters for a target spanning orders of magnitude, such as coef).
@@ -319,6 +329,13 @@ pub enum Residuals {
     /// `(f - y) / y`: the search weighs row `i` by `1 / y_i^2`, the polish minimizes the largest
     /// relative residual.
     Relative,
+    /// Beyond relative: `(f - y) / clamp(1 - y, LOSS_FLOOR, LOSS_CAP)`, relative to the energy
+    /// an albedo loses. For an albedo close to 1 (GGX's E at low roughness, where `1 - E` is
+    /// 1e-5 to 1e-3) what a renderer's energy compensation divides by is the loss, so the loss
+    /// must be right in relative terms; where the loss is over [`LOSS_CAP`] the residual is
+    /// absolute (scaled). The search weighs row `i` by `1 / clamp(1 - y_i, ..)^2`, the polish
+    /// minimizes the largest such residual.
+    Loss,
 }
 
 impl Residuals {
@@ -345,7 +362,8 @@ impl Residuals {
 
 impl Dataset {
     /// The dataset fitted in `residuals`: for relative ones, weights `w_i / y_i^2` in memory (a
-    /// typed error naming the target column when a value is zero or its square overflows).
+    /// typed error naming the target column when a value is zero or its square overflows); for
+    /// loss ones `w_i / clamp(1 - y_i, LOSS_FLOOR, LOSS_CAP)^2`.
     pub fn with_residuals(mut self, residuals: Residuals) -> Result<Dataset> {
         if residuals == Residuals::Absolute {
             self.relative_weights = None;
@@ -359,6 +377,11 @@ impl Dataset {
         let base = self.selection.weight.map(|j| &self.table.columns[j]);
         let mut w = Vec::with_capacity(y.len());
         for (i, v) in y.iter().enumerate() {
+            if residuals == Residuals::Loss {
+                let l = (1.0 - v).clamp(LOSS_FLOOR, LOSS_CAP);
+                w.push(base.map_or(1.0, |b| b[i]) / (l * l));
+                continue;
+            }
             let inv = 1.0 / (v * v);
             if !inv.is_finite() || inv == 0.0 {
                 return Err(Error::data(
@@ -373,7 +396,7 @@ impl Dataset {
             }
             w.push(base.map_or(1.0, |b| b[i]) * inv);
         }
-        self.relative_weights = Some(w);
+        self.relative_weights = Some((residuals, w));
         Ok(self)
     }
 
@@ -386,11 +409,9 @@ impl Dataset {
 
     /// The residuals this dataset is fitted in.
     pub fn residuals(&self) -> Residuals {
-        if self.relative_weights.is_some() {
-            Residuals::Relative
-        } else {
-            Residuals::Absolute
-        }
+        self.relative_weights
+            .as_ref()
+            .map_or(Residuals::Absolute, |(r, _)| *r)
     }
 
     /// Reads `path` and chooses its columns as [`Table::select`] does.
@@ -434,7 +455,7 @@ impl Dataset {
     pub fn problem<'a>(&'a self, slices: &'a [&'a [f64]]) -> Result<Problem<'a>> {
         let p = self.table.problem(&self.selection, slices)?;
         match &self.relative_weights {
-            Some(w) => {
+            Some((_, w)) => {
                 Problem::new(p.x(), p.y(), Some(w)).map_err(|e| Error::data(&self.table.origin, e))
             }
             None => Ok(p),

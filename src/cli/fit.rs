@@ -27,7 +27,9 @@ pub struct Args {
     #[arg(long, value_parser = domain_spec, allow_hyphen_values = true)]
     domain: Option<DomainSpec>,
     /// How residuals are measured: absolute (gplearn's), relative (|f - y| / |y|: the search
-    /// weighs each row by 1/y^2, the polish minimizes the largest relative residual) or auto
+    /// weighs each row by 1/y^2, the polish minimizes the largest relative residual), loss
+    /// (relative to the energy lost, |f - y| / clamp(1 - y, 1e-4, 1e-2): for an albedo whose
+    /// loss 1 - y a renderer's compensation divides by) or auto
     /// (relative for a preset's fit of a one-signed target spanning two orders of magnitude or
     /// more, without sample weights or --polish-relative; else absolute).
     #[arg(long, value_enum, default_value_t = ResidualsArg::Auto)]
@@ -49,6 +51,7 @@ enum ResidualsArg {
     Auto,
     Absolute,
     Relative,
+    Loss,
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -100,6 +103,7 @@ pub fn run(a: Args) -> Result<()> {
     let residuals = match a.residuals {
         ResidualsArg::Absolute => Residuals::Absolute,
         ResidualsArg::Relative => Residuals::Relative,
+        ResidualsArg::Loss => Residuals::Loss,
         ResidualsArg::Auto if opts.family.is_some() => Residuals::Absolute,
         ResidualsArg::Auto => normfit::presets::residuals_for(
             a.gp.preset_given(),
@@ -108,11 +112,11 @@ pub fn run(a: Args) -> Result<()> {
             polish_relative,
         ),
     };
-    if residuals == Residuals::Relative && polish_relative {
+    if residuals != Residuals::Absolute && polish_relative {
         return Err(Error::param(
             "polish_relative",
-            "given with relative residuals",
-            "one of the two (relative residuals already make the polish relative)",
+            "given with relative or loss residuals",
+            "one of the two (relative and loss residuals already make the polish measure them)",
         ));
     }
     let src = src.with_residuals(residuals)?;

@@ -130,7 +130,8 @@ pub struct FitRecord {
     pub stopped_by: crate::gp::regressor::StopReason,
     /// How the fit measured its residuals: absent for gplearn's (`absolute`), `relative` when
     /// the search weighed each row by `1 / target^2` (times its sample weight) and the polish
-    /// minimized the largest relative residual.
+    /// minimized the largest relative residual, `loss` when both measured the residual relative
+    /// to the energy lost, `(f - y) / clamp(1 - y, 1e-4, 1e-2)`.
     #[serde(default, skip_serializing_if = "Residuals::is_absolute")]
     pub residuals: Residuals,
     /// The run's parameters.

@@ -411,14 +411,13 @@ fn weighted_variables_and_batches_leave_plain_records_every_consumer_reads() {
     assert!(!plain.contains("weighted_variables") && !plain.contains("batch_rows"));
 }
 
-#[test]
-fn a_preset_fits_a_coefficient_in_relative_terms_and_the_polish_never_returns_worse() {
-    let dir = temp_dir("relative");
-    let out = dir.join("rel.json");
-    let o = normfit(&[
+/// `fit --data DATA --preset fast` for 5 generations of 200 (seed 1, one thread) with `extra`,
+/// into `out`: the run's stderr (it must succeed) and its record.
+fn fast_fit(out: &Path, data: &str, extra: &[&str]) -> (String, serde_json::Value) {
+    let mut args = vec![
         "fit",
         "--data",
-        "data/grid_low.csv",
+        data,
         "--preset",
         "fast",
         "--generations",
@@ -432,70 +431,106 @@ fn a_preset_fits_a_coefficient_in_relative_terms_and_the_polish_never_returns_wo
         "--verbose",
         "0",
         "--out",
-        s(&out),
-    ]);
+        s(out),
+    ];
+    args.extend(extra);
+    let o = normfit(&args);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("relative residuals"));
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
-    assert_eq!(v["residuals"], "relative");
-    let p = &v["polish"];
-    assert!(p["max_residual"].as_f64().unwrap() <= p["max_residual_before"].as_f64().unwrap());
-    assert!(["polished", "search"].contains(&p["kept"].as_str().unwrap()));
-    // The record's raw fitness is the relative one, and `score --fit` reproduces it.
-    let sc = stdout(&normfit(&["score", "--fit", s(&out)]));
-    let raw: f64 = sc
+    let v = serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
+    (String::from_utf8_lossy(&o.stderr).into_owned(), v)
+}
+
+/// The record's predictions on its training rows, beside the last column of `data` (the target).
+fn predictions_and_targets(out: &Path, data: &str) -> Vec<(f64, f64)> {
+    let pred: Vec<f64> = stdout(&normfit(&["eval-program", "--fit", s(out)]))
         .lines()
+        .map(|l| l.parse().unwrap())
+        .collect();
+    let grid = std::fs::read_to_string(data).unwrap();
+    let y: Vec<f64> = grid
+        .lines()
+        .skip(1)
+        .map(|l| l.rsplit(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(pred.len(), y.len());
+    pred.into_iter().zip(y).collect()
+}
+
+/// The raw fitness `score --fit` gives the record.
+fn scored_raw_fitness(out: &Path) -> f64 {
+    let sc = stdout(&normfit(&["score", "--fit", s(out)]));
+    sc.lines()
         .nth(1)
         .unwrap()
         .split(',')
         .next()
         .unwrap()
         .parse()
-        .unwrap();
-    assert_eq!(raw, v["raw_fitness"].as_f64().unwrap());
+        .unwrap()
+}
+
+#[test]
+fn a_preset_fits_a_coefficient_in_relative_terms_and_the_polish_never_returns_worse() {
+    let dir = temp_dir("relative");
+    let out = dir.join("rel.json");
+    let (stderr, v) = fast_fit(&out, "data/grid_low.csv", &[]);
+    assert!(stderr.contains("relative residuals"));
+    assert_eq!(v["residuals"], "relative");
+    let p = &v["polish"];
+    assert!(p["max_residual"].as_f64().unwrap() <= p["max_residual_before"].as_f64().unwrap());
+    assert!(["polished", "search"].contains(&p["kept"].as_str().unwrap()));
+    // The record's raw fitness is the relative one, and `score --fit` reproduces it.
+    assert_eq!(scored_raw_fitness(&out), v["raw_fitness"].as_f64().unwrap());
     // The largest relative residual on the training rows is the polish's own measure.
-    let pred: Vec<f64> = stdout(&normfit(&["eval-program", "--fit", s(&out)]))
-        .lines()
-        .map(|l| l.parse().unwrap())
-        .collect();
-    let grid = std::fs::read_to_string("data/grid_low.csv").unwrap();
-    let worst = grid
-        .lines()
-        .skip(1)
-        .zip(&pred)
-        .map(|(l, p)| {
-            let y: f64 = l.rsplit(',').next().unwrap().parse().unwrap();
-            ((p - y) / y).abs()
-        })
+    let worst = predictions_and_targets(&out, "data/grid_low.csv")
+        .into_iter()
+        .map(|(p, y)| ((p - y) / y).abs())
         .fold(0.0f64, f64::max);
     assert!((worst - p["max_residual"].as_f64().unwrap()).abs() <= 1e-9 * worst.max(1.0));
     // gplearn's mode keeps gplearn's residuals, and the opt-out is honoured.
     let abs = dir.join("abs.json");
+    let (_, v) = fast_fit(&abs, "data/grid_low.csv", &["--residuals", "absolute"]);
+    assert!(v.get("residuals").is_none(), "{}", v["residuals"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn loss_residuals_measure_an_albedo_against_the_energy_it_loses_and_the_polish_bounds_that() {
+    let dir = temp_dir("loss");
+    let out = dir.join("loss.json");
+    let data = "data/grid_albedo_avg.csv";
+    let (_, v) = fast_fit(&out, data, &["--target", "E_avg", "--residuals", "loss"]);
+    assert_eq!(v["residuals"], "loss");
+    // The polish's measure is the residual over the loss 1 - E_avg held in [1e-4, 1e-2]: at
+    // low roughness (loss 4e-5 to 1e-2) relative, above it absolute over 1e-2.
+    let rows = predictions_and_targets(&out, data);
+    let measure = |floor: f64, cap: f64| {
+        rows.iter()
+            .map(|(f, y)| (f - y).abs() / (1.0 - y).clamp(floor, cap))
+            .fold(0.0f64, f64::max)
+    };
+    let worst = measure(1e-4, 1e-2);
+    let p = &v["polish"];
+    assert!((worst - p["max_residual"].as_f64().unwrap()).abs() <= 1e-9 * worst.max(1.0));
+    // ... which is not the absolute residual.
+    assert!((measure(1.0, 1.0) - worst).abs() > 1e-6 * worst);
+    // `score --fit` scores the record in its own residuals: the record's raw fitness.
+    assert_eq!(scored_raw_fitness(&out), v["raw_fitness"].as_f64().unwrap());
+    // With --polish-relative the two measures would conflict: exit 2, naming the parameter.
     let o = normfit(&[
         "fit",
         "--data",
-        "data/grid_low.csv",
-        "--preset",
-        "fast",
-        "--generations",
-        "2",
-        "--population-size",
-        "50",
-        "--random-state",
-        "1",
-        "--verbose",
-        "0",
+        "data/grid_albedo_avg.csv",
+        "--target",
+        "E_avg",
         "--residuals",
-        "absolute",
+        "loss",
+        "--polish",
+        "--polish-relative",
         "--out",
-        s(&abs),
+        s(&dir.join("x.json")),
     ]);
-    assert!(o.status.success());
-    assert!(
-        !std::fs::read_to_string(&abs)
-            .unwrap()
-            .contains("\"residuals\"")
-    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("polish_relative"));
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -274,8 +274,19 @@ fn kulla_conty_furnace_of_the_committed_albedo_fits_is_measured_and_wrong_files_
             assert!(dev(r) < 1.0 - single, "{r}");
         }
     }
+    // Fitted with loss residuals, the two fits agree on the energy lost where it is tiny: at
+    // roughness 0.05 (1 - E_avg = 4e-5) the compensated albedo is within 0.5% at every mu (the
+    // absolute fits before them: 4.3e-2 at mu 0.02).
+    let low: Vec<_> = rows
+        .iter()
+        .filter(|r| r["roughness"].as_f64() == Some(0.05))
+        .collect();
+    assert_eq!(low.len(), 5);
+    for r in low {
+        assert!(dev(r) < 5e-3, "{r}");
+    }
     // With E_avg the average of the fitted E, the furnace measures E alone: the committed E
-    // passes 0.5% at every one of the default 17 x 17 points (4.7e-3 at worst).
+    // passes 0.5% at every one of the default 17 x 17 points (3.5e-3 at worst).
     let v = furnace_json(&["--e-avg-of-e"]);
     assert_eq!(v["rows"].as_array().unwrap().len(), 289);
     assert!(dev(&v["worst"]) < 5e-3, "{}", v["worst"]);
