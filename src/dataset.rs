@@ -306,7 +306,7 @@ pub struct Dataset {
     /// Relative or loss residuals ([`Dataset::with_residuals`]): which, and the weights of the
     /// fit, `w_i / y_i^2` or `w_i / clamp(1 - y_i, LOSS_FLOOR, LOSS_CAP)^2` (`w_i` the sample
     /// weights, 1 without), made in memory.
-    pub relative_weights: Option<(Residuals, Vec<f64>)>,
+    pub residual_weights: Option<(Residuals, Vec<f64>)>,
 }
 
 /// The energy lost below which loss residuals ([`Residuals::Loss`]) stop being relative: a loss
@@ -339,6 +339,16 @@ pub enum Residuals {
 }
 
 impl Residuals {
+    /// What a residual at target `y` is divided by: 1, `|y|`, or the loss `1 - y` held in
+    /// [`LOSS_FLOOR`, `LOSS_CAP`] (NaN for a NaN target).
+    pub fn scale(self, y: f64) -> f64 {
+        match self {
+            Residuals::Absolute => 1.0,
+            Residuals::Relative => y.abs(),
+            Residuals::Loss => (1.0 - y).clamp(LOSS_FLOOR, LOSS_CAP),
+        }
+    }
+
     /// Whether these are gplearn's (a record leaves the field out then).
     pub fn is_absolute(&self) -> bool {
         *self == Residuals::Absolute
@@ -366,7 +376,7 @@ impl Dataset {
     /// loss ones `w_i / clamp(1 - y_i, LOSS_FLOOR, LOSS_CAP)^2`.
     pub fn with_residuals(mut self, residuals: Residuals) -> Result<Dataset> {
         if residuals == Residuals::Absolute {
-            self.relative_weights = None;
+            self.residual_weights = None;
             return Ok(self);
         }
         let t = self
@@ -376,18 +386,18 @@ impl Dataset {
         let y = &self.table.columns[t];
         let base = self.selection.weight.map(|j| &self.table.columns[j]);
         let mut w = Vec::with_capacity(y.len());
+        let need = match residuals {
+            Residuals::Loss => "loss residuals need every target value finite",
+            _ => "relative residuals need every target value nonzero with a finite square",
+        };
         for (i, v) in y.iter().enumerate() {
-            if residuals == Residuals::Loss {
-                let l = (1.0 - v).clamp(LOSS_FLOOR, LOSS_CAP);
-                w.push(base.map_or(1.0, |b| b[i]) / (l * l));
-                continue;
-            }
-            let inv = 1.0 / (v * v);
+            let scale = residuals.scale(*v);
+            let inv = 1.0 / (scale * scale);
             if !inv.is_finite() || inv == 0.0 {
                 return Err(Error::data(
                     &self.table.origin,
                     format!(
-                        "line {}, column '{}': relative residuals need every target value nonzero with a finite square (it is {})",
+                        "line {}, column '{}': {need} (it is {})",
                         i + 2,
                         self.table.names[t],
                         crate::io::fmt_f64(*v)
@@ -396,7 +406,7 @@ impl Dataset {
             }
             w.push(base.map_or(1.0, |b| b[i]) * inv);
         }
-        self.relative_weights = Some((residuals, w));
+        self.residual_weights = Some((residuals, w));
         Ok(self)
     }
 
@@ -409,7 +419,7 @@ impl Dataset {
 
     /// The residuals this dataset is fitted in.
     pub fn residuals(&self) -> Residuals {
-        self.relative_weights
+        self.residual_weights
             .as_ref()
             .map_or(Residuals::Absolute, |(r, _)| *r)
     }
@@ -437,7 +447,7 @@ impl Dataset {
             path: path.to_path_buf(),
             table,
             selection,
-            relative_weights: None,
+            residual_weights: None,
         })
     }
 
@@ -454,7 +464,7 @@ impl Dataset {
     /// The checked problem over `slices` (from [`feature_slices`](Self::feature_slices)).
     pub fn problem<'a>(&'a self, slices: &'a [&'a [f64]]) -> Result<Problem<'a>> {
         let p = self.table.problem(&self.selection, slices)?;
-        match &self.relative_weights {
+        match &self.residual_weights {
             Some((_, w)) => {
                 Problem::new(p.x(), p.y(), Some(w)).map_err(|e| Error::data(&self.table.origin, e))
             }
