@@ -222,6 +222,7 @@ fn normal_form(nodes: &[Node], i: usize, ctx: &Ctx) -> Option<(Poly, usize)> {
                 (g, Some(x), y) if g.arity() == 1 || y.is_some() => {
                     Poly::constant(g.apply(x, y.unwrap_or(0.0)))
                 }
+                (Function::Sqrt, ..) => root(a),
                 (g, ..) => {
                     let args = if g.arity() == 2 { vec![a, b] } else { vec![a] };
                     Poly::factor(Factor::Func(g, args))
@@ -231,6 +232,25 @@ fn normal_form(nodes: &[Node], i: usize, ctx: &Ctx) -> Option<(Poly, usize)> {
             let finite = p.0.iter().all(|(_, c)| c.0.is_finite());
             (finite && ctx.spend(p.size())).then_some((p, next))
         }
+    }
+}
+
+/// gplearn's protected root `sqrt(|a|)` of a nonconstant `a`, with `a`'s scale taken out:
+/// `sqrt(|c q|) = sqrt(|c|) sqrt(|q|)`, `q`'s first non-constant term with coefficient 1 (as a
+/// sum factor keeps it). So `c1 * sqrt(c2 * x)` is one constant times `sqrt(x)`, one
+/// multiplication fewer, and roots of one sum at two scales are one factor whose terms collect.
+/// Where the scale would not be finite, the root stays as it is.
+fn root(a: Poly) -> Poly {
+    let lead =
+        a.0.iter()
+            .find(|(m, _)| !m.is_empty())
+            .map_or(1.0, |(_, c)| c.0);
+    let scale = lead.abs().sqrt();
+    let q = a.div_scalar(lead);
+    if scale > 0.0 && scale.is_finite() && q.0.iter().all(|(_, c)| c.0.is_finite()) {
+        Poly::factor(Factor::Func(Function::Sqrt, vec![q])).scale(scale)
+    } else {
+        Poly::factor(Factor::Func(Function::Sqrt, vec![a]))
     }
 }
 

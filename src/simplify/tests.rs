@@ -91,8 +91,48 @@ fn a_rewrite_that_does_not_shorten_leaves_the_program() {
 }
 
 #[test]
+fn a_roots_scale_comes_out_and_joins_the_terms_coefficient() {
+    // 0.5 sqrt(|4 n|) is sqrt(|n|): the scale folds into the term, one multiplication and
+    // then the other gone; sqrt(|-9 k|) + sqrt(|k|) is one root, 4 sqrt(|k|).
+    let s = run("mul(0.5, sqrt(mul(4.0, X0)))");
+    assert_eq!(
+        s.expr.infix(&["n".into(), "k".into(), "Q".into()]),
+        "psqrt(n)"
+    );
+    assert_eq!((s.ops, s.ops_program), (1, 3));
+    assert_eq!(infix("add(sqrt(mul(-9.0, X1)), sqrt(X1))"), "4.0*psqrt(k)");
+    // Alone, the scale moves out and costs what it cost inside.
+    let s = run("sqrt(add(X0, X0))");
+    assert_eq!(
+        s.expr.infix(&["n".into(), "k".into(), "Q".into()]),
+        "1.4142135623730951*psqrt(n)"
+    );
+    assert_eq!(s.ops, 2);
+    // A sum under the root: its first non-constant term's coefficient comes out.
+    assert_eq!(
+        infix("mul(3.0, sqrt(add(mul(4.0, X1), mul(8.0, X2))))"),
+        "6.0*psqrt(k + 2.0*Q)"
+    );
+    // The values stay: sqrt(|c x|) = sqrt(|c|) sqrt(|x|) for every sign of c and x.
+    for text in [
+        "mul(0.3, sqrt(mul(-7.0, sub(X1, 3.0))))",
+        "sqrt(add(1.5, mul(-2.0, X2)))",
+    ] {
+        let p = Program::parse(text, None).unwrap();
+        let f = simplify(&p, &BOX);
+        for row in [[10.0, 1.0, 0.2], [10.0, 4.5, 0.9], [500.0, 3.0, 0.75]] {
+            let (want, got) = (eval_row(&p, &row), f.expr.eval(&row));
+            assert!(
+                (want - got).abs() <= 1e-14 * want.abs().max(1.0),
+                "{text}: {want} {got}"
+            );
+        }
+    }
+}
+
+#[test]
 fn other_functions_are_kept_with_simplified_arguments() {
-    assert_eq!(infix("sqrt(add(X0, X0))"), "psqrt(2.0*n)");
+    assert_eq!(infix("sin(add(X0, X0))"), "sin(2.0*n)");
     assert_eq!(infix("log(0.0005)"), "0.0");
     let s = run("add(sin(X0), sin(X0))");
     assert_eq!(s.ops, 2);
