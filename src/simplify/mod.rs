@@ -241,12 +241,8 @@ fn normal_form(nodes: &[Node], i: usize, ctx: &Ctx) -> Option<(Poly, usize)> {
 /// multiplication fewer, and roots of one sum at two scales are one factor whose terms collect.
 /// Where the scale would not be finite, the root stays as it is.
 fn root(a: Poly) -> Poly {
-    let lead =
-        a.0.iter()
-            .find(|(m, _)| !m.is_empty())
-            .map_or(1.0, |(_, c)| c.0);
+    let (lead, q) = a.monic();
     let scale = lead.abs().sqrt();
-    let q = a.div_scalar(lead);
     if scale > 0.0 && scale.is_finite() && q.0.iter().all(|(_, c)| c.0.is_finite()) {
         Poly::factor(Factor::Func(Function::Sqrt, vec![q])).scale(scale)
     } else {

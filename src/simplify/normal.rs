@@ -196,14 +196,21 @@ impl Poly {
         Poly::from_terms(vec![(mono_mul(&vec![(fa, 1)], &vec![(fb, 1)]), ca * cb)])
     }
 
-    /// `(c, F)` with `self = c * F`, `F` a sum factor (for a sum of at least two terms).
-    fn as_factor(&self) -> (f64, Factor) {
+    /// `(c, q)` with `self = c * q`, `q`'s first non-constant term with coefficient 1 (`c` is 1
+    /// for a constant).
+    pub fn monic(&self) -> (f64, Poly) {
         let lead = self
             .0
             .iter()
             .find(|(m, _)| !m.is_empty())
             .map_or(1.0, |(_, c)| c.0);
-        (lead, Factor::Sum(self.div_scalar(lead)))
+        (lead, self.div_scalar(lead))
+    }
+
+    /// `(c, F)` with `self = c * F`, `F` a sum factor (for a sum of at least two terms).
+    fn as_factor(&self) -> (f64, Factor) {
+        let (lead, q) = self.monic();
+        (lead, Factor::Sum(q))
     }
 
     /// `self / d` for a nonconstant `d` that the caller proved away from zero.

@@ -94,20 +94,13 @@ fn a_rewrite_that_does_not_shorten_leaves_the_program() {
 fn a_roots_scale_comes_out_and_joins_the_terms_coefficient() {
     // 0.5 sqrt(|4 n|) is sqrt(|n|): the scale folds into the term, one multiplication and
     // then the other gone; sqrt(|-9 k|) + sqrt(|k|) is one root, 4 sqrt(|k|).
+    assert_eq!(infix("mul(0.5, sqrt(mul(4.0, X0)))"), "psqrt(n)");
     let s = run("mul(0.5, sqrt(mul(4.0, X0)))");
-    assert_eq!(
-        s.expr.infix(&["n".into(), "k".into(), "Q".into()]),
-        "psqrt(n)"
-    );
     assert_eq!((s.ops, s.ops_program), (1, 3));
     assert_eq!(infix("add(sqrt(mul(-9.0, X1)), sqrt(X1))"), "4.0*psqrt(k)");
     // Alone, the scale moves out and costs what it cost inside.
-    let s = run("sqrt(add(X0, X0))");
-    assert_eq!(
-        s.expr.infix(&["n".into(), "k".into(), "Q".into()]),
-        "1.4142135623730951*psqrt(n)"
-    );
-    assert_eq!(s.ops, 2);
+    assert_eq!(infix("sqrt(add(X0, X0))"), "1.4142135623730951*psqrt(n)");
+    assert_eq!(run("sqrt(add(X0, X0))").ops, 2);
     // A sum under the root: its first non-constant term's coefficient comes out.
     assert_eq!(
         infix("mul(3.0, sqrt(add(mul(4.0, X1), mul(8.0, X2))))"),
