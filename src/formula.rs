@@ -101,15 +101,15 @@ pub fn formula(fit: &Fit) -> Result<Formula> {
             let (mut pts, _) = fit.family_training(f)?;
             pts.truncate(allowed);
             pts.extend(fit.family_random(f, RANDOM_POINTS.min(allowed - pts.len()), SEED));
-            let inputs = fit
+            let used: Vec<_> = fit
                 .record
                 .columns
                 .iter()
                 .enumerate()
                 .filter(|(i, _)| s.expr.reads(*i))
                 .filter_map(|(_, c)| f.derived_named(c))
-                .map(|d| d.ops(f))
-                .sum();
+                .collect();
+            let inputs = f.derived_ops(&used);
             (fit.family_columns(f, &pts)?, pts.len(), Some(inputs))
         }
     };

@@ -6,38 +6,44 @@ float normfit_pdiv(float a, float b) {
 }
 
 // ggx_dfg_a: A of ggx-dfg (visibility schlick), from fits/dfg/a.json.
-// 41 operations (31 in the formula, 10 for its derived inputs).
+// 39 operations (31 in the formula, 8 for its derived inputs).
 // Largest |error| against the exact integral over n_dot_v in [0.02, 1] x roughness in [0.05, 1] (33 x 33 grid): 8.491e-3 in f64, 8.491e-3 as written in f32 (at 0.02, 0.821875).
 float ggx_dfg_a(float n_dot_v, float roughness) {
     float alpha = roughness * roughness;
     float one_minus_mu = 1.0 - n_dot_v;
-    float one_minus_mu_5_0 = 1.0 - n_dot_v;
+    float one_minus_mu_5_0 = one_minus_mu * one_minus_mu;
     float one_minus_mu_5_1 = one_minus_mu_5_0 * one_minus_mu_5_0;
-    float one_minus_mu_5_2 = one_minus_mu_5_1 * one_minus_mu_5_1;
-    float one_minus_mu_5 = one_minus_mu_5_2 * one_minus_mu_5_0;
-    float alpha_share_0 = roughness * roughness;
-    float alpha_share_1 = alpha_share_0 + n_dot_v;
-    float alpha_share = alpha_share_0 / max(alpha_share_1, 1.1754944e-38);
+    float one_minus_mu_5 = one_minus_mu_5_1 * one_minus_mu;
+    float alpha_share_0 = alpha + n_dot_v;
+    float alpha_share = alpha / max(alpha_share_0, 1.1754944e-38);
     return ((n_dot_v - (0.46340212 * sqrt(abs(n_dot_v + (1.1904696 * alpha_share))))) * ((roughness - (0.031149216 * one_minus_mu_5)) * ((alpha_share * ((5.250534 * alpha_share) - 13.911438)) + (((((5.595857 * roughness) - (1.2047806 * alpha)) + (1.6707872 * one_minus_mu)) - (1.2759625 * one_minus_mu_5)) + 3.2194445)))) + ((n_dot_v * ((1.1855032 * alpha_share) - (2.4009361 * roughness))) + (((0.26646295 * alpha) - (1.0186657 * one_minus_mu_5)) + 1.0246063));
 }
 
 // ggx_dfg_b: B of ggx-dfg (visibility schlick), from fits/dfg/b.json.
-// 47 operations (37 in the formula, 10 for its derived inputs).
+// 45 operations (37 in the formula, 8 for its derived inputs).
 // Largest |error| against the exact integral over n_dot_v in [0.02, 1] x roughness in [0.05, 1] (33 x 33 grid): 1.591e-3 in f64, 1.591e-3 as written in f32 (at 0.111875, 0.05).
 float ggx_dfg_b(float n_dot_v, float roughness) {
     float alpha = roughness * roughness;
     float one_minus_mu = 1.0 - n_dot_v;
-    float one_minus_mu_5_0 = 1.0 - n_dot_v;
+    float one_minus_mu_5_0 = one_minus_mu * one_minus_mu;
     float one_minus_mu_5_1 = one_minus_mu_5_0 * one_minus_mu_5_0;
-    float one_minus_mu_5_2 = one_minus_mu_5_1 * one_minus_mu_5_1;
-    float one_minus_mu_5 = one_minus_mu_5_2 * one_minus_mu_5_0;
-    float alpha_share_0 = roughness * roughness;
-    float alpha_share_1 = alpha_share_0 + n_dot_v;
-    float alpha_share = alpha_share_0 / max(alpha_share_1, 1.1754944e-38);
+    float one_minus_mu_5 = one_minus_mu_5_1 * one_minus_mu;
+    float alpha_share_0 = alpha + n_dot_v;
+    float alpha_share = alpha / max(alpha_share_0, 1.1754944e-38);
     return (0.9791451 * normfit_pdiv(((roughness - (1.6972834 * alpha_share)) * ((one_minus_mu + (0.86255586 * one_minus_mu_5)) * (((-2.0599833) * alpha) - (1.9552966 * alpha_share)))) + ((3.7285323 * one_minus_mu_5) + (0.034670297 * ((alpha + (10.676272 * alpha_share)) * (one_minus_mu - (15.865689 * one_minus_mu_5))))), ((0.8120222 * n_dot_v) - (40.71666 * (((((roughness - (3.0396736 * alpha)) - (0.79306614 * one_minus_mu)) - (2.9800265 * alpha_share)) + (2.0901382 * sqrt(abs(alpha_share)))) * (alpha + (0.028385177 * one_minus_mu))))) + 3.0576959)) - 5.861458e-5;
 }
 
-// The split sum's scale and bias (F0 * A + B), in the shape of Bevy's F_AB.
+// The split sum's scale and bias (F0 * A + B), in the shape of Bevy's F_AB: 76 operations
+// (68 in the two formulas, 8 for the derived inputs they share).
 vec2 F_AB(float perceptual_roughness, float NoV) {
-    return vec2(ggx_dfg_a(NoV, perceptual_roughness), ggx_dfg_b(NoV, perceptual_roughness));
+    float n_dot_v = NoV;
+    float roughness = perceptual_roughness;
+    float alpha = roughness * roughness;
+    float one_minus_mu = 1.0 - n_dot_v;
+    float one_minus_mu_5_0 = one_minus_mu * one_minus_mu;
+    float one_minus_mu_5_1 = one_minus_mu_5_0 * one_minus_mu_5_0;
+    float one_minus_mu_5 = one_minus_mu_5_1 * one_minus_mu;
+    float alpha_share_0 = alpha + n_dot_v;
+    float alpha_share = alpha / max(alpha_share_0, 1.1754944e-38);
+    return vec2(((n_dot_v - (0.46340212 * sqrt(abs(n_dot_v + (1.1904696 * alpha_share))))) * ((roughness - (0.031149216 * one_minus_mu_5)) * ((alpha_share * ((5.250534 * alpha_share) - 13.911438)) + (((((5.595857 * roughness) - (1.2047806 * alpha)) + (1.6707872 * one_minus_mu)) - (1.2759625 * one_minus_mu_5)) + 3.2194445)))) + ((n_dot_v * ((1.1855032 * alpha_share) - (2.4009361 * roughness))) + (((0.26646295 * alpha) - (1.0186657 * one_minus_mu_5)) + 1.0246063)), (0.9791451 * normfit_pdiv(((roughness - (1.6972834 * alpha_share)) * ((one_minus_mu + (0.86255586 * one_minus_mu_5)) * (((-2.0599833) * alpha) - (1.9552966 * alpha_share)))) + ((3.7285323 * one_minus_mu_5) + (0.034670297 * ((alpha + (10.676272 * alpha_share)) * (one_minus_mu - (15.865689 * one_minus_mu_5))))), ((0.8120222 * n_dot_v) - (40.71666 * (((((roughness - (3.0396736 * alpha)) - (0.79306614 * one_minus_mu)) - (2.9800265 * alpha_share)) + (2.0901382 * sqrt(abs(alpha_share)))) * (alpha + (0.028385177 * one_minus_mu))))) + 3.0576959)) - 5.861458e-5);
 }

@@ -3,7 +3,8 @@
 //! roughness)`), computing the derived inputs it reads (`alpha = roughness * roughness`) and
 //! then the fit's simplified formula ([`crate::formula`], checked against the program); for
 //! `ggx-dfg` with both outputs, `F_AB(perceptual_roughness, NoV) -> vec2<f32>` in the shape of
-//! Bevy's `F_AB`, so it drops in where Karis's approximation was.
+//! Bevy's `F_AB`, so it drops in where Karis's approximation was: both formulas over the derived
+//! inputs computed once (a derived input another reads, `alpha` for `alpha_share`, too).
 //!
 //! Each function's comment states its error against the exact integral over the part of the
 //! family's report domain its fit covers ([`crate::family::measure`]): the formula in f64 and
@@ -165,6 +166,7 @@ fn derived_statements(
     let src = |s: Src| match s {
         Src::Param(p) => p.to_string(),
         Src::Step(i) => local(i),
+        Src::Derived(d) => d.name().to_string(),
     };
     steps
         .iter()
@@ -430,6 +432,37 @@ fn print(
     })
 }
 
+/// The statements of a function computing the formulas of `served` (the derived inputs they
+/// read, each once, then the powers' locals), the formulas' expressions, and the operations of
+/// those derived inputs.
+fn shared_body(f: &Family, served: &[&Served], sp: &Spell) -> Result<(String, Vec<String>, usize)> {
+    let mut locals = Vec::new();
+    let mut exprs = Vec::new();
+    let mut used: Vec<Derived> = Vec::new();
+    for s in served {
+        let names = &s.fit.record.columns;
+        exprs.push(print(&s.formula.expr, names, sp, &mut locals)?);
+        for (i, c) in names.iter().enumerate() {
+            if let Some(d) = f.derived_named(c)
+                && s.formula.expr.reads(i)
+                && !used.contains(&d)
+            {
+                used.push(d);
+            }
+        }
+    }
+    let mut out = String::new();
+    for d in f.derived_closure(&used) {
+        for (local, v) in derived_statements(d, f, d.name(), sp)? {
+            out += &sp.local(&local, &v);
+        }
+    }
+    for (n, v) in &locals {
+        out += &sp.local(n, v);
+    }
+    Ok((out, exprs, f.derived_ops(&used)))
+}
+
 /// The function name of output `output` of the family: `ggx_dfg_a`.
 pub fn function_name(fam: &FamilyRef, output: usize) -> String {
     let f = fam.family();
@@ -462,9 +495,6 @@ pub fn generate(fits: &[Fit], lang: Lang) -> Result<(String, Vec<Served>)> {
     let mut helpers: Vec<Function> = Vec::new();
     let mut body = String::new();
     for s in &served {
-        let names: Vec<String> = s.fit.record.columns.clone();
-        let mut locals = Vec::new();
-        let expr = print(&s.formula.expr, &names, &sp, &mut locals)?;
         for g in s.formula.expr.functions() {
             if matches!(g, Function::Div | Function::Log | Function::Inv) && !helpers.contains(&g) {
                 helpers.push(g);
@@ -502,37 +532,50 @@ pub fn generate(fits: &[Fit], lang: Lang) -> Result<(String, Vec<Served>)> {
             body += &format!("// {line}\n");
         }
         body += &sp.signature(&name, &params, sp.scalar());
-        for (i, c) in names.iter().enumerate() {
-            if !s.formula.expr.reads(i) {
-                continue;
-            }
-            if let Some(d) = f.derived_named(c) {
-                for (local, v) in derived_statements(d, f, c, &sp)? {
-                    body += &sp.local(&local, &v);
-                }
-            }
-        }
-        for (n, v) in &locals {
-            body += &sp.local(n, v);
-        }
-        body += &sp.ret(&expr);
+        let (statements, exprs, _) = shared_body(f, &[s], &sp)?;
+        body += &statements;
+        body += &sp.ret(&exprs[0]);
         body.push('\n');
     }
-    // The split sum in the shape of Bevy's F_AB.
+    // The split sum in the shape of Bevy's F_AB: both formulas, their inputs computed once.
     if f.name == "ggx-dfg" && served.len() == 2 {
-        let (a, b) = (function_name(&fam, 0), function_name(&fam, 1));
-        body += "// The split sum's scale and bias (F0 * A + B), in the shape of Bevy's F_AB.\n";
-        body += &match lang {
-            Lang::Rust => format!(
-                "#[allow(non_snake_case)]\npub fn F_AB(perceptual_roughness: f32, NoV: f32) -> [f32; 2] {{\n    [{a}(NoV, perceptual_roughness), {b}(NoV, perceptual_roughness)]\n}}\n"
+        let mut pair: Vec<&Served> = served.iter().collect();
+        pair.sort_by_key(|s| s.output);
+        let (statements, exprs, inputs_ops) = shared_body(f, &pair, &sp)?;
+        let formula_ops: usize = pair.iter().map(|s| s.formula.ops).sum();
+        body += &format!(
+            "// The split sum's scale and bias (F0 * A + B), in the shape of Bevy's F_AB: {} operations\n// ({formula_ops} in the two formulas, {inputs_ops} for the derived inputs they share).\n",
+            formula_ops + inputs_ops
+        );
+        let (head, ret) = match lang {
+            Lang::Rust => (
+                "#[allow(non_snake_case, unused_variables)]\npub fn F_AB(perceptual_roughness: f32, NoV: f32) -> [f32; 2] {\n",
+                format!("    [{}, {}]\n}}\n", bare(&exprs[0]), bare(&exprs[1])),
             ),
-            Lang::Wgsl => format!(
-                "fn F_AB(perceptual_roughness: f32, NoV: f32) -> vec2<f32> {{\n    return vec2<f32>({a}(NoV, perceptual_roughness), {b}(NoV, perceptual_roughness));\n}}\n"
+            Lang::Wgsl => (
+                "fn F_AB(perceptual_roughness: f32, NoV: f32) -> vec2<f32> {\n",
+                format!(
+                    "    return vec2<f32>({}, {});\n}}\n",
+                    bare(&exprs[0]),
+                    bare(&exprs[1])
+                ),
             ),
-            Lang::Glsl => format!(
-                "vec2 F_AB(float perceptual_roughness, float NoV) {{\n    return vec2({a}(NoV, perceptual_roughness), {b}(NoV, perceptual_roughness));\n}}\n"
+            Lang::Glsl => (
+                "vec2 F_AB(float perceptual_roughness, float NoV) {\n",
+                format!(
+                    "    return vec2({}, {});\n}}\n",
+                    bare(&exprs[0]),
+                    bare(&exprs[1])
+                ),
             ),
         };
+        body += head;
+        // Bevy's names for the family's parameters (NoV, then roughness).
+        for (p, bevy) in f.params.iter().zip(["NoV", "perceptual_roughness"]) {
+            body += &sp.local(p.name, bevy);
+        }
+        body += &statements;
+        body += &ret;
     }
     let mut out = format!(
         "// Generated by normfit codegen ({}): {}, {}.\n// Do not edit; regenerate with normfit codegen.\n\n",

@@ -66,7 +66,9 @@ impl ParamDef {
 
 /// An input a fit may take beside the parameters, computed from them. Each is one list of
 /// [`Step`]s ([`Derived::steps`]): its f64 and f32 values, the generated code's statements and
-/// its operation count all come from that list.
+/// its operation count all come from that list. A step may read another derived input
+/// (`alpha_share` reads `alpha`): generated code computes that one once and counts it once
+/// ([`Family::derived_closure`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Derived {
     /// `alpha = roughness^2` (GGX's own roughness).
@@ -83,7 +85,8 @@ pub enum Derived {
     AlphaShare,
 }
 
-/// One operation of a derived input: on the family's parameters and the earlier steps.
+/// One operation of a derived input: on the family's parameters, the earlier steps and the
+/// derived inputs it reads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Step {
     /// `x * y`.
@@ -117,6 +120,9 @@ pub enum Src {
     Param(&'static str),
     /// The result of an earlier step (its index).
     Step(usize),
+    /// Another derived input's value: computed once where several read it (`alpha` is
+    /// `alpha_share`'s numerator), so the generated code shares it.
+    Derived(Derived),
 }
 
 impl Derived {
@@ -136,22 +142,43 @@ impl Derived {
         match self {
             Derived::Alpha => vec![Step::Mul(Src::Param("roughness"), Src::Param("roughness"))],
             Derived::OneMinus => vec![Step::OneMinus(first)],
-            Derived::OneMinusPow5 => vec![
-                Step::OneMinus(first),
-                Step::Mul(Src::Step(0), Src::Step(0)),
-                Step::Mul(Src::Step(1), Src::Step(1)),
-                Step::Mul(Src::Step(2), Src::Step(0)),
-            ],
-            Derived::AlphaShare => vec![
-                Step::Mul(Src::Param("roughness"), Src::Param("roughness")),
-                Step::Add(Src::Step(0), first),
-                Step::Div(Src::Step(0), Src::Step(1)),
-            ],
+            Derived::OneMinusPow5 => {
+                let x = Src::Derived(Derived::OneMinus);
+                vec![
+                    Step::Mul(x, x),
+                    Step::Mul(Src::Step(0), Src::Step(0)),
+                    Step::Mul(Src::Step(1), x),
+                ]
+            }
+            Derived::AlphaShare => {
+                let alpha = Src::Derived(Derived::Alpha);
+                vec![Step::Add(alpha, first), Step::Div(alpha, Src::Step(0))]
+            }
         }
     }
 
-    /// Operations it costs, as the generated code writes them.
-    pub fn ops(self, family: &Family) -> usize {
+    /// The derived inputs its steps read.
+    pub fn reads(self, family: &Family) -> Vec<Derived> {
+        let mut out = Vec::new();
+        for step in self.steps(family) {
+            let (x, y) = match step {
+                Step::Mul(x, y) | Step::Add(x, y) | Step::Div(x, y) => (x, Some(y)),
+                Step::OneMinus(x) => (x, None),
+            };
+            for s in std::iter::once(x).chain(y) {
+                if let Src::Derived(d) = s
+                    && !out.contains(&d)
+                {
+                    out.push(d);
+                }
+            }
+        }
+        out
+    }
+
+    /// Operations its own steps cost, as the generated code writes them (the derived inputs
+    /// it reads counted apart: [`Family::derived_closure`]).
+    pub fn own_ops(self, family: &Family) -> usize {
         self.steps(family).iter().map(|s| s.ops()).sum()
     }
 
@@ -166,6 +193,8 @@ impl Derived {
                     .and_then(|i| point.get(i))
                     .map_or(T::from_f64(f64::NAN), |v| T::from_f64(*v)),
                 Src::Step(i) => done.get(i).copied().unwrap_or(T::from_f64(f64::NAN)),
+                // One level: an input another reads reads only parameters (tested).
+                Src::Derived(d) => d.value_in::<T>(family, point),
             };
             let v = match step {
                 Step::Mul(x, y) => get(x, &done) * get(y, &done),
@@ -550,6 +579,34 @@ impl Family {
         self.derived.iter().copied().find(|d| d.name() == name)
     }
 
+    /// The derived inputs that computing `used` takes: `used` and what they read, each once,
+    /// in the family's order (every input after the ones it reads), so generated code computes
+    /// `alpha` once for `alpha` and `alpha_share` both.
+    pub fn derived_closure(&self, used: &[Derived]) -> Vec<Derived> {
+        let mut need: Vec<Derived> = Vec::new();
+        let mut todo: Vec<Derived> = used.to_vec();
+        while let Some(d) = todo.pop() {
+            if !need.contains(&d) {
+                todo.extend(d.reads(self));
+                need.push(d);
+            }
+        }
+        self.derived
+            .iter()
+            .copied()
+            .filter(|d| need.contains(d))
+            .collect()
+    }
+
+    /// Operations computing the derived inputs `used` take, as the generated code writes
+    /// them: each input of their closure ([`Family::derived_closure`]) once.
+    pub fn derived_ops(&self, used: &[Derived]) -> usize {
+        self.derived_closure(used)
+            .iter()
+            .map(|d| d.own_ops(self))
+            .sum()
+    }
+
     /// Whether `name` is a parameter or a derived input of the family.
     pub fn is_input(&self, name: &str) -> bool {
         self.param_index(name).is_some() || self.derived_named(name).is_some()
@@ -771,8 +828,9 @@ mod tests {
                 t2 * t2 * t
             );
         }
-        assert_eq!(input("alpha").ops(dfg), 1);
-        assert_eq!(input("one_minus_mu_5").ops(dfg), 4);
+        assert_eq!(dfg.derived_ops(&[input("alpha")]), 1);
+        // 1 - NoV (its own input, one_minus_mu), then three products.
+        assert_eq!(dfg.derived_ops(&[input("one_minus_mu_5")]), 4);
         // The albedo's first parameter is mu: its one_minus_mu is 1 - mu.
         let e = by_name("ggx-albedo").unwrap();
         assert_eq!(e.input("one_minus_mu", &[0.25, 0.5]), Some(0.75));
@@ -793,7 +851,49 @@ mod tests {
         // A NaN parameter gives NaN, never a finite share of a floored divisor.
         assert!(share.value(e, &[f64::NAN, 0.5]).is_nan());
         assert!(share.value_in::<f32>(e, &[f64::NAN, 0.5]).is_nan());
-        // roughness^2, the sum, the floor's max and the division.
-        assert_eq!(share.ops(e), 4);
+        // roughness^2 (alpha), the sum, the floor's max and the division.
+        assert_eq!(e.derived_ops(&[share]), 4);
+    }
+
+    #[test]
+    fn an_input_another_reads_is_computed_once_and_counted_once() {
+        let dfg = by_name("ggx-dfg").unwrap();
+        let input = |name: &str| dfg.derived_named(name).unwrap();
+        let (alpha, omu) = (input("alpha"), input("one_minus_mu"));
+        let (pow5, share) = (input("one_minus_mu_5"), input("alpha_share"));
+        assert_eq!(share.reads(dfg), vec![alpha]);
+        assert_eq!(pow5.reads(dfg), vec![omu]);
+        assert!(alpha.reads(dfg).is_empty() && omu.reads(dfg).is_empty());
+        // The closure holds what the inputs read, each once, every input after what it reads.
+        assert_eq!(dfg.derived_closure(&[share]), vec![alpha, share]);
+        assert_eq!(
+            dfg.derived_closure(&[share, pow5, alpha]),
+            vec![alpha, omu, pow5, share]
+        );
+        assert!(dfg.derived_closure(&[]).is_empty());
+        // Every input another reads is in its family and reads only parameters, so values
+        // recurse one level and the closure is complete.
+        for fam in all() {
+            for d in fam.derived {
+                for r in d.reads(fam) {
+                    assert!(fam.derived.contains(&r), "{}: {}", fam.name, r.name());
+                    assert!(r.reads(fam).is_empty(), "{}: {}", fam.name, r.name());
+                }
+            }
+        }
+        // All four: alpha 1, 1 - NoV 1, the fifth power 3, the share 3 (it reads alpha): 8,
+        // where each computing its own roughness^2 and 1 - NoV took 10.
+        assert_eq!(dfg.derived_ops(&[alpha, omu, pow5, share]), 8);
+        assert_eq!(dfg.derived_ops(&[share, alpha]), dfg.derived_ops(&[share]));
+        for &(v, r) in &[(0.02, 0.05), (0.3, 0.5), (0.999, 1.0)] {
+            let p = [v, r];
+            let a = r * r;
+            assert_eq!(share.value(dfg, &p), a / (a + v));
+            let (v32, r32) = (v as f32, r as f32);
+            assert_eq!(
+                share.value_in::<f32>(dfg, &p),
+                r32 * r32 / (r32 * r32 + v32)
+            );
+        }
     }
 }

@@ -351,7 +351,10 @@ fn main() {
     for &nov in &v {
         for &r in &v {
             let ab = F_AB(r, nov);
-            println!("{nov} {r} {} {}", ab[0], ab[1]);
+            // F_AB inlines both formulas over inputs it computes once: the same bits.
+            let same = ab[0].to_bits() == ggx_dfg_a(nov, r).to_bits()
+                && ab[1].to_bits() == ggx_dfg_b(nov, r).to_bits();
+            println!("{nov} {r} {} {} {same}", ab[0], ab[1]);
         }
     }
 }
@@ -372,10 +375,66 @@ fn main() {
     let out = String::from_utf8(o.stdout).unwrap();
     assert_eq!(out.lines().count(), 36);
     for line in out.lines() {
-        let w: Vec<f32> = line.split(' ').map(|x| x.parse().unwrap()).collect();
+        let w: Vec<&str> = line.split(' ').collect();
+        let (a, b): (f32, f32) = (w[2].parse().unwrap(), w[3].parse().unwrap());
         assert!(
-            w[2].is_finite() && w[3].is_finite(),
+            a.is_finite() && b.is_finite(),
             "not finite at NoV, roughness: {line}"
         );
+        assert_eq!(
+            w[4], "true",
+            "F_AB differs from ggx_dfg_a, ggx_dfg_b: {line}"
+        );
     }
+}
+
+#[test]
+fn generated_family_functions_compute_an_input_another_reads_once_and_count_what_they_write() {
+    // The committed code is what codegen writes (the golden test above); read it per function.
+    let src = std::fs::read_to_string("fits/dfg/dfg.wgsl").unwrap();
+    for (fit, name) in [
+        ("fits/dfg/a.json", "ggx_dfg_a"),
+        ("fits/dfg/b.json", "ggx_dfg_b"),
+    ] {
+        let start = src.find(&format!("fn {name}(")).unwrap();
+        let body = &src[start..start + src[start..].find("\n}").unwrap()];
+        // alpha_share reads alpha and the fifth power reads 1 - NoV: each is written once.
+        assert_eq!(body.matches("roughness * roughness").count(), 1, "{body}");
+        assert_eq!(body.matches("1.0 - n_dot_v").count(), 1, "{body}");
+        assert!(body.contains("alpha / max("), "{body}");
+        // The comment's count is the formula's and its inputs' (formula --json), and the
+        // inputs' part is the statements written: one operation each, two for the floored
+        // division.
+        let o = normfit(&["formula", "--fit", fit, "--json"]);
+        assert!(o.status.success(), "{o:?}");
+        let js: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let (ops, inputs) = (
+            js["ops"].as_u64().unwrap(),
+            js["ops_inputs"].as_u64().unwrap(),
+        );
+        let lets = body
+            .lines()
+            .filter(|l| l.trim_start().starts_with("let "))
+            .count() as u64;
+        assert_eq!(inputs, lets + 1, "{body}");
+        let comment = format!(
+            "// {} operations ({ops} in the formula, {inputs} for its derived inputs).",
+            ops + inputs
+        );
+        assert!(src.contains(&comment), "{comment}");
+    }
+    // F_AB computes the inputs both read once: its count is the two formulas' and 8.
+    let ops = |fit: &str| {
+        let o = normfit(&["formula", "--fit", fit, "--json"]);
+        let js: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        js["ops"].as_u64().unwrap()
+    };
+    let both = ops("fits/dfg/a.json") + ops("fits/dfg/b.json");
+    let start = src.find("fn F_AB(").unwrap();
+    let body = &src[start..];
+    assert_eq!(body.matches("roughness * roughness").count(), 1, "{body}");
+    assert!(src.contains(&format!(
+        "F_AB: {} operations\n// ({both} in the two formulas, 8 for the derived inputs they share)",
+        both + 8
+    )));
 }
