@@ -101,15 +101,7 @@ pub fn formula(fit: &Fit) -> Result<Formula> {
             let (mut pts, _) = fit.family_training(f)?;
             pts.truncate(allowed);
             pts.extend(fit.family_random(f, RANDOM_POINTS.min(allowed - pts.len()), SEED));
-            let used: Vec<_> = fit
-                .record
-                .columns
-                .iter()
-                .enumerate()
-                .filter(|(i, _)| s.expr.reads(*i))
-                .filter_map(|(_, c)| f.derived_named(c))
-                .collect();
-            let inputs = f.derived_ops(&used);
+            let inputs = f.derived_ops(&f.derived_read(&fit.record.columns, |i| s.expr.reads(i)));
             (fit.family_columns(f, &pts)?, pts.len(), Some(inputs))
         }
     };

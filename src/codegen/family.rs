@@ -442,14 +442,7 @@ fn shared_body(f: &Family, served: &[&Served], sp: &Spell) -> Result<(String, Ve
     for s in served {
         let names = &s.fit.record.columns;
         exprs.push(print(&s.formula.expr, names, sp, &mut locals)?);
-        for (i, c) in names.iter().enumerate() {
-            if let Some(d) = f.derived_named(c)
-                && s.formula.expr.reads(i)
-                && !used.contains(&d)
-            {
-                used.push(d);
-            }
-        }
+        used.extend(f.derived_read(names, |i| s.formula.expr.reads(i)));
     }
     let mut out = String::new();
     for d in f.derived_closure(&used) {

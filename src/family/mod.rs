@@ -579,6 +579,17 @@ impl Family {
         self.derived.iter().copied().find(|d| d.name() == name)
     }
 
+    /// The derived inputs among a fit's `columns` that its formula reads (`reads(i)` for
+    /// column `i`), in column order.
+    pub fn derived_read(&self, columns: &[String], reads: impl Fn(usize) -> bool) -> Vec<Derived> {
+        columns
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| reads(*i))
+            .filter_map(|(_, c)| self.derived_named(c))
+            .collect()
+    }
+
     /// The derived inputs that computing `used` takes: `used` and what they read, each once,
     /// in the family's order (every input after the ones it reads), so generated code computes
     /// `alpha` once for `alpha` and `alpha_share` both.
