@@ -20,9 +20,16 @@
 //! The second makes the compensation lobe's albedo exactly `1 - E_fit(mu_o)`, so the furnace
 //! measures E's own error; the first also measures how far the fitted E_avg is from the fitted
 //! E's average, which at low roughness, where 1 - E_avg is 4e-5, outweighs everything.
+//!
+//! Per roughness level ([`Level`]) the furnace also says why: the held E's own largest error
+//! (the floor no E_avg can lower), the E_avg used against the held E's average, and the band of
+//! E_avg values for which every mu of the level would be within a tolerance. The compensated
+//! albedo is `single + (1 - E_fit) q` with `q = escaped / (1 - E_avg)`, linear in `q`, so each
+//! point bounds `q` to an interval, the level's band is their intersection, mapped back through
+//! `E_avg = 1 - escaped / q`. Where it is empty no E_avg passes the level: the E must improve.
 
 use crate::error::{Error, Result};
-use crate::family::{FamilyRef, Tolerance, compute_to};
+use crate::family::{FamilyRef, Tolerance, compute_to, lin};
 use crate::record::Fit;
 
 /// One point of the furnace.
@@ -38,6 +45,25 @@ pub struct Row {
     pub compensated: f64,
 }
 
+/// One roughness level of the furnace: how far it is from 1, and what E_avg would pass it.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Level {
+    /// Perceptual roughness.
+    pub roughness: f64,
+    /// The E_avg the compensation used: the fit's, or the held E's average.
+    pub e_avg: f64,
+    /// The average `2 int E mu dmu` of the held fitted E (the furnace's Simpson's rule).
+    pub e_avg_of_e: f64,
+    /// The largest `|E_fit - E_exact|` over the level's mu (E held in [0, 1]): with E_avg the
+    /// held E's average the furnace is off by exactly this.
+    pub e_error: f64,
+    /// The largest `|compensated - 1|` over the level's mu.
+    pub worst: f64,
+    /// The E_avg values in [0, 1] for which every mu of the level is within the tolerance
+    /// (`[lo, hi]`); `None` where none is (then only a better E passes the level).
+    pub pass: Option<(f64, f64)>,
+}
+
 /// The furnace over a grid of roughness and mu.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Furnace {
@@ -47,6 +73,59 @@ pub struct Furnace {
     pub worst: Row,
     /// The largest energy loss of the uncompensated BRDF, `1 - E_exact`.
     pub worst_loss: f64,
+    /// The tolerance on `|compensated - 1|` that [`Level::pass`] is for.
+    pub tolerance: f64,
+    /// Per roughness level, in order.
+    pub by_roughness: Vec<Level>,
+}
+
+/// The tolerance on `|compensated albedo - 1|`: `0 < tolerance < 1`.
+pub fn check_tolerance(t: f64) -> Result<f64> {
+    if t > 0.0 && t < 1.0 {
+        Ok(t)
+    } else {
+        Err(Error::param(
+            "tolerance",
+            crate::io::fmt_f64(t),
+            "a tolerance on |albedo - 1| with 0 < tolerance < 1",
+        ))
+    }
+}
+
+/// The E_avg values in [0, 1] for which `|single + (1 - e) escaped / (1 - E_avg) - 1| <= tol`
+/// at every `(single, e)` of a level; `None` where none is.
+pub fn pass_band(points: &[(f64, f64)], escaped: f64, tol: f64) -> Option<(f64, f64)> {
+    // The ratio q = escaped / (1 - E_avg) each point allows: (1 - e) q in [1 - tol - s, 1 + tol - s].
+    let (mut q_lo, mut q_hi) = (f64::NEG_INFINITY, f64::INFINITY);
+    for &(single, e) in points {
+        let lost = 1.0 - e;
+        let (lo, hi) = (1.0 - tol - single, 1.0 + tol - single);
+        if lost > 0.0 {
+            q_lo = q_lo.max(lo / lost);
+            q_hi = q_hi.min(hi / lost);
+        } else if !(lo <= 0.0 && 0.0 <= hi) {
+            return None;
+        }
+    }
+    if escaped <= 0.0 {
+        // Nothing escapes: the lobe is 0 for every E_avg.
+        return (q_lo <= 0.0 && 0.0 <= q_hi).then_some((0.0, 1.0));
+    }
+    // E_avg = 1 - escaped / q, increasing in q > 0; E_avg < 1 means q < infinity.
+    if q_hi <= 0.0 || q_lo > q_hi {
+        return None;
+    }
+    let lo = if q_lo <= 0.0 {
+        0.0
+    } else {
+        (1.0 - escaped / q_lo).max(0.0)
+    };
+    let hi = if q_hi.is_infinite() {
+        1.0
+    } else {
+        1.0 - escaped / q_hi
+    };
+    (hi >= 0.0 && lo <= hi).then_some((lo, hi))
 }
 
 /// Simpson's rule intervals for the integral over mu.
@@ -86,8 +165,8 @@ pub enum Average<'a> {
 }
 
 /// The compensated white furnace at `levels` x `levels` points of roughness and mu inside the
-/// fits' domains.
-pub fn furnace(e: &Fit, e_avg: Average, levels: usize) -> Result<Furnace> {
+/// fits' domains; [`Level::pass`] for `|albedo - 1| <= tolerance`.
+pub fn furnace(e: &Fit, e_avg: Average, levels: usize, tolerance: f64) -> Result<Furnace> {
     let fe = expect_family(e, "ggx-albedo")?;
     let (mu_lo, mu_hi) = range_of(e, &fe, "mu")?;
     let (r_lo_e, r_hi_e) = range_of(e, &fe, "roughness")?;
@@ -114,12 +193,201 @@ pub fn furnace(e: &Fit, e_avg: Average, levels: usize) -> Result<Furnace> {
         roughness: (r_lo, r_hi),
         levels: levels.clamp(2, 200),
         intervals: INTERVALS,
+        tolerance,
     };
     let e_at = |p: &[Vec<f64>]| e.family_eval(fe.family(), p);
     let avg_at = fitted
         .as_ref()
         .map(|(fit, fa, _)| move |p: &[Vec<f64>]| fit.family_eval(fa.family(), p));
     compensated(&fe, &grid, e_at, avg_at.as_ref().map(|f| f as &EvalFn))
+}
+
+/// The averages `2 int_0^1 E mu dmu` of a held E (values at points `[mu, roughness]`) at each
+/// roughness, by composite Simpson's rule on `intervals` (even) intervals of `mu`, E held at its
+/// value at the lower end below it.
+fn held_averages(
+    e: &EvalFn,
+    roughness: &[f64],
+    (mu_lo, mu_hi): (f64, f64),
+    intervals: usize,
+) -> Result<Vec<f64>> {
+    let h = (mu_hi - mu_lo) / intervals as f64;
+    let nodes: Vec<Vec<f64>> = roughness
+        .iter()
+        .flat_map(|&r| (0..=intervals).map(move |j| vec![mu_lo + h * j as f64, r]))
+        .collect();
+    let values = e(&nodes)?;
+    Ok(values
+        .chunks(intervals + 1)
+        .map(|ev| {
+            let simpson: f64 = ev
+                .iter()
+                .enumerate()
+                .map(|(j, &v)| {
+                    let w = if j == 0 || j == intervals {
+                        1.0
+                    } else if j % 2 == 1 {
+                        4.0
+                    } else {
+                        2.0
+                    };
+                    w * v * (mu_lo + h * j as f64)
+                })
+                .sum::<f64>()
+                * h
+                / 3.0;
+            // Held at its value at mu_lo below the fit's range: int_0^mu_lo E(mu_lo) mu dmu.
+            2.0 * (simpson + ev[0] * mu_lo * mu_lo / 2.0)
+        })
+        .collect())
+}
+
+/// The average `2 int_0^1 E mu dmu` of a fit of ggx-albedo at each roughness, E held in [0, 1]
+/// and integrated as the furnace does: the E_avg that the compensation built from this E needs
+/// (`kulla-conty --e-avg-of-e`), and what an E_avg fit meant to go with it is trained on
+/// (`grid --family ggx-albedo-avg --average-of`). Roughness outside the fit's domain, or a fit
+/// whose mu range does not reach 1, is refused.
+pub fn average_of_e(e: &Fit, roughness: &[f64]) -> Result<Vec<f64>> {
+    let (fe, mu) = albedo_domain(e, roughness)?;
+    held_averages(&held_fit(e, &fe), roughness, mu, INTERVALS)
+}
+
+/// The fit's E held in [0, 1] at points `[mu, roughness]`.
+fn held_fit<'a>(e: &'a Fit, fe: &'a FamilyRef) -> impl Fn(&[Vec<f64>]) -> Result<Vec<f64>> + 'a {
+    move |p: &[Vec<f64>]| -> Result<Vec<f64>> {
+        Ok(e.family_eval(fe.family(), p)?
+            .into_iter()
+            .map(|v| v.clamp(0.0, 1.0))
+            .collect())
+    }
+}
+
+/// A fit of ggx-albedo whose mu range reaches 1 and whose roughness range holds `roughness`:
+/// its family and mu range.
+fn albedo_domain(e: &Fit, roughness: &[f64]) -> Result<(FamilyRef, (f64, f64))> {
+    let fe = expect_family(e, "ggx-albedo")?;
+    let (mu_lo, mu_hi) = range_of(e, &fe, "mu")?;
+    let (r_lo, r_hi) = range_of(e, &fe, "roughness")?;
+    if mu_hi < 1.0 {
+        return Err(Error::data(
+            e.path.display(),
+            format!("field 'domain': mu up to {mu_hi}, and its average needs mu up to 1"),
+        ));
+    }
+    if let Some(r) = roughness.iter().find(|r| !(r_lo..=r_hi).contains(*r)) {
+        return Err(Error::data(
+            e.path.display(),
+            format!("field 'domain': roughness {r} is outside the fit's [{r_lo}, {r_hi}]"),
+        ));
+    }
+    Ok((fe, (mu_lo, mu_hi)))
+}
+
+/// The levels of mu at which [`band_weights`] finds the pass bands (of the E's mu range).
+pub const BAND_MU_LEVELS: usize = 96;
+
+/// The default tolerance on `|compensated albedo - 1|`: the 0.5% of a white furnace check.
+pub const DEFAULT_TOLERANCE: f64 = 5e-3;
+
+/// Sample weights for an E_avg fit with loss residuals (`fit --residuals loss`) trained on
+/// `target` at `roughness`, that measure its residuals in units of the furnace's pass band: at
+/// each roughness `(clamp(1 - y, 1e-4, 1e-2) / h)^2`, where `clamp(...)` is the residual's own
+/// unit and `h` the distance from the target `y` to the nearer end of the band of E_avg for
+/// which the compensation with the fit `e` keeps every mu (at [`BAND_MU_LEVELS`] levels) within
+/// `tolerance` ([`pass_band`]). A residual of 1 is then the step that leaves the band. Refused
+/// where the band is empty (no E_avg passes: the E must improve) or the target lies outside it.
+pub fn band_weights(
+    e: &Fit,
+    roughness: &[f64],
+    target: &[f64],
+    tolerance: f64,
+) -> Result<Vec<f64>> {
+    let tolerance = check_tolerance(tolerance)?;
+    let (fe, (mu_lo, mu_hi)) = albedo_domain(e, roughness)?;
+    let held = held_fit(e, &fe);
+    let mus = lin(mu_lo, mu_hi, BAND_MU_LEVELS);
+    let points: Vec<Vec<f64>> = roughness
+        .iter()
+        .flat_map(|&r| mus.iter().map(move |&m| vec![m, r]))
+        .collect();
+    let exact = compute_to(&fe, &points, Tolerance::Measure)?;
+    let e_at = held(&points)?;
+    let averages = held_averages(&held, roughness, (mu_lo, mu_hi), INTERVALS)?;
+    let n = mus.len();
+    roughness
+        .iter()
+        .zip(target)
+        .enumerate()
+        .map(|(ri, (&r, &y))| {
+            let pairs: Vec<(f64, f64)> = (ri * n..(ri + 1) * n)
+                .map(|k| (exact[k][0].0, e_at[k]))
+                .collect();
+            let (lo, hi) = pass_band(&pairs, 1.0 - averages[ri], tolerance).ok_or_else(|| {
+                Error::data(
+                    e.path.display(),
+                    format!(
+                        "no E_avg passes the furnace within {tolerance} at roughness {r}: this E must improve first"
+                    ),
+                )
+            })?;
+            let h = (y - lo).min(hi - y);
+            if h <= 0.0 {
+                return Err(Error::data(
+                    e.path.display(),
+                    format!(
+                        "the target E_avg {y} at roughness {r} is outside the furnace's band [{lo}, {hi}] (a larger --within?)"
+                    ),
+                ));
+            }
+            let rel = h / (1.0 - y).clamp(1e-4, 1e-2);
+            Ok(1.0 / (rel * rel))
+        })
+        .collect()
+}
+
+/// How far an E_avg training value may be held from the exact E_avg: `0 < within`.
+pub fn check_within(d: f64) -> Result<f64> {
+    if d > 0.0 && d.is_finite() {
+        Ok(d)
+    } else {
+        Err(Error::param(
+            "within",
+            crate::io::fmt_f64(d),
+            "a distance from the exact E_avg with 0 < within (finite)",
+        ))
+    }
+}
+
+/// The E_avg column of a training table for an E_avg fit that goes with the fit `e` of
+/// ggx-albedo: at each roughness the fitted E's average ([`average_of_e`]), held within
+/// `within` of the exact E_avg `exact` where given (so that the fit trained on it can stay
+/// close to the truth where the E's own average strays). `fam` is the table's ggx-albedo-avg
+/// family; its visibility must be the E's.
+pub fn average_column(
+    e: &Fit,
+    fam: &FamilyRef,
+    roughness: &[f64],
+    exact: &[f64],
+    within: Option<f64>,
+) -> Result<Vec<f64>> {
+    let fe = expect_family(e, "ggx-albedo")?;
+    if fam.family().name != "ggx-albedo-avg" || fam.visibility != fe.visibility {
+        return Err(Error::data(
+            e.path.display(),
+            format!(
+                "field 'family': {} (the table is of {}; an average of E is a table of ggx-albedo-avg with the same visibility)",
+                fe.text(),
+                fam.text()
+            ),
+        ));
+    }
+    let within = within.map(check_within).transpose()?;
+    let avg = average_of_e(e, roughness)?;
+    Ok(avg
+        .iter()
+        .zip(exact)
+        .map(|(&a, &x)| within.map_or(a, |d| a.clamp(x - d, x + d)))
+        .collect())
 }
 
 /// Values at points: E at `[mu, roughness]`, E_avg at `[roughness]`.
@@ -136,6 +404,8 @@ pub struct Grid {
     pub levels: usize,
     /// Simpson's intervals over mu (even).
     pub intervals: usize,
+    /// The tolerance on `|compensated - 1|` the pass bands are for (`0 < tolerance < 1`).
+    pub tolerance: f64,
 }
 
 /// The furnace of any E and E_avg: `e` gives E at points `[mu, roughness]` (held in [0, 1]),
@@ -155,17 +425,12 @@ pub fn compensated(
         roughness: (r_lo, r_hi),
         levels,
         intervals,
+        tolerance,
     } = *grid;
+    let tolerance = check_tolerance(tolerance)?;
     let intervals = (intervals.max(2) / 2) * 2;
-    let level = |lo: f64, hi: f64, i: usize| {
-        if i + 1 == levels {
-            hi
-        } else {
-            lo + (hi - lo) * i as f64 / (levels - 1) as f64
-        }
-    };
-    let roughness: Vec<f64> = (0..levels).map(|i| level(r_lo, r_hi, i)).collect();
-    let mus: Vec<f64> = (0..levels).map(|i| level(mu_lo, mu_hi, i)).collect();
+    let roughness = lin(r_lo, r_hi, levels);
+    let mus = lin(mu_lo, mu_hi, levels);
     // The exact single-scattering albedo at every point.
     let points: Vec<Vec<f64>> = roughness
         .iter()
@@ -174,36 +439,13 @@ pub fn compensated(
     let exact = compute_to(fe, &points, Tolerance::Measure)?;
     // The fitted E at the points and at Simpson's nodes; the fitted E_avg per roughness.
     let e_at = e(&points)?;
-    let h = (mu_hi - mu_lo) / intervals as f64;
-    let nodes: Vec<Vec<f64>> = roughness
-        .iter()
-        .flat_map(|&r| (0..=intervals).map(move |j| vec![mu_lo + h * j as f64, r]))
-        .collect();
-    let e_nodes = e(&nodes)?;
+    let averages = held_averages(&e, &roughness, (mu_lo, mu_hi), intervals)?;
     let avg_points: Vec<Vec<f64>> = roughness.iter().map(|&r| vec![r]).collect();
     let e_avg_at = e_avg.map(|f| f(&avg_points)).transpose()?;
     let mut rows = Vec::with_capacity(points.len());
+    let mut by_roughness = Vec::with_capacity(levels);
     for (ri, &r) in roughness.iter().enumerate() {
-        let ev = &e_nodes[ri * (intervals + 1)..(ri + 1) * (intervals + 1)];
-        let simpson: f64 = ev
-            .iter()
-            .enumerate()
-            .map(|(j, &v)| {
-                let w = if j == 0 || j == intervals {
-                    1.0
-                } else if j % 2 == 1 {
-                    4.0
-                } else {
-                    2.0
-                };
-                w * v * (mu_lo + h * j as f64)
-            })
-            .sum::<f64>()
-            * h
-            / 3.0;
-        // Held at its value at mu_lo below the fit's range: int_0^mu_lo E(mu_lo) mu dmu.
-        let below = ev[0] * mu_lo * mu_lo / 2.0;
-        let escaped = 1.0 - 2.0 * (simpson + below);
+        let escaped = 1.0 - averages[ri];
         // The average of the held E: the lobe's albedo is then 1 - E(mu) itself, and where E is
         // 1 at every mu (nothing escapes) the lobe is 0.
         let lost_avg = e_avg_at.as_ref().map_or(escaped, |v| 1.0 - v[ri]);
@@ -212,6 +454,7 @@ pub fn compensated(
         } else {
             escaped / lost_avg
         };
+        let first = rows.len();
         for (mi, &mu) in mus.iter().enumerate() {
             let k = ri * levels + mi;
             let single = exact[k][0].0;
@@ -223,6 +466,28 @@ pub fn compensated(
                 compensated,
             });
         }
+        let level = &rows[first..];
+        let held = &e_at[ri * levels..(ri + 1) * levels];
+        let pairs: Vec<(f64, f64)> = level
+            .iter()
+            .zip(held)
+            .map(|(p, &e)| (p.single, e))
+            .collect();
+        let largest = |f: &dyn Fn(&Row, f64) -> f64| {
+            level
+                .iter()
+                .zip(held)
+                .map(|(p, &e)| f(p, e))
+                .fold(0.0, f64::max)
+        };
+        by_roughness.push(Level {
+            roughness: r,
+            e_avg: 1.0 - lost_avg,
+            e_avg_of_e: 1.0 - escaped,
+            e_error: largest(&|p, e| (e - p.single).abs()),
+            worst: largest(&|p, _| (p.compensated - 1.0).abs()),
+            pass: pass_band(&pairs, escaped, tolerance),
+        });
     }
     let worst = rows
         .iter()
@@ -238,6 +503,8 @@ pub fn compensated(
         rows,
         worst,
         worst_loss,
+        tolerance,
+        by_roughness,
     })
 }
 
@@ -259,6 +526,18 @@ mod tests {
             .collect())
     }
 
+    /// The furnace with exact E and exact E_avg over `grid`.
+    fn exact_pair(grid: &Grid) -> Furnace {
+        let (fe, fa) = (family("ggx-albedo"), family("ggx-albedo-avg"));
+        compensated(
+            &fe,
+            grid,
+            |p| exact(&fe, p),
+            Some(&|p: &[Vec<f64>]| exact(&fa, p)),
+        )
+        .unwrap()
+    }
+
     #[test]
     fn exact_albedos_pass_the_compensated_furnace() {
         let (fe, fa) = (family("ggx-albedo"), family("ggx-albedo-avg"));
@@ -267,14 +546,9 @@ mod tests {
             roughness: (0.3, 1.0),
             levels: 2,
             intervals: 64,
+            tolerance: 5e-3,
         };
-        let f = compensated(
-            &fe,
-            &grid,
-            |p| exact(&fe, p),
-            Some(&|p: &[Vec<f64>]| exact(&fa, p)),
-        )
-        .unwrap();
+        let f = exact_pair(&grid);
         // The uncompensated BRDF loses energy; compensated with exact tables it loses none.
         assert!(f.worst_loss > 0.3, "{f:?}");
         assert!((f.worst.compensated - 1.0).abs() < 1e-3, "{f:?}");
@@ -300,6 +574,7 @@ mod tests {
             roughness: (0.05, 1.0),
             levels: 4,
             intervals: 64,
+            tolerance: 5e-3,
         };
         // E off by +3e-3 (above 1 at low roughness, as a fit can be): held at 1, the
         // compensation's albedo is 1 - min(E + 3e-3, 1), so the furnace is off by at most 3e-3.
@@ -325,5 +600,107 @@ mod tests {
             one.rows.iter().all(|r| r.compensated == r.single),
             "{one:?}"
         );
+    }
+
+    #[test]
+    fn the_pass_band_holds_exactly_the_e_avg_that_keep_every_mu_of_a_level_within_the_tolerance() {
+        let fe = family("ggx-albedo");
+        let grid = Grid {
+            mu: (0.02, 1.0),
+            roughness: (0.05, 1.0),
+            levels: 4,
+            intervals: 64,
+            tolerance: 5e-3,
+        };
+        // An E off by +2e-3: its own average passes (off by at most 2e-3); the band says which
+        // other E_avg would.
+        let off = |p: &[Vec<f64>]| Ok(exact(&fe, p)?.into_iter().map(|v| v + 2e-3).collect());
+        let f = compensated(&fe, &grid, off, None).unwrap();
+        assert_eq!(f.by_roughness.len(), 4);
+        for l in &f.by_roughness {
+            let (lo, hi) = l.pass.unwrap_or_else(|| panic!("{l:?}"));
+            assert!(lo <= l.e_avg && l.e_avg <= hi, "{l:?}");
+            assert!(
+                l.e_error <= 2e-3 + 1e-12 && l.worst <= l.e_error + 1e-12,
+                "{l:?}"
+            );
+        }
+        // Each band's ends pass and just outside them fails, level by level.
+        let with = |pick: &dyn Fn(&Level) -> f64| {
+            let table: Vec<(f64, f64)> = f
+                .by_roughness
+                .iter()
+                .map(|l| (l.roughness, pick(l)))
+                .collect();
+            let avg = move |p: &[Vec<f64>]| -> Result<Vec<f64>> {
+                Ok(p.iter()
+                    .map(|x| table.iter().find(|t| t.0 == x[0]).map_or(f64::NAN, |t| t.1))
+                    .collect())
+            };
+            compensated(&fe, &grid, off, Some(&avg))
+                .unwrap()
+                .by_roughness
+        };
+        let band = |l: &Level| l.pass.unwrap();
+        for (pick, passes) in [
+            (&(|l: &Level| band(l).0) as &dyn Fn(&Level) -> f64, true),
+            (&|l: &Level| band(l).1, true),
+            (&|l: &Level| band(l).0 - 1e-4 * (1.0 - band(l).0), false),
+            (&|l: &Level| band(l).1 + 1e-4 * (1.0 - band(l).1), false),
+        ] {
+            for (l, m) in f.by_roughness.iter().zip(with(pick)) {
+                if !passes && (band(l).0 == 0.0 || band(l).1 == 1.0) {
+                    continue;
+                }
+                assert_eq!(m.worst <= 5e-3 + 1e-12, passes, "{l:?} {m:?}");
+            }
+        }
+        // The exact E_avg lies in every band of the exact E.
+        let ex = exact_pair(&grid);
+        assert!(
+            ex.by_roughness.iter().all(|l| l
+                .pass
+                .is_some_and(|(lo, hi)| lo <= l.e_avg && l.e_avg <= hi)),
+            "{ex:?}"
+        );
+        // An E held at 1 lets nothing escape, so nothing compensates a level that loses more
+        // than the tolerance (every level here: 9e-3 at roughness 0.05, grazing).
+        let one = compensated(&fe, &grid, |p| Ok(vec![1.0; p.len()]), None).unwrap();
+        assert!(one.by_roughness.iter().all(|l| l.pass.is_none()), "{one:?}");
+        // An E too high towards grazing and too low towards the normal: where the band is empty,
+        // no E_avg on a fine scan passes either.
+        let skew = |p: &[Vec<f64>]| -> Result<Vec<f64>> {
+            Ok(exact(&fe, p)?
+                .into_iter()
+                .zip(p)
+                .map(|(v, x)| if x[0] < 0.5 { v + 6e-3 } else { v - 6e-3 })
+                .collect())
+        };
+        let sk = compensated(&fe, &grid, skew, None).unwrap();
+        assert!(sk.by_roughness.iter().any(|l| l.pass.is_none()), "{sk:?}");
+        for (li, l) in sk.by_roughness.iter().enumerate() {
+            let rows = &sk.rows[li * 4..(li + 1) * 4];
+            let points: Vec<Vec<f64>> = rows.iter().map(|r| vec![r.mu, r.roughness]).collect();
+            let held: Vec<f64> = skew(&points)
+                .unwrap()
+                .into_iter()
+                .map(|v| v.clamp(0.0, 1.0))
+                .collect();
+            let escaped = 1.0 - l.e_avg_of_e;
+            let passes = (0..20_000).map(|i| i as f64 / 20_000.0).any(|ea| {
+                rows.iter()
+                    .zip(&held)
+                    .all(|(r, e)| (r.single + (1.0 - e) * escaped / (1.0 - ea) - 1.0).abs() <= 5e-3)
+            });
+            if l.pass.is_none() {
+                assert!(!passes, "{l:?}");
+            }
+        }
+        // The tolerance is checked: a typed error, not a band of nothing.
+        let bad = Grid {
+            tolerance: 0.0,
+            ..grid
+        };
+        assert!(compensated(&fe, &bad, |p| exact(&fe, p), None).is_err());
     }
 }

@@ -53,6 +53,19 @@ pub struct Args {
     /// Seed of --random.
     #[arg(long, default_value_t = 0, allow_hyphen_values = true, value_parser = super::whole::<u64>("seed"))]
     seed: u64,
+    /// ggx-albedo-avg only: the E_avg column is the average 2 int E mu dmu of this fit of
+    /// ggx-albedo (held in [0, 1] and integrated as kulla-conty does) instead of the exact
+    /// integral: the table an E_avg fit meant to go with that E is trained on.
+    #[arg(long)]
+    average_of: Option<PathBuf>,
+    /// With --average-of: hold each value within this distance of the exact E_avg (0 < D).
+    #[arg(long, requires = "average_of", value_parser = super::number(normfit::kulla_conty::check_within), allow_hyphen_values = true)]
+    within: Option<f64>,
+    /// With --average-of: a column w of sample weights for an E_avg fit with --residuals loss
+    /// that measure its residuals in units of the white furnace's pass band (0.5%) at each
+    /// roughness: `fit --sample-weight w`.
+    #[arg(long, requires = "average_of")]
+    band_weights: bool,
     /// Output CSV file ('-' for stdout). Default: data/grid_<range>.csv (grid_<range>_blinn.csv
     /// with --use blinn-brdf); with custom lists and no
     /// range, stdout.
@@ -75,6 +88,22 @@ pub fn run(a: Args) -> normfit::Result<()> {
         None => None,
         Some(name) => Some(normfit::family::by_name(name)?),
     };
+    if let Some(path) = &a.average_of {
+        if family.map(|f| f.name) != Some("ggx-albedo-avg") {
+            return Err(normfit::Error::param(
+                "average-of",
+                path.display(),
+                "only with --family ggx-albedo-avg (the average of a fit of E is a table of E_avg)",
+            ));
+        }
+        if a.detail {
+            return Err(normfit::Error::param(
+                "detail",
+                "given",
+                "none with --average-of (its values are no integrals, so they have no error bound)",
+            ));
+        }
+    }
     if let Some(f) = family.filter(|f| f.name != "lobe") {
         return run_family(f, &a);
     }
@@ -233,11 +262,34 @@ fn run_family(f: &'static normfit::family::Family, a: &Args) -> normfit::Result<
             normfit::family::grid_points(f, &levels)?
         }
     };
-    let values = normfit::family::compute(&fam, &points)?;
+    let mut values = normfit::family::compute(&fam, &points)?;
+    let mut weights = Vec::new();
+    if let Some(path) = &a.average_of {
+        let e = normfit::record::Fit::load(path)?;
+        let roughness: Vec<f64> = points.iter().map(|p| p[0]).collect();
+        let exact: Vec<f64> = values.iter().map(|v| v[0].0).collect();
+        let column = normfit::kulla_conty::average_column(&e, &fam, &roughness, &exact, a.within)?;
+        if a.band_weights {
+            weights = normfit::kulla_conty::band_weights(
+                &e,
+                &roughness,
+                &column,
+                normfit::kulla_conty::DEFAULT_TOLERANCE,
+            )?;
+        }
+        for (v, c) in values.iter_mut().zip(column) {
+            v[0].0 = c;
+        }
+    }
+    let more: Vec<(&str, &[f64])> = if weights.is_empty() {
+        vec![]
+    } else {
+        vec![("w", &weights)]
+    };
     let out = a.out.clone().unwrap_or_else(|| "-".into());
     super::write_output(
         &out,
-        &normfit::family::to_csv(f, &points, &values, a.layout()),
+        &normfit::family::to_csv_with(f, &points, &values, a.layout(), &more),
     )?;
     if out.as_os_str() != "-" {
         normfit::say_err!(

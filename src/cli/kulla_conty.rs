@@ -10,8 +10,12 @@ use std::path::{Path, PathBuf};
 
 const AFTER: &str = "Output: the largest |compensated albedo - 1| over a levels x levels grid of roughness \
 and mu inside the fits' domains (and where), the largest loss 1 - E of the uncompensated BRDF, then \
-roughness,mu,single,compensated rows. --json: {\"worst\": {...}, \"worst_loss\", \"rows\": [...]}. \
-The fitted E is held in [0, 1]; with --e-avg-of-e the compensation's albedo is 1 - E itself, so the \
+roughness,mu,single,compensated rows; with --by-roughness, one row per roughness instead: \
+roughness,e_avg,e_avg_of_e,e_error,worst,pass_lo,pass_hi (the E_avg used, the fitted E's average, \
+E's own largest error, the largest |albedo - 1|, and the E_avg values for which every mu of the \
+level is within --tolerance; \"none\" where no E_avg is: there only a better E passes). --json: \
+{\"worst\": {...}, \"worst_loss\", \"tolerance\", \"by_roughness\": [...], \"rows\": [...]}. The \
+fitted E is held in [0, 1]; with --e-avg-of-e the compensation's albedo is 1 - E itself, so the \
 furnace measures E's error alone.";
 
 #[derive(Debug, clap::Args)]
@@ -34,6 +38,13 @@ pub struct Args {
     /// Levels of roughness and of mu (2 to 200).
     #[arg(long, default_value_t = 17, value_parser = clap::value_parser!(u16).range(2..=200))]
     levels: u16,
+    /// The tolerance on |albedo - 1| that the pass bands are for (0 < T < 1).
+    #[arg(long, default_value_t = kulla_conty::DEFAULT_TOLERANCE, value_parser = super::number(kulla_conty::check_tolerance), allow_hyphen_values = true)]
+    tolerance: f64,
+    /// One row per roughness level (E's own error, the E_avg used against the fitted E's
+    /// average, the band of E_avg that passes) instead of one per point.
+    #[arg(long)]
+    by_roughness: bool,
     /// Print the JSON object instead.
     #[arg(long)]
     json: bool,
@@ -45,13 +56,22 @@ pub fn run(a: Args) -> Result<()> {
     let average = e_avg
         .as_ref()
         .map_or(kulla_conty::Average::OfE, kulla_conty::Average::Fit);
-    let f = kulla_conty::furnace(&e, average, a.levels as usize)?;
+    let f = kulla_conty::furnace(&e, average, a.levels as usize, a.tolerance)?;
     let out = if a.json {
         serde_json::to_string(&f).map_err(|e| normfit::Error::data("json", e))? + "\n"
     } else {
         let w = &f.worst;
+        let inside = f
+            .by_roughness
+            .iter()
+            .filter(|l| {
+                l.pass
+                    .is_some_and(|(lo, hi)| lo <= l.e_avg && l.e_avg <= hi)
+            })
+            .count();
+        let none = f.by_roughness.iter().filter(|l| l.pass.is_none()).count();
         let mut s = format!(
-            "Kulla-Conty white furnace (F = 1, E_avg {}): largest |albedo - 1| = {:.2e} at roughness {}, mu {} (uncompensated: largest loss 1 - E = {:.3})\nroughness,mu,single,compensated\n",
+            "Kulla-Conty white furnace (F = 1, E_avg {}): largest |albedo - 1| = {:.2e} at roughness {}, mu {} (uncompensated: largest loss 1 - E = {:.3}); within {:.2e} at {inside} of {} roughness levels, and at {none} no E_avg would be\n",
             if e_avg.is_some() {
                 "fitted"
             } else {
@@ -60,16 +80,36 @@ pub fn run(a: Args) -> Result<()> {
             (w.compensated - 1.0).abs(),
             fmt_f64(w.roughness),
             fmt_f64(w.mu),
-            f.worst_loss
+            f.worst_loss,
+            f.tolerance,
+            f.by_roughness.len()
         );
-        for r in &f.rows {
-            s += &format!(
-                "{},{},{},{}\n",
-                fmt_f64(r.roughness),
-                fmt_f64(r.mu),
-                fmt_f64(r.single),
-                fmt_f64(r.compensated)
-            );
+        if a.by_roughness {
+            s += "roughness,e_avg,e_avg_of_e,e_error,worst,pass_lo,pass_hi\n";
+            for l in &f.by_roughness {
+                let band = l.pass.map_or("none,none".to_string(), |(lo, hi)| {
+                    format!("{},{}", fmt_f64(lo), fmt_f64(hi))
+                });
+                s += &format!(
+                    "{},{},{},{},{},{band}\n",
+                    fmt_f64(l.roughness),
+                    fmt_f64(l.e_avg),
+                    fmt_f64(l.e_avg_of_e),
+                    fmt_f64(l.e_error),
+                    fmt_f64(l.worst)
+                );
+            }
+        } else {
+            s += "roughness,mu,single,compensated\n";
+            for r in &f.rows {
+                s += &format!(
+                    "{},{},{},{}\n",
+                    fmt_f64(r.roughness),
+                    fmt_f64(r.mu),
+                    fmt_f64(r.single),
+                    fmt_f64(r.compensated)
+                );
+            }
         }
         s
     };

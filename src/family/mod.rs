@@ -293,7 +293,8 @@ pub struct Family {
     kind: Kind,
 }
 
-fn lin(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+/// `n` levels from `lo` to `hi`, evenly spaced (the furnace's levels too).
+pub(crate) fn lin(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     // The last level is `hi` itself, not its rounding.
     (0..n)
         .map(|i| {
@@ -787,6 +788,17 @@ pub fn to_csv(
     values: &[Vec<(f64, f64)>],
     layout: crate::grid::Layout,
 ) -> String {
+    to_csv_with(family, points, values, layout, &[])
+}
+
+/// [`to_csv`] with more columns after the outputs, each a name and a value per point.
+pub fn to_csv_with(
+    family: &Family,
+    points: &[Vec<f64>],
+    values: &[Vec<(f64, f64)>],
+    layout: crate::grid::Layout,
+    more: &[(&str, &[f64])],
+) -> String {
     let crate::grid::Layout { detail, derived } = layout;
     let extra: &[Derived] = if derived { family.derived } else { &[] };
     let mut head: Vec<String> = family.params.iter().map(|p| p.name.to_string()).collect();
@@ -797,9 +809,10 @@ pub fn to_csv(
             head.push(format!("{o}_err"));
         }
     }
+    head.extend(more.iter().map(|(name, _)| name.to_string()));
     let mut s = head.join(",");
     s.push('\n');
-    for (p, v) in points.iter().zip(values) {
+    for (i, (p, v)) in points.iter().zip(values).enumerate() {
         let mut row: Vec<String> = p.iter().map(|x| fmt_f64(*x)).collect();
         row.extend(extra.iter().map(|d| fmt_f64(d.value(family, p))));
         for (value, err) in v {
@@ -808,6 +821,10 @@ pub fn to_csv(
                 row.push(fmt_f64(*err));
             }
         }
+        row.extend(
+            more.iter()
+                .map(|(_, c)| c.get(i).map_or(String::new(), |v| fmt_f64(*v))),
+        );
         s.push_str(&row.join(","));
         s.push('\n');
     }

@@ -274,19 +274,15 @@ fn kulla_conty_furnace_of_the_committed_albedo_fits_is_measured_and_wrong_files_
             assert!(dev(r) < 1.0 - single, "{r}");
         }
     }
-    // Fitted with loss residuals, the two fits agree on the energy lost where it is tiny: at
-    // roughness 0.05 (1 - E_avg = 4e-5) the compensated albedo is within 0.5% at every mu (the
-    // absolute fits before them: 4.3e-2 at mu 0.02).
-    let low: Vec<_> = rows
-        .iter()
-        .filter(|r| r["roughness"].as_f64() == Some(0.05))
-        .collect();
-    assert_eq!(low.len(), 5);
-    for r in low {
-        assert!(dev(r) < 5e-3, "{r}");
-    }
-    // With E_avg the average of the fitted E, the furnace measures E alone: the committed E
-    // passes 0.5% at every one of the default 17 x 17 points (3.5e-3 at worst).
+    // The committed E_avg is fitted to the committed E's own average (within 5e-4 of the
+    // exact E_avg, its residuals weighted by the furnace's pass band), so the compensation built
+    // from the two fits is within 0.5% of 1 at every one of the default 17 x 17 points (the
+    // issue's white furnace; 4.5e-3 at worst; the pair before, E_avg fitted to the exact
+    // integral: 1.37e-2).
+    let v = furnace_json(&["--e-avg", "fits/albedo/e_avg.json"]);
+    assert_eq!(v["rows"].as_array().unwrap().len(), 289);
+    assert!(dev(&v["worst"]) < 5e-3, "{}", v["worst"]);
+    // With E_avg the average of the fitted E, the furnace measures E alone: within 0.5% too.
     let v = furnace_json(&["--e-avg-of-e"]);
     assert_eq!(v["rows"].as_array().unwrap().len(), 289);
     assert!(dev(&v["worst"]) < 5e-3, "{}", v["worst"]);
@@ -311,6 +307,243 @@ fn kulla_conty_furnace_of_the_committed_albedo_fits_is_measured_and_wrong_files_
         "fits/albedo/e.json",
     ]);
     assert_usage_error(&o, "ggx-albedo");
+}
+
+#[test]
+fn kulla_conty_by_roughness_says_per_level_what_e_avg_would_pass_and_refuses_a_bad_tolerance() {
+    let v = furnace_json(&["--e-avg", "fits/albedo/e_avg.json", "--levels", "5"]);
+    assert_eq!(v["tolerance"].as_f64(), Some(5e-3));
+    let levels = v["by_roughness"].as_array().unwrap();
+    assert_eq!(levels.len(), 5);
+    let rows = v["rows"].as_array().unwrap();
+    let f = |x: &serde_json::Value, k: &str| x[k].as_f64().unwrap();
+    for (i, l) in levels.iter().enumerate() {
+        // Each level is the rows of its roughness, summarized.
+        let mine = &rows[i * 5..(i + 1) * 5];
+        assert!(
+            mine.iter().all(|r| f(r, "roughness") == f(l, "roughness")),
+            "{l}"
+        );
+        let worst = mine
+            .iter()
+            .map(|r| (f(r, "compensated") - 1.0).abs())
+            .fold(0.0, f64::max);
+        assert_eq!(worst, f(l, "worst"), "{l}");
+        match l["pass"].as_array() {
+            Some(b) => {
+                let (lo, hi) = (b[0].as_f64().unwrap(), b[1].as_f64().unwrap());
+                assert!((0.0..=hi).contains(&lo) && hi <= 1.0, "{l}");
+                // The E_avg used passes the level exactly when it lies in the band.
+                let inside = lo <= f(l, "e_avg") && f(l, "e_avg") <= hi;
+                assert_eq!(inside, worst <= 5e-3, "{l}");
+            }
+            None => assert!(l["pass"].is_null() && worst > 5e-3, "{l}"),
+        }
+    }
+    // With E_avg the fitted E's average, every level is off by E's own error and no more.
+    let v = furnace_json(&["--e-avg-of-e", "--levels", "5"]);
+    for l in v["by_roughness"].as_array().unwrap() {
+        assert_eq!(f(l, "e_avg"), f(l, "e_avg_of_e"), "{l}");
+        assert!((f(l, "worst") - f(l, "e_error")).abs() < 1e-12, "{l}");
+    }
+    // The text form: one row per level, a band or "none" in its last two cells.
+    let o = normfit(&[
+        "kulla-conty",
+        "--e",
+        "fits/albedo/e.json",
+        "--e-avg",
+        "fits/albedo/e_avg.json",
+        "--levels",
+        "5",
+        "--by-roughness",
+    ]);
+    assert!(o.status.success(), "{o:?}");
+    let text = String::from_utf8(o.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 7, "{text}");
+    assert!(lines[0].contains("of 5 roughness levels"), "{text}");
+    assert_eq!(
+        lines[1],
+        "roughness,e_avg,e_avg_of_e,e_error,worst,pass_lo,pass_hi"
+    );
+    for (line, l) in lines[2..].iter().zip(levels) {
+        let cells: Vec<&str> = line.split(',').collect();
+        assert_eq!(cells.len(), 7, "{line}");
+        assert_eq!(cells[5] == "none", l["pass"].is_null(), "{line}");
+    }
+    for bad in ["0", "1", "-0.1", "nan", "inf"] {
+        let o = normfit(&[
+            "kulla-conty",
+            "--e",
+            "fits/albedo/e.json",
+            "--e-avg-of-e",
+            "--tolerance",
+            bad,
+        ]);
+        assert_usage_error(&o, "tolerance");
+    }
+}
+
+#[test]
+fn an_e_avg_table_of_a_fitted_e_holds_its_average_as_the_furnace_integrates_it_within_the_distance_given()
+ {
+    let dir = temp_dir("average-of");
+    let table = |extra: &[&str]| -> Vec<(f64, f64)> {
+        let out = dir.join("t.csv");
+        let mut args = vec![
+            "grid",
+            "--family",
+            "ggx-albedo-avg",
+            "--levels",
+            "roughness=0.05,0.525,1",
+            "--out",
+            s(&out),
+        ];
+        args.extend(extra);
+        let o = normfit(&args);
+        assert!(o.status.success(), "{o:?}");
+        let text = std::fs::read_to_string(&out).unwrap();
+        assert!(text.starts_with("roughness,E_avg\n"), "{text}");
+        text.lines()
+            .skip(1)
+            .map(|l| {
+                let (r, v) = l.split_once(',').unwrap();
+                (r.parse().unwrap(), v.parse().unwrap())
+            })
+            .collect()
+    };
+    let exact = table(&[]);
+    let of_e = table(&["--average-of", "fits/albedo/e.json"]);
+    // The same averages kulla-conty --e-avg-of-e compensates with (its 3 levels: 0.05, 0.525, 1).
+    let v = furnace_json(&["--e-avg-of-e", "--levels", "3"]);
+    let levels = v["by_roughness"].as_array().unwrap();
+    for ((r, a), l) in of_e.iter().zip(levels) {
+        assert_eq!(Some(*r), l["roughness"].as_f64());
+        assert!(
+            (a - l["e_avg_of_e"].as_f64().unwrap()).abs() < 1e-15,
+            "{r} {a} {l}"
+        );
+    }
+    // The committed E's average strays from the exact E_avg by more than 1e-5 somewhere; held
+    // within 1e-5 it is the nearest value within that distance.
+    assert!(
+        of_e.iter()
+            .zip(&exact)
+            .any(|(a, x)| (a.1 - x.1).abs() > 1e-5),
+        "{of_e:?}"
+    );
+    let held = table(&["--average-of", "fits/albedo/e.json", "--within", "1e-5"]);
+    for ((h, a), x) in held.iter().zip(&of_e).zip(&exact) {
+        assert_eq!(h.1, a.1.clamp(x.1 - 1e-5, x.1 + 1e-5), "{h:?} {a:?} {x:?}");
+    }
+    // The committed training table of fits/albedo/e_avg.json is this command's output: its
+    // first rows, recomputed.
+    let committed = std::fs::read_to_string("data/grid_albedo_avg_of_e.csv").unwrap();
+    let head: Vec<&str> = committed.lines().take(3).collect();
+    let out = dir.join("c.csv");
+    let o = normfit(&[
+        "grid",
+        "--family",
+        "ggx-albedo-avg",
+        "--levels",
+        "roughness=0.05,0.060000000000000005",
+        "--average-of",
+        "fits/albedo/e.json",
+        "--within",
+        "5e-4",
+        "--band-weights",
+        "--out",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{o:?}");
+    let again = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(again.lines().collect::<Vec<_>>(), head);
+    // Refused, each with its parameter named.
+    let bad = |args: &[&str], needle: &str| {
+        let mut all = vec!["grid", "--levels", "roughness=0.5", "--out", "-"];
+        all.extend(args);
+        assert_usage_error(&normfit(&all), needle);
+    };
+    bad(
+        &[
+            "--family",
+            "ggx-albedo-avg",
+            "--average-of",
+            "fits/albedo/e.json",
+            "--detail",
+        ],
+        "detail",
+    );
+    bad(
+        &[
+            "--family",
+            "ggx-albedo-avg",
+            "--average-of",
+            "fits/albedo/e.json",
+            "--within",
+            "0",
+        ],
+        "within",
+    );
+    bad(
+        &["--family", "ggx-albedo-avg", "--within", "1e-3"],
+        "--average-of",
+    );
+    bad(
+        &[
+            "--family",
+            "ggx-albedo-avg",
+            "--average-of",
+            "fits/dfg/a.json",
+        ],
+        "family",
+    );
+    bad(
+        &[
+            "--family",
+            "ggx-albedo-avg",
+            "--average-of",
+            "fits/albedo/e_avg.json",
+        ],
+        "family",
+    );
+    bad(
+        &[
+            "--family",
+            "ggx-albedo-avg",
+            "--visibility",
+            "schlick",
+            "--average-of",
+            "fits/albedo/e.json",
+        ],
+        "visibility",
+    );
+    let o = normfit(&[
+        "grid",
+        "--family",
+        "ggx-albedo-avg",
+        "--levels",
+        "roughness=0.01",
+        "--average-of",
+        "fits/albedo/e.json",
+        "--out",
+        "-",
+    ]);
+    assert_usage_error(&o, "outside");
+    let o = normfit(&[
+        "grid",
+        "--family",
+        "ggx-albedo",
+        "--levels",
+        "mu=0.5",
+        "--levels",
+        "roughness=0.5",
+        "--average-of",
+        "fits/albedo/e.json",
+        "--out",
+        "-",
+    ]);
+    assert_usage_error(&o, "average-of");
 }
 
 #[test]
