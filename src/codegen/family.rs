@@ -511,14 +511,21 @@ pub fn generate(fits: &[Fit], lang: Lang) -> Result<(String, Vec<Served>)> {
                 inputs_ops
             ),
             format!(
-                "Largest |error| against the exact integral over {} ({} x {} grid): {} in f64, {} as written in f32 (at {}, {}).",
+                "Largest |error| against the exact integral over {} ({}): {} in f64, {} as written in f32 (at {}).",
                 range_text(&fam, &domain),
-                sample.grid,
-                if domain.len() == 2 { sample.grid } else { 1 },
+                if domain.len() == 2 {
+                    format!("{} x {} grid", sample.grid, sample.grid)
+                } else {
+                    format!("{} points", sample.grid)
+                },
                 fmt_err(s.f64_errors.max_abs),
                 fmt_err(s.f32_errors.max_abs),
-                fmt_f64(s.f32_errors.at[0]),
-                fmt_f64(s.f32_errors.at[1]),
+                // A point has one coordinate per parameter: no placeholder for a missing one.
+                s.f32_errors.at[..domain.len()]
+                    .iter()
+                    .map(|v| fmt_f64(*v))
+                    .collect::<Vec<_>>()
+                    .join(", "),
             ),
         ];
         for line in doc {

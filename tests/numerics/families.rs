@@ -572,6 +572,45 @@ fn the_committed_dfg_code_is_what_codegen_writes_from_the_committed_fits() {
 }
 
 #[test]
+fn the_committed_albedo_fits_generate_valid_code_that_names_its_worst_point_with_one_coordinate_per_parameter()
+ {
+    let dir = temp_dir("albedo-code");
+    for (fit, name, args) in [
+        ("fits/albedo/e.json", "ggx_albedo_e", "0.5, 0.5"),
+        ("fits/albedo/e_avg.json", "ggx_albedo_avg_e_avg", "0.5"),
+    ] {
+        let params = args.split(", ").count();
+        for lang in ["wgsl", "glsl", "rust"] {
+            let out = dir.join(format!("{name}.{lang}"));
+            let o = normfit(&["codegen", "--fits", fit, "--lang", lang, "--out", s(&out)]);
+            assert!(o.status.success(), "{o:?}");
+            let src = std::fs::read_to_string(&out).unwrap();
+            match lang {
+                "wgsl" => crate::common::shaders::validate_wgsl(&src),
+                "glsl" => crate::common::shaders::validate_glsl(
+                    &src,
+                    &format!("{name}({args}), 0.0, 0.0, 1.0"),
+                ),
+                _ => crate::common::assert_clippy_clean_crate(&dir, name, &src),
+            }
+            // The stated worst point has as many coordinates as the function has parameters,
+            // each a number: E_avg's is "(at 0.7625)", not "(at 0.7625, NaN)".
+            let line = src.lines().find(|l| l.contains("Largest |error|")).unwrap();
+            let at = line.rsplit("(at ").next().unwrap().trim_end_matches(").");
+            let coords: Vec<&str> = at.split(", ").collect();
+            assert_eq!(coords.len(), params, "{line}");
+            assert!(
+                coords
+                    .iter()
+                    .all(|c| c.parse::<f64>().is_ok_and(f64::is_finite)),
+                "{line}"
+            );
+            assert!(!src.contains("NaN"), "{src}");
+        }
+    }
+}
+
+#[test]
 fn the_committed_dfg_code_stays_finite_at_the_closed_corners_of_its_parameters() {
     // NoV = roughness = 0 makes alpha / (alpha + NoV) a 0 / 0 in f32; the generated code floors
     // the divisor, so F_AB is finite there and at every other corner and underflowing input.
