@@ -3,7 +3,6 @@
 //! fit of ggx-albedo-avg, or the average of the fitted E.
 
 use normfit::Result;
-use normfit::io::fmt_f64;
 use normfit::kulla_conty;
 use normfit::record::Fit;
 use std::path::{Path, PathBuf};
@@ -14,7 +13,7 @@ roughness,mu,single,compensated rows; with --by-roughness, one row per roughness
 roughness,e_avg,e_avg_of_e,e_error,worst,pass_lo,pass_hi (the E_avg used, the fitted E's average, \
 E's own largest error, the largest |albedo - 1|, and the E_avg values for which every mu of the \
 level is within --tolerance; \"none\" where no E_avg is: there only a better E passes). --json: \
-{\"worst\": {...}, \"worst_loss\", \"tolerance\", \"by_roughness\": [...], \"rows\": [...]}. The \
+{\"worst\": {...}, \"worst_loss\", \"tolerance\", \"by_roughness\": [...], \"e_avg_fitted\", \"levels_within\", \"levels_without_band\", \"rows\": [...]}. The \
 fitted E is held in [0, 1]; with --e-avg-of-e the compensation's albedo is 1 - E itself, so the \
 furnace measures E's error alone.";
 
@@ -60,58 +59,7 @@ pub fn run(a: Args) -> Result<()> {
     let out = if a.json {
         serde_json::to_string(&f).map_err(|e| normfit::Error::data("json", e))? + "\n"
     } else {
-        let w = &f.worst;
-        let inside = f
-            .by_roughness
-            .iter()
-            .filter(|l| {
-                l.pass
-                    .is_some_and(|(lo, hi)| lo <= l.e_avg && l.e_avg <= hi)
-            })
-            .count();
-        let none = f.by_roughness.iter().filter(|l| l.pass.is_none()).count();
-        let mut s = format!(
-            "Kulla-Conty white furnace (F = 1, E_avg {}): largest |albedo - 1| = {:.2e} at roughness {}, mu {} (uncompensated: largest loss 1 - E = {:.3}); within {:.2e} at {inside} of {} roughness levels, and at {none} no E_avg would be\n",
-            if e_avg.is_some() {
-                "fitted"
-            } else {
-                "the fitted E's average"
-            },
-            (w.compensated - 1.0).abs(),
-            fmt_f64(w.roughness),
-            fmt_f64(w.mu),
-            f.worst_loss,
-            f.tolerance,
-            f.by_roughness.len()
-        );
-        if a.by_roughness {
-            s += "roughness,e_avg,e_avg_of_e,e_error,worst,pass_lo,pass_hi\n";
-            for l in &f.by_roughness {
-                let band = l.pass.map_or("none,none".to_string(), |(lo, hi)| {
-                    format!("{},{}", fmt_f64(lo), fmt_f64(hi))
-                });
-                s += &format!(
-                    "{},{},{},{},{},{band}\n",
-                    fmt_f64(l.roughness),
-                    fmt_f64(l.e_avg),
-                    fmt_f64(l.e_avg_of_e),
-                    fmt_f64(l.e_error),
-                    fmt_f64(l.worst)
-                );
-            }
-        } else {
-            s += "roughness,mu,single,compensated\n";
-            for r in &f.rows {
-                s += &format!(
-                    "{},{},{},{}\n",
-                    fmt_f64(r.roughness),
-                    fmt_f64(r.mu),
-                    fmt_f64(r.single),
-                    fmt_f64(r.compensated)
-                );
-            }
-        }
-        s
+        kulla_conty::to_text(&f, a.by_roughness)
     };
     super::write_output(Path::new("-"), &out)
 }

@@ -340,8 +340,19 @@ fn kulla_conty_by_roughness_says_per_level_what_e_avg_would_pass_and_refuses_a_b
             None => assert!(l["pass"].is_null() && worst > 5e-3, "{l}"),
         }
     }
+    // The counts are the levels': within the tolerance, and with no band at all.
+    let within = levels.iter().filter(|l| f(l, "worst") <= 5e-3).count();
+    let without = levels.iter().filter(|l| l["pass"].is_null()).count();
+    assert_eq!(v["levels_within"].as_u64(), Some(within as u64), "{v}");
+    assert_eq!(
+        v["levels_without_band"].as_u64(),
+        Some(without as u64),
+        "{v}"
+    );
+    assert_eq!(v["e_avg_fitted"].as_bool(), Some(true));
     // With E_avg the fitted E's average, every level is off by E's own error and no more.
     let v = furnace_json(&["--e-avg-of-e", "--levels", "5"]);
+    assert_eq!(v["e_avg_fitted"].as_bool(), Some(false));
     for l in v["by_roughness"].as_array().unwrap() {
         assert_eq!(f(l, "e_avg"), f(l, "e_avg_of_e"), "{l}");
         assert!((f(l, "worst") - f(l, "e_error")).abs() < 1e-12, "{l}");
@@ -361,7 +372,12 @@ fn kulla_conty_by_roughness_says_per_level_what_e_avg_would_pass_and_refuses_a_b
     let text = String::from_utf8(o.stdout).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len(), 7, "{text}");
-    assert!(lines[0].contains("of 5 roughness levels"), "{text}");
+    assert!(
+        lines[0].contains(&format!(
+            "within 5.00e-3 at {within} of 5 roughness levels, and at {without} no E_avg"
+        )),
+        "{text}"
+    );
     assert_eq!(
         lines[1],
         "roughness,e_avg,e_avg_of_e,e_error,worst,pass_lo,pass_hi"

@@ -32,6 +32,9 @@ use crate::error::{Error, Result};
 use crate::family::{FamilyRef, Tolerance, compute_to, lin};
 use crate::record::Fit;
 
+mod render;
+pub use render::to_text;
+
 /// One point of the furnace.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Row {
@@ -77,6 +80,12 @@ pub struct Furnace {
     pub tolerance: f64,
     /// Per roughness level, in order.
     pub by_roughness: Vec<Level>,
+    /// Whether E_avg was a fit ([`Average::Fit`]) rather than the held E's average.
+    pub e_avg_fitted: bool,
+    /// The levels whose E_avg lies in their pass band: within the tolerance at every mu.
+    pub levels_within: usize,
+    /// The levels with no pass band: no E_avg would bring them within the tolerance.
+    pub levels_without_band: usize,
 }
 
 /// The tolerance on `|compensated albedo - 1|`: `0 < tolerance < 1`.
@@ -499,12 +508,23 @@ pub fn compensated(
         })
         .ok_or_else(|| Error::data("kulla-conty", "no points"))?;
     let worst_loss = rows.iter().map(|r| 1.0 - r.single).fold(0.0, f64::max);
+    let levels_within = by_roughness
+        .iter()
+        .filter(|l| {
+            l.pass
+                .is_some_and(|(lo, hi)| lo <= l.e_avg && l.e_avg <= hi)
+        })
+        .count();
+    let levels_without_band = by_roughness.iter().filter(|l| l.pass.is_none()).count();
     Ok(Furnace {
         rows,
         worst,
         worst_loss,
         tolerance,
         by_roughness,
+        e_avg_fitted: e_avg.is_some(),
+        levels_within,
+        levels_without_band,
     })
 }
 
@@ -524,6 +544,17 @@ mod tests {
             .into_iter()
             .map(|v| v[0].0)
             .collect())
+    }
+
+    /// `levels` x `levels` points over the report's domain, 64 Simpson intervals, 0.5%.
+    fn report_domain(levels: usize) -> Grid {
+        Grid {
+            mu: (0.02, 1.0),
+            roughness: (0.05, 1.0),
+            levels,
+            intervals: 64,
+            tolerance: 5e-3,
+        }
     }
 
     /// The furnace with exact E and exact E_avg over `grid`.
@@ -569,13 +600,7 @@ mod tests {
     #[test]
     fn with_the_average_of_e_the_furnace_measures_the_held_e_and_nothing_else() {
         let fe = family("ggx-albedo");
-        let grid = Grid {
-            mu: (0.02, 1.0),
-            roughness: (0.05, 1.0),
-            levels: 4,
-            intervals: 64,
-            tolerance: 5e-3,
-        };
+        let grid = report_domain(4);
         // E off by +3e-3 (above 1 at low roughness, as a fit can be): held at 1, the
         // compensation's albedo is 1 - min(E + 3e-3, 1), so the furnace is off by at most 3e-3.
         let f = compensated(
@@ -605,13 +630,7 @@ mod tests {
     #[test]
     fn the_pass_band_holds_exactly_the_e_avg_that_keep_every_mu_of_a_level_within_the_tolerance() {
         let fe = family("ggx-albedo");
-        let grid = Grid {
-            mu: (0.02, 1.0),
-            roughness: (0.05, 1.0),
-            levels: 4,
-            intervals: 64,
-            tolerance: 5e-3,
-        };
+        let grid = report_domain(4);
         // An E off by +2e-3: its own average passes (off by at most 2e-3); the band says which
         // other E_avg would.
         let off = |p: &[Vec<f64>]| Ok(exact(&fe, p)?.into_iter().map(|v| v + 2e-3).collect());
