@@ -268,15 +268,17 @@ fn run_family(f: &'static normfit::family::Family, a: &Args) -> normfit::Result<
         let e = normfit::record::Fit::load(path)?;
         let roughness: Vec<f64> = points.iter().map(|p| p[0]).collect();
         let exact: Vec<f64> = values.iter().map(|v| v[0].0).collect();
-        let column = normfit::kulla_conty::average_column(&e, &fam, &roughness, &exact, a.within)?;
-        if a.band_weights {
-            weights = normfit::kulla_conty::band_weights(
-                &e,
-                &roughness,
-                &column,
-                normfit::kulla_conty::DEFAULT_TOLERANCE,
-            )?;
-        }
+        let table = normfit::kulla_conty::average_table(
+            &e,
+            &fam,
+            &roughness,
+            &exact,
+            a.within,
+            a.band_weights
+                .then_some(normfit::kulla_conty::DEFAULT_TOLERANCE),
+        )?;
+        weights = table.weights.unwrap_or_default();
+        let column = table.e_avg;
         for (v, c) in values.iter_mut().zip(column) {
             v[0].0 = c;
         }

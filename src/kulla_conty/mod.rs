@@ -176,9 +176,11 @@ pub enum Average<'a> {
 /// The compensated white furnace at `levels` x `levels` points of roughness and mu inside the
 /// fits' domains; [`Level::pass`] for `|albedo - 1| <= tolerance`.
 pub fn furnace(e: &Fit, e_avg: Average, levels: usize, tolerance: f64) -> Result<Furnace> {
-    let fe = expect_family(e, "ggx-albedo")?;
-    let (mu_lo, mu_hi) = range_of(e, &fe, "mu")?;
-    let (r_lo_e, r_hi_e) = range_of(e, &fe, "roughness")?;
+    let AlbedoFit {
+        family: fe,
+        mu: (mu_lo, mu_hi),
+        roughness: (r_lo_e, r_hi_e),
+    } = albedo_ranges(e)?;
     let fitted = match e_avg {
         Average::Fit(fit) => {
             let fa = expect_family(fit, "ggx-albedo-avg")?;
@@ -189,11 +191,11 @@ pub fn furnace(e: &Fit, e_avg: Average, levels: usize, tolerance: f64) -> Result
     };
     let (r_lo_a, r_hi_a) = fitted.as_ref().map_or((r_lo_e, r_hi_e), |f| f.2);
     let (r_lo, r_hi) = (r_lo_e.max(r_lo_a), r_hi_e.min(r_hi_a));
-    if r_lo >= r_hi || mu_hi < 1.0 {
+    if r_lo >= r_hi {
         return Err(Error::data(
             e.path.display(),
             format!(
-                "field 'domain': the fits share no roughness range with mu up to 1 (roughness [{r_lo}, {r_hi}], mu [{mu_lo}, {mu_hi}])"
+                "field 'domain': the fits share no roughness range (E [{r_lo_e}, {r_hi_e}], E_avg [{r_lo_a}, {r_hi_a}])"
             ),
         ));
     }
@@ -251,36 +253,103 @@ fn held_averages(
         .collect())
 }
 
-/// The average `2 int_0^1 E mu dmu` of a fit of ggx-albedo at each roughness, E held in [0, 1]
-/// and integrated as the furnace does: the E_avg that the compensation built from this E needs
-/// (`kulla-conty --e-avg-of-e`), and what an E_avg fit meant to go with it is trained on
-/// (`grid --family ggx-albedo-avg --average-of`). Roughness outside the fit's domain, or a fit
-/// whose mu range does not reach 1, is refused.
-pub fn average_of_e(e: &Fit, roughness: &[f64]) -> Result<Vec<f64>> {
-    let (fe, mu) = albedo_domain(e, roughness)?;
-    held_averages(&held_fit(e, &fe), roughness, mu, INTERVALS)
+/// An albedo held in [0, 1], as a renderer holds it (above 1 the lobe `1 - E` would turn
+/// negative).
+fn hold(values: Vec<f64>) -> Vec<f64> {
+    values.into_iter().map(|v| v.clamp(0.0, 1.0)).collect()
 }
 
-/// The fit's E held in [0, 1] at points `[mu, roughness]`.
-fn held_fit<'a>(e: &'a Fit, fe: &'a FamilyRef) -> impl Fn(&[Vec<f64>]) -> Result<Vec<f64>> + 'a {
-    move |p: &[Vec<f64>]| -> Result<Vec<f64>> {
-        Ok(e.family_eval(fe.family(), p)?
-            .into_iter()
-            .map(|v| v.clamp(0.0, 1.0))
-            .collect())
-    }
+/// A fit of ggx-albedo's family and domain.
+struct AlbedoFit {
+    family: FamilyRef,
+    mu: (f64, f64),
+    roughness: (f64, f64),
 }
 
-/// A fit of ggx-albedo whose mu range reaches 1 and whose roughness range holds `roughness`:
-/// its family and mu range.
-fn albedo_domain(e: &Fit, roughness: &[f64]) -> Result<(FamilyRef, (f64, f64))> {
+/// A fit of ggx-albedo whose mu range reaches 1 (an average over mu needs it): its family and
+/// its mu and roughness ranges.
+fn albedo_ranges(e: &Fit) -> Result<AlbedoFit> {
     let fe = expect_family(e, "ggx-albedo")?;
     let (mu_lo, mu_hi) = range_of(e, &fe, "mu")?;
-    let (r_lo, r_hi) = range_of(e, &fe, "roughness")?;
+    let roughness = range_of(e, &fe, "roughness")?;
     if mu_hi < 1.0 {
         return Err(Error::data(
             e.path.display(),
             format!("field 'domain': mu up to {mu_hi}, and its average needs mu up to 1"),
+        ));
+    }
+    Ok(AlbedoFit {
+        family: fe,
+        mu: (mu_lo, mu_hi),
+        roughness,
+    })
+}
+
+/// The levels of mu at which [`average_table`] finds the pass bands (of the E's mu range).
+pub const BAND_MU_LEVELS: usize = 96;
+
+/// The default tolerance on `|compensated albedo - 1|`: the 0.5% of a white furnace check.
+pub const DEFAULT_TOLERANCE: f64 = 5e-3;
+
+/// How far an E_avg training value may be held from the exact E_avg: `0 < within`.
+pub fn check_within(d: f64) -> Result<f64> {
+    if d > 0.0 && d.is_finite() {
+        Ok(d)
+    } else {
+        Err(Error::param(
+            "within",
+            crate::io::fmt_f64(d),
+            "a distance from the exact E_avg with 0 < within (finite)",
+        ))
+    }
+}
+
+/// A training table for an E_avg fit that goes with a fit of E ([`average_table`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AverageTable {
+    /// E_avg at each roughness: the held fitted E's average, held within `within` of the exact
+    /// E_avg where that was given.
+    pub e_avg: Vec<f64>,
+    /// Sample weights per roughness, where asked for.
+    pub weights: Option<Vec<f64>>,
+}
+
+/// The table an E_avg fit meant to go with the fit `e` of ggx-albedo is trained on (`grid
+/// --family ggx-albedo-avg --average-of`): at each roughness the average `2 int E mu dmu` of
+/// the fitted E, held in [0, 1] and integrated as the furnace does (what the compensation built
+/// from this E needs), held within `within` of the exact E_avg `exact` where given (so that the
+/// fit can stay close to the truth where the E's own average strays). `fam` is the table's
+/// ggx-albedo-avg family; its visibility must be the E's; roughness outside E's domain, or an E
+/// whose mu range does not reach 1, is refused.
+///
+/// With `band` (a tolerance), sample weights for an E_avg fit with loss residuals (`fit
+/// --residuals loss`) that measure its residuals in units of the furnace's pass band: at each
+/// roughness `(clamp(1 - y, 1e-4, 1e-2) / h)^2`, where `clamp(...)` is the residual's own unit
+/// and `h` the distance from the table's value `y` to the nearer end of the band of E_avg for
+/// which the compensation with `e` keeps every mu (at [`BAND_MU_LEVELS`] levels) within the
+/// tolerance ([`pass_band`]). A residual of 1 is then the step that leaves the band. Refused
+/// where the band is empty (no E_avg passes: the E must improve) or the value lies outside it.
+pub fn average_table(
+    e: &Fit,
+    fam: &FamilyRef,
+    roughness: &[f64],
+    exact: &[f64],
+    within: Option<f64>,
+    band: Option<f64>,
+) -> Result<AverageTable> {
+    let AlbedoFit {
+        family: fe,
+        mu: (mu_lo, mu_hi),
+        roughness: (r_lo, r_hi),
+    } = albedo_ranges(e)?;
+    if fam.family().name != "ggx-albedo-avg" || fam.visibility != fe.visibility {
+        return Err(Error::data(
+            e.path.display(),
+            format!(
+                "field 'family': {} (the table is of {}; an average of E is a table of ggx-albedo-avg with the same visibility)",
+                fe.text(),
+                fam.text()
+            ),
         ));
     }
     if let Some(r) = roughness.iter().find(|r| !(r_lo..=r_hi).contains(*r)) {
@@ -289,47 +358,36 @@ fn albedo_domain(e: &Fit, roughness: &[f64]) -> Result<(FamilyRef, (f64, f64))> 
             format!("field 'domain': roughness {r} is outside the fit's [{r_lo}, {r_hi}]"),
         ));
     }
-    Ok((fe, (mu_lo, mu_hi)))
-}
-
-/// The levels of mu at which [`band_weights`] finds the pass bands (of the E's mu range).
-pub const BAND_MU_LEVELS: usize = 96;
-
-/// The default tolerance on `|compensated albedo - 1|`: the 0.5% of a white furnace check.
-pub const DEFAULT_TOLERANCE: f64 = 5e-3;
-
-/// Sample weights for an E_avg fit with loss residuals (`fit --residuals loss`) trained on
-/// `target` at `roughness`, that measure its residuals in units of the furnace's pass band: at
-/// each roughness `(clamp(1 - y, 1e-4, 1e-2) / h)^2`, where `clamp(...)` is the residual's own
-/// unit and `h` the distance from the target `y` to the nearer end of the band of E_avg for
-/// which the compensation with the fit `e` keeps every mu (at [`BAND_MU_LEVELS`] levels) within
-/// `tolerance` ([`pass_band`]). A residual of 1 is then the step that leaves the band. Refused
-/// where the band is empty (no E_avg passes: the E must improve) or the target lies outside it.
-pub fn band_weights(
-    e: &Fit,
-    roughness: &[f64],
-    target: &[f64],
-    tolerance: f64,
-) -> Result<Vec<f64>> {
-    let tolerance = check_tolerance(tolerance)?;
-    let (fe, (mu_lo, mu_hi)) = albedo_domain(e, roughness)?;
-    let held = held_fit(e, &fe);
+    let within = within.map(check_within).transpose()?;
+    let band = band.map(check_tolerance).transpose()?;
+    let held = |p: &[Vec<f64>]| Ok(hold(e.family_eval(fe.family(), p)?));
+    let averages = held_averages(&held, roughness, (mu_lo, mu_hi), INTERVALS)?;
+    let e_avg: Vec<f64> = averages
+        .iter()
+        .zip(exact)
+        .map(|(&a, &x)| within.map_or(a, |d| a.clamp(x - d, x + d)))
+        .collect();
+    let Some(tolerance) = band else {
+        return Ok(AverageTable {
+            e_avg,
+            weights: None,
+        });
+    };
     let mus = lin(mu_lo, mu_hi, BAND_MU_LEVELS);
     let points: Vec<Vec<f64>> = roughness
         .iter()
         .flat_map(|&r| mus.iter().map(move |&m| vec![m, r]))
         .collect();
-    let exact = compute_to(&fe, &points, Tolerance::Measure)?;
+    let single = compute_to(&fe, &points, Tolerance::Measure)?;
     let e_at = held(&points)?;
-    let averages = held_averages(&held, roughness, (mu_lo, mu_hi), INTERVALS)?;
     let n = mus.len();
-    roughness
+    let weights = roughness
         .iter()
-        .zip(target)
+        .zip(&e_avg)
         .enumerate()
         .map(|(ri, (&r, &y))| {
             let pairs: Vec<(f64, f64)> = (ri * n..(ri + 1) * n)
-                .map(|k| (exact[k][0].0, e_at[k]))
+                .map(|k| (single[k][0].0, e_at[k]))
                 .collect();
             let (lo, hi) = pass_band(&pairs, 1.0 - averages[ri], tolerance).ok_or_else(|| {
                 Error::data(
@@ -351,52 +409,11 @@ pub fn band_weights(
             let rel = h / (1.0 - y).clamp(1e-4, 1e-2);
             Ok(1.0 / (rel * rel))
         })
-        .collect()
-}
-
-/// How far an E_avg training value may be held from the exact E_avg: `0 < within`.
-pub fn check_within(d: f64) -> Result<f64> {
-    if d > 0.0 && d.is_finite() {
-        Ok(d)
-    } else {
-        Err(Error::param(
-            "within",
-            crate::io::fmt_f64(d),
-            "a distance from the exact E_avg with 0 < within (finite)",
-        ))
-    }
-}
-
-/// The E_avg column of a training table for an E_avg fit that goes with the fit `e` of
-/// ggx-albedo: at each roughness the fitted E's average ([`average_of_e`]), held within
-/// `within` of the exact E_avg `exact` where given (so that the fit trained on it can stay
-/// close to the truth where the E's own average strays). `fam` is the table's ggx-albedo-avg
-/// family; its visibility must be the E's.
-pub fn average_column(
-    e: &Fit,
-    fam: &FamilyRef,
-    roughness: &[f64],
-    exact: &[f64],
-    within: Option<f64>,
-) -> Result<Vec<f64>> {
-    let fe = expect_family(e, "ggx-albedo")?;
-    if fam.family().name != "ggx-albedo-avg" || fam.visibility != fe.visibility {
-        return Err(Error::data(
-            e.path.display(),
-            format!(
-                "field 'family': {} (the table is of {}; an average of E is a table of ggx-albedo-avg with the same visibility)",
-                fe.text(),
-                fam.text()
-            ),
-        ));
-    }
-    let within = within.map(check_within).transpose()?;
-    let avg = average_of_e(e, roughness)?;
-    Ok(avg
-        .iter()
-        .zip(exact)
-        .map(|(&a, &x)| within.map_or(a, |d| a.clamp(x - d, x + d)))
-        .collect())
+        .collect::<Result<Vec<f64>>>()?;
+    Ok(AverageTable {
+        e_avg,
+        weights: Some(weights),
+    })
 }
 
 /// Values at points: E at `[mu, roughness]`, E_avg at `[roughness]`.
@@ -426,9 +443,7 @@ pub fn compensated(
     e: impl Fn(&[Vec<f64>]) -> Result<Vec<f64>>,
     e_avg: Option<&EvalFn>,
 ) -> Result<Furnace> {
-    let e = |p: &[Vec<f64>]| -> Result<Vec<f64>> {
-        Ok(e(p)?.into_iter().map(|v| v.clamp(0.0, 1.0)).collect())
-    };
+    let e = |p: &[Vec<f64>]| -> Result<Vec<f64>> { Ok(hold(e(p)?)) };
     let Grid {
         mu: (mu_lo, mu_hi),
         roughness: (r_lo, r_hi),
