@@ -78,3 +78,14 @@ mod tests {
         assert!(Material::new(4.0, 3.0, 0.5).unwrap().n_above_k());
     }
 }
+
+/// A material's coefficient and where it came from (`normfit coef`, `furnace`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Coefficient {
+    /// The coefficient.
+    pub coef: f64,
+    /// How it was obtained: `exact`, `paper` or `fit`.
+    pub method: &'static str,
+    /// What a text output names as its source (`exact`, `paper formula`, a fit's path).
+    pub source: String,
+}

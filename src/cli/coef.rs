@@ -3,6 +3,7 @@
 
 use normfit::furnace::Use;
 use normfit::integral::{self, Normalization};
+use normfit::material::Coefficient;
 use normfit::record::Fit;
 use normfit::{Error, Result, io::fmt_f64, lobe, paper};
 use std::path::{Path, PathBuf};
@@ -71,14 +72,10 @@ pub enum Method {
 /// `fits/best_full.json`, built into the binary so `--method fit` works from anywhere.
 const BEST_FULL: &str = include_str!("../../fits/best_full.json");
 
-/// A coefficient and how it was obtained.
+/// A coefficient, how it was obtained, and with `exact` the integral.
 pub struct Value {
-    /// The coefficient.
-    pub coef: f64,
-    /// `exact`, `paper` or `fit`.
-    pub method: &'static str,
-    /// What the text output names as its source.
-    pub source: String,
+    /// The coefficient and its source.
+    pub of: Coefficient,
     /// With `exact`: the integral.
     pub exact: Option<integral::Coef>,
 }
@@ -106,9 +103,11 @@ impl Source {
         if let Some(path) = &self.fit {
             let fit = Fit::load(path)?;
             return Ok(Value {
-                coef: fit_value(&fit, self, norm)?,
-                method: "fit",
-                source: path.display().to_string(),
+                of: Coefficient {
+                    coef: fit_value(&fit, self, norm)?,
+                    method: "fit",
+                    source: path.display().to_string(),
+                },
                 exact: None,
             });
         }
@@ -116,18 +115,22 @@ impl Source {
             Method::Exact => {
                 let c = integral::coef_for(self.at.n, self.at.k, self.at.q, norm)?;
                 Value {
-                    coef: c.coef,
-                    method: "exact",
-                    source: "exact".into(),
+                    of: Coefficient {
+                        coef: c.coef,
+                        method: "exact",
+                        source: "exact".into(),
+                    },
                     exact: Some(c),
                 }
             }
             Method::Fit => {
                 let fit = Fit::parse(BEST_FULL, Path::new("fits/best_full.json"))?;
                 Value {
-                    coef: fit_value(&fit, self, norm)?,
-                    method: "fit",
-                    source: "fits/best_full.json".into(),
+                    of: Coefficient {
+                        coef: fit_value(&fit, self, norm)?,
+                        method: "fit",
+                        source: "fits/best_full.json".into(),
+                    },
                     exact: None,
                 }
             }
@@ -143,9 +146,11 @@ impl Source {
                     ));
                 }
                 Value {
-                    coef: paper::paper_coef(self.at.n, self.at.k, self.at.q)?,
-                    method: "paper",
-                    source: "paper formula".into(),
+                    of: Coefficient {
+                        coef: paper::paper_coef(self.at.n, self.at.k, self.at.q)?,
+                        method: "paper",
+                        source: "paper formula".into(),
+                    },
                     exact: None,
                 }
             }
@@ -160,7 +165,7 @@ pub fn run(a: Args) -> Result<()> {
     let use_name = a.use_.map_or("phong, microfacet", Use::name);
     let line = if a.json {
         let mut j = serde_json::json!({
-            "n": m.at.n, "k": m.at.k, "Q": m.at.q, "method": v.method, "coef": v.coef,
+            "n": m.at.n, "k": m.at.k, "Q": m.at.q, "method": v.of.method, "coef": v.of.coef,
         });
         // The contract keys stay as they were; `use` only when asked for.
         if let Some(u) = a.use_ {
@@ -184,7 +189,11 @@ pub fn run(a: Args) -> Result<()> {
                 c.int.err,
                 c.int.method.name()
             ),
-            None => format!("coef = {} ({}); for {use_name}", fmt_f64(v.coef), v.source),
+            None => format!(
+                "coef = {} ({}); for {use_name}",
+                fmt_f64(v.of.coef),
+                v.of.source
+            ),
         }
     };
     super::write_output(Path::new("-"), &(line + "\n"))

@@ -4,7 +4,6 @@
 use super::coef::Source;
 use normfit::Result;
 use normfit::furnace::{self, Use};
-use normfit::io::fmt_f64;
 use std::path::Path;
 
 #[derive(Debug, clap::Args)]
@@ -27,45 +26,11 @@ pub struct Args {
 pub fn run(a: Args) -> Result<()> {
     let m = &a.material;
     let v = m.coefficient(a.use_.normalization())?;
-    let rows = a
-        .angles
-        .iter()
-        .map(|&deg| furnace::albedo(m.at.n, m.at.k, m.at.q, a.use_, v.coef, deg))
-        .collect::<Result<Vec<_>>>()?;
+    let f = furnace::furnace(m.at.material(), a.use_, v.of, &a.angles)?;
     let out = if a.json {
-        let rows: Vec<serde_json::Value> = rows
-            .iter()
-            .map(|r| {
-                serde_json::json!({
-                    "theta_i_deg": r.theta_i_deg, "albedo": r.albedo, "albedo_err": r.albedo_err,
-                })
-            })
-            .collect();
-        serde_json::json!({
-            "n": m.at.n, "k": m.at.k, "Q": m.at.q, "use": a.use_.name(), "method": v.method,
-            "coef": v.coef, "rows": rows,
-        })
-        .to_string()
-            + "\n"
+        serde_json::to_string(&f).map_err(|e| normfit::Error::data("json", e))? + "\n"
     } else {
-        let mut s = format!(
-            "white furnace: n = {}, k = {}, Q = {}, {} use, coef = {} ({})\ntheta_i_deg,albedo,albedo_err\n",
-            fmt_f64(m.at.n),
-            fmt_f64(m.at.k),
-            fmt_f64(m.at.q),
-            a.use_.name(),
-            fmt_f64(v.coef),
-            v.source
-        );
-        for r in &rows {
-            s += &format!(
-                "{},{},{:.1e}\n",
-                fmt_f64(r.theta_i_deg),
-                fmt_f64(r.albedo),
-                r.albedo_err
-            );
-        }
-        s
+        furnace::to_text(&f)
     };
     super::write_output(Path::new("-"), &out)
 }

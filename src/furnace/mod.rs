@@ -24,8 +24,12 @@
 use crate::error::{Error, Result};
 use crate::integral::Normalization;
 use crate::lobe::Lobe;
+use crate::material::{Coefficient, Material};
 use crate::quadrature::tanh_sinh;
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+
+mod render;
+pub use render::to_text;
 
 /// How the normalized lobe is used.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -81,15 +85,65 @@ impl std::str::FromStr for Use {
     }
 }
 
-/// An albedo with an estimate of its absolute error.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// An albedo with an estimate of its absolute error (fields in the order of `furnace --json`'s
+/// keys).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Albedo {
-    /// Incidence angle, degrees.
-    pub theta_i_deg: f64,
     /// The directional albedo.
     pub albedo: f64,
     /// An estimate (meant as a bound) of its absolute error.
     pub albedo_err: f64,
+    /// Incidence angle, degrees.
+    pub theta_i_deg: f64,
+}
+
+/// The white furnace of one material and use at several incidence angles: what `normfit
+/// furnace` prints, computed once ([`furnace`]) and rendered by [`to_text`] or serde (fields in
+/// the order of the JSON's keys).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Furnace {
+    /// The level Q.
+    #[serde(rename = "Q")]
+    pub q: f64,
+    /// The coefficient the lobe is normalized with.
+    pub coef: f64,
+    /// The degree k.
+    pub k: f64,
+    /// How the coefficient was obtained: `exact`, `paper` or `fit`.
+    pub method: &'static str,
+    /// The exponent n.
+    pub n: f64,
+    /// One albedo per incidence angle, in the order asked.
+    pub rows: Vec<Albedo>,
+    /// The use.
+    #[serde(rename = "use", serialize_with = "use_name")]
+    pub use_: Use,
+    /// What the text names as the coefficient's source.
+    #[serde(skip)]
+    pub source: String,
+}
+
+fn use_name<S: serde::Serializer>(u: &Use, s: S) -> std::result::Result<S::Ok, S::Error> {
+    s.serialize_str(u.name())
+}
+
+/// The furnace of the material `m` used as `use_` with the coefficient `c`, at each incidence
+/// angle in degrees.
+pub fn furnace(m: Material, use_: Use, c: Coefficient, angles_deg: &[f64]) -> Result<Furnace> {
+    let rows = angles_deg
+        .iter()
+        .map(|&deg| albedo(m.n, m.k, m.q, use_, c.coef, deg))
+        .collect::<Result<Vec<_>>>()?;
+    Ok(Furnace {
+        q: m.q,
+        coef: c.coef,
+        k: m.k,
+        method: c.method,
+        n: m.n,
+        rows,
+        use_,
+        source: c.source,
+    })
 }
 
 /// The incidence angles the albedo is defined for: `0 <= theta_i < 90` degrees.
@@ -200,6 +254,44 @@ pub fn albedo(n: f64, k: f64, q: f64, use_: Use, coef: f64, theta_i_deg: f64) ->
 mod tests {
     use super::*;
     use crate::integral::coef_for;
+
+    #[test]
+    fn the_furnace_report_has_one_row_per_angle_in_order_and_renders_the_commands_keys_and_rows() {
+        let m = Material {
+            n: 100.0,
+            k: 2.0,
+            q: 0.5,
+        };
+        let c = Coefficient {
+            coef: coef_for(m.n, m.k, m.q, Normalization::Paper).unwrap().coef,
+            method: "exact",
+            source: "exact".into(),
+        };
+        let f = furnace(m, Use::Microfacet, c, &[60.0, 0.0]).unwrap();
+        let degs: Vec<f64> = f.rows.iter().map(|r| r.theta_i_deg).collect();
+        assert_eq!(degs, [60.0, 0.0]);
+        assert!((f.rows[1].albedo - 1.0).abs() < 1e-9);
+        let json = serde_json::to_string(&f).unwrap();
+        assert!(json.starts_with(r#"{"Q":0.5,"coef":"#), "{json}");
+        assert!(
+            json.ends_with(r#""theta_i_deg":0.0}],"use":"microfacet"}"#),
+            "{json}"
+        );
+        assert!(!json.contains("source"));
+        let text = to_text(&f);
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 4, "{text}");
+        assert!(lines[0].ends_with("microfacet use, coef = 19.51590426476907 (exact)"));
+        assert_eq!(lines[1], "theta_i_deg,albedo,albedo_err");
+        assert!(lines[3].starts_with("0,1,") || lines[3].starts_with("0,0.99999"));
+        // A bad angle is a typed error, not a row.
+        let c = Coefficient {
+            coef: 1.0,
+            method: "exact",
+            source: "exact".into(),
+        };
+        assert!(furnace(m, Use::Phong, c, &[0.0, 90.0]).is_err());
+    }
 
     #[test]
     fn normal_incidence_gives_albedo_one_where_the_use_is_energy_correct() {
