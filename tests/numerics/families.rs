@@ -246,12 +246,18 @@ fn family_code_validates_and_compiles_and_states_its_error_in_f64_and_f32() {
     assert_usage_error(&o, "family");
 }
 
-/// `normfit kulla-conty --e fits/albedo/e.json ARGS --json`, parsed.
-fn furnace_json(args: &[&str]) -> serde_json::Value {
+/// `normfit kulla-conty --e fits/albedo/e.json ARGS` (the committed E).
+fn kulla_conty(args: &[&str]) -> std::process::Output {
     let mut all = vec!["kulla-conty", "--e", "fits/albedo/e.json"];
     all.extend(args);
+    normfit(&all)
+}
+
+/// `normfit kulla-conty --e fits/albedo/e.json ARGS --json`, parsed.
+fn furnace_json(args: &[&str]) -> serde_json::Value {
+    let mut all = args.to_vec();
     all.push("--json");
-    let o = normfit(&all);
+    let o = kulla_conty(&all);
     assert!(o.status.success(), "{o:?}");
     serde_json::from_slice(&o.stdout).unwrap()
 }
@@ -287,16 +293,9 @@ fn kulla_conty_furnace_of_the_committed_albedo_fits_is_measured_and_wrong_files_
     assert_eq!(v["rows"].as_array().unwrap().len(), 289);
     assert!(dev(&v["worst"]) < 5e-3, "{}", v["worst"]);
     // One E_avg, not both, not neither.
-    let o = normfit(&[
-        "kulla-conty",
-        "--e",
-        "fits/albedo/e.json",
-        "--e-avg",
-        "fits/albedo/e_avg.json",
-        "--e-avg-of-e",
-    ]);
+    let o = kulla_conty(&["--e-avg", "fits/albedo/e_avg.json", "--e-avg-of-e"]);
     assert_usage_error(&o, "--e-avg-of-e");
-    let o = normfit(&["kulla-conty", "--e", "fits/albedo/e.json"]);
+    let o = kulla_conty(&[]);
     assert_usage_error(&o, "--e-avg");
     // The files swapped: each is named with the family it should be.
     let o = normfit(&[
@@ -358,10 +357,7 @@ fn kulla_conty_by_roughness_says_per_level_what_e_avg_would_pass_and_refuses_a_b
         assert!((f(l, "worst") - f(l, "e_error")).abs() < 1e-12, "{l}");
     }
     // The text form: one row per level, a band or "none" in its last two cells.
-    let o = normfit(&[
-        "kulla-conty",
-        "--e",
-        "fits/albedo/e.json",
+    let o = kulla_conty(&[
         "--e-avg",
         "fits/albedo/e_avg.json",
         "--levels",
@@ -388,14 +384,7 @@ fn kulla_conty_by_roughness_says_per_level_what_e_avg_would_pass_and_refuses_a_b
         assert_eq!(cells[5] == "none", l["pass"].is_null(), "{line}");
     }
     for bad in ["0", "1", "-0.1", "nan", "inf"] {
-        let o = normfit(&[
-            "kulla-conty",
-            "--e",
-            "fits/albedo/e.json",
-            "--e-avg-of-e",
-            "--tolerance",
-            bad,
-        ]);
+        let o = kulla_conty(&["--e-avg-of-e", "--tolerance", bad]);
         assert_usage_error(&o, "tolerance");
     }
 }
