@@ -69,6 +69,7 @@ pub mod derived;
 pub mod error;
 pub mod family;
 pub mod formula;
+pub mod front;
 pub mod furnace;
 pub mod grid;
 pub mod integral;

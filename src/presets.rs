@@ -57,6 +57,25 @@ pub fn accurate(base: Params) -> Params {
     }
 }
 
+/// `fit --preset front`: [`accurate`] searched as NSGA-II on (error, operations as
+/// evaluated) instead of one objective ([`Params::nsga2`]): every size is evolved, the record's
+/// `front` lists every member (program, training error, operations), each polished as
+/// `accurate`'s result is, and the record's program is the member PySR's `best` rule picks
+/// ([`crate::gp::nsga2::choose`]). Programs of at most [`FRONT_MAX_LENGTH`] nodes and no
+/// parsimony coefficient (the size is an objective of its own).
+pub fn front(base: Params) -> Params {
+    Params {
+        nsga2: true,
+        max_length: Some(FRONT_MAX_LENGTH),
+        parsimony_coefficient: Parsimony::Fixed(0.0),
+        ..accurate(base)
+    }
+}
+
+/// The length limit of `--preset front`, in nodes (Operon's `max_length` in the comparison of
+/// `scripts/compare_front.py`).
+pub const FRONT_MAX_LENGTH: usize = 60;
+
 /// `fit --preset fast`: `base` with the steps beyond gplearn that cost almost nothing per program:
 /// linear scaling, programs of at most 40 nodes, initial depths (2, 4), the search on 256 rows,
 /// the mean squared error, a small parsimony coefficient; no constant optimization during the
@@ -137,18 +156,27 @@ pub enum Preset {
         )
     )]
     Accurate,
+    /// [`front`]: `accurate` as NSGA-II on error and operations, the whole front recorded.
+    #[cfg_attr(
+        feature = "cli",
+        value(
+            help = "accurate's steps as NSGA-II on error and operations: every size evolved, the whole front recorded, the output a member chosen by PySR's rule"
+        )
+    )]
+    Front,
 }
 
 impl Preset {
-    /// `fast` or `accurate`.
+    /// `fast`, `accurate` or `front`.
     pub fn from_name(name: &str) -> Result<Preset> {
         match name {
             "fast" => Ok(Preset::Fast),
             "accurate" => Ok(Preset::Accurate),
+            "front" => Ok(Preset::Front),
             other => Err(Error::param(
                 "preset",
                 crate::io::short(other),
-                "fast or accurate",
+                "fast, accurate or front",
             )),
         }
     }
@@ -160,6 +188,7 @@ impl Preset {
         let mut p = match self {
             Preset::Fast => fast(base),
             Preset::Accurate => accurate(base),
+            Preset::Front => front(base),
         };
         if p.max_time.is_some() && generations == Generations::Open {
             p.generations = MAX_GENERATIONS;

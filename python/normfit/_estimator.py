@@ -363,14 +363,19 @@ class SymbolicRegressor(RegressorMixin, BaseEstimator):
     def _with_preset(self, s):
         """The preset's settings where a keyword is at its default (an explicit keyword wins,
         as on the command line; one set to its default value counts as not given)."""
-        if self.preset not in ("fast", "accurate"):
-            raise ValueError("preset must be 'fast', 'accurate' or None, got %r" % (self.preset,))
+        if self.preset not in ("fast", "accurate", "front"):
+            raise ValueError("preset must be 'fast', 'accurate', 'front' or None, got %r"
+                             % (self.preset,))
         base = {k: v for k, v in s.items() if k in ("max_time",)}
         given = self.generations != _default("generations")
         p = json.loads(_core.preset(self.preset, json.dumps(base), given))
         out = dict(s)
         for k, v in p.items():
             if k in out and _same(getattr(self, k, None), _default(k)):
+                out[k] = v
+            elif k not in _DEFAULTS:
+                # A step with no keyword of its own (front's nsga2, the weighted variables):
+                # the preset's, as on the command line.
                 out[k] = v
         return out
 
@@ -408,6 +413,50 @@ class SymbolicRegressor(RegressorMixin, BaseEstimator):
                          q.get("parents"), names, custom) for q in r.get("population", [])]
         gens = len(self.run_details_["generation"])
         self._programs = [None] * max(gens - 1, 0) + [last]
+        self._front = r.get("front") or []
+        self._chosen = r.get("chosen")
+
+    @property
+    def equations_(self):
+        """The Pareto front (``preset="front"``, or ``pareto=True``), smallest first, as PySR's
+        ``equations_``: one row per member with ``ops`` (operations as evaluated, scaling and
+        variable weights included), ``length`` (nodes), ``loss`` (raw fitness on the training
+        rows, the metric's), ``max_residual`` (largest training residual where the front was
+        polished, else None), ``equation`` (gplearn syntax, in the feature names) and
+        ``chosen`` (whether it is the fitted program). A pandas DataFrame where pandas is
+        installed, else a list of dicts."""
+        check_is_fitted(self, "_program")
+        rows = [{"ops": m["ops"], "length": m["length"], "loss": m["raw_fitness"],
+                 "max_residual": m.get("max_residual"), "equation": m["program_named"],
+                 "chosen": i == self._chosen} for i, m in enumerate(self._front)]
+        try:
+            import pandas as pd
+        except ImportError:
+            return rows
+        return pd.DataFrame(rows, columns=["ops", "length", "loss", "max_residual",
+                                           "equation", "chosen"])
+
+    def sympy(self, index=None):
+        """The fitted program (or front member ``index`` of ``equations_``) as a sympy
+        expression in the feature names (``X0, X1, ...`` without them). gplearn's protected
+        functions are written as what they compute inside their safe range: ``div(a, b)`` as
+        ``a / b`` (the program returns 1 where ``|b| <= 0.001``), ``sqrt(a)`` as
+        ``sqrt(Abs(a))``, ``log(a)`` as ``log(Abs(a))``. Needs sympy."""
+        import sympy
+        check_is_fitted(self, "_program")
+        if index is None:
+            text = str(self._program)
+        else:
+            if not (isinstance(index, (int, np.integer)) and 0 <= index < len(self._front)):
+                raise ValueError("index: a row of equations_, 0 <= index < %d, got %r"
+                                 % (len(self._front), index))
+            text = self._front[index]["program_named"]
+        return _to_sympy(sympy, text)
+
+    def latex(self, index=None):
+        """``sympy.latex`` of :meth:`sympy` (needs sympy)."""
+        import sympy
+        return sympy.latex(self.sympy(index))
 
     def predict(self, X):
         check_is_fitted(self, "_program")
@@ -469,6 +518,32 @@ class SymbolicRegressor(RegressorMixin, BaseEstimator):
         stem, _ = os.path.splitext(path)
         data = stem + ".data.csv"
         self._engine.save(_training(X, y, w), names, target, path, data)
+
+
+def _to_sympy(sympy, text):
+    """A gplearn-syntax program as a sympy expression (see ``SymbolicRegressor.sympy``)."""
+    import ast
+    funcs = {
+        "add": lambda a, b: a + b, "sub": lambda a, b: a - b, "mul": lambda a, b: a * b,
+        "div": lambda a, b: a / b, "sqrt": lambda a: sympy.sqrt(sympy.Abs(a)),
+        "log": lambda a: sympy.log(sympy.Abs(a)), "neg": lambda a: -a,
+        "inv": lambda a: 1 / a, "abs": sympy.Abs, "max": sympy.Max, "min": sympy.Min,
+        "sin": sympy.sin, "cos": sympy.cos, "tan": sympy.tan, "exp": sympy.exp,
+    }
+
+    def conv(node):
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) \
+                and node.func.id in funcs and not node.keywords:
+            return funcs[node.func.id](*[conv(a) for a in node.args])
+        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)):
+            return sympy.Float(repr(float(node.value)))
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
+            return -conv(node.operand)
+        if isinstance(node, ast.Name):
+            return sympy.Symbol(node.id)
+        raise ValueError("program: no sympy form for %r" % ast.dump(node)[:60])
+
+    return conv(ast.parse(text, mode="eval").body)
 
 
 def _training(X, y, w):

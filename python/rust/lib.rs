@@ -338,7 +338,26 @@ impl Engine {
                 })
             })
             .collect();
+        // The Pareto front (nsga2 or pareto), and which member is the fitted program.
+        let front: Vec<serde_json::Value> = reg
+            .front()
+            .iter()
+            .map(|e| {
+                serde_json::json!({
+                    "program": e.program.to_gplearn(None), "program_named": e.program.to_gplearn(names),
+                    "length": e.program.len(), "ops": e.ops, "raw_fitness": e.raw_fitness,
+                    "r2": e.r2, "max_residual": e.max_residual,
+                })
+            })
+            .collect();
+        let chosen = reg
+            .params
+            .nsga2
+            .then(|| reg.front().iter().position(|e| e.program == program))
+            .flatten();
         let v = serde_json::json!({
+            "front": front,
+            "chosen": chosen,
             "population": population,
             "parents": lineage(&best.lineage),
             "program": program.to_gplearn(None),

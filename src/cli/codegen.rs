@@ -1,5 +1,5 @@
 //! `normfit codegen --fits FILE.json [FILE.json ...] [--scene SCENE.json] [--lang rust|wgsl|glsl]
-//! [--simplify] [--sampling] [--module NAME] --out FILE`
+//! [--simplify] [--sampling] [--module NAME] [--max-ops N] --out FILE`
 
 use normfit::Result;
 use normfit::codegen::{self, FixedValue, Form, Lang, Samplers, Scene, Target};
@@ -49,6 +49,10 @@ pub struct Args {
     /// `<name>_sample(u1, u2)` (direction and pdf) and `<name>_pdf(cos_theta)` (needs --scene).
     #[arg(long, requires = "scene")]
     sampling: bool,
+    /// Each fit served by the most accurate member of its front (fit --preset front or
+    /// --pareto) within N operations as evaluated; the generated comments say which.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(0..=1_000_000))]
+    max_ops: Option<u64>,
     /// Output file ('-' for stdout).
     #[arg(long)]
     out: PathBuf,
@@ -68,7 +72,13 @@ pub fn run(a: Args) -> Result<()> {
     let loaded = a
         .fits
         .iter()
-        .map(|p| normfit::record::Fit::load(p))
+        .map(|p| {
+            let fit = normfit::record::Fit::load(p)?;
+            match a.max_ops {
+                Some(n) => normfit::front::within(&fit, n as usize),
+                None => Ok(fit),
+            }
+        })
         .collect::<Result<Vec<_>>>()?;
     if loaded.iter().any(|f| f.family().is_some()) {
         for (flag, given) in [
@@ -92,7 +102,10 @@ pub fn run(a: Args) -> Result<()> {
         }
         return Ok(());
     }
-    let fits = codegen::load_fits(&a.fits)?;
+    let fits = loaded
+        .into_iter()
+        .map(codegen::FitInfo::new)
+        .collect::<Result<Vec<_>>>()?;
     let target = Target {
         lang,
         form: if a.simplify {

@@ -1,4 +1,5 @@
-//! `normfit formula --fit FILE [--format infix|latex] [--json] [--allow-diff]`
+//! `normfit formula --fit FILE [--format infix|latex] [--json] [--allow-diff]`, and
+//! `normfit formula --fit FILE --front [--json]` (the record's front as a table)
 
 use normfit::Result;
 use normfit::formula;
@@ -9,7 +10,13 @@ const AFTER: &str = "Output: the formula on the first line (in the feature names
 per protected function it keeps (where the domain lets a denominator reach |x| <= 0.001), then its operations \
 against the program's and the largest relative difference from the program over the training rows and 10^4 \
 random points of the fit's domain. --json: {\"infix\", \"latex\", \"ops\", \"ops_program\", \"max_rel_diff\", \
-\"points\", \"legend\"}. A difference above 1e-9 is an error unless --allow-diff is given.";
+\"points\", \"legend\"}. A difference above 1e-9 is an error unless --allow-diff is given.
+
+--front: the record's front (fit --preset front or --pareto), smallest first: each member's operations as \
+evaluated, nodes, training error (the fit's metric), largest training residual (where the front was polished) and \
+largest error over the fit's domain (a family's: |error| on 200 random domain points; the lobe's: the energy error \
+over the Table 2 cells inside it). --json: {\"target\", \"metric\", \"measure\", \"points\", \"rows\": [{\"ops\", \
+\"length\", \"train_error\", \"train_max_residual\", \"domain_error\", \"program\"}]}.";
 
 #[derive(Debug, clap::Args)]
 #[command(after_help = AFTER)]
@@ -24,8 +31,12 @@ pub struct Args {
     #[arg(long)]
     json: bool,
     /// Print the formula even where it differs from the program by more than 1e-9 (relative).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "front")]
     allow_diff: bool,
+    /// Print the record's front instead: every member's operations, training error and
+    /// largest error over the fit's domain.
+    #[arg(long, conflicts_with = "format")]
+    front: bool,
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -36,6 +47,18 @@ enum Format {
 
 pub fn run(a: Args) -> Result<()> {
     let fit = Fit::load(&a.fit)?;
+    if a.front {
+        let front = normfit::front::front(&fit)?;
+        let out = if a.json {
+            let mut s = serde_json::to_string_pretty(&front)
+                .map_err(|e| normfit::Error::data("formula", e.to_string()))?;
+            s.push('\n');
+            s
+        } else {
+            normfit::front::to_text(&front)
+        };
+        return super::write_output(std::path::Path::new("-"), &out);
+    }
     let f = formula::formula(&fit)?;
     if !a.allow_diff {
         f.check(&fit)?;

@@ -109,6 +109,9 @@ pub(super) fn fit_doc(info: &FitInfo, ops_before: usize, fig: &Figures) -> Strin
         }
     );
     let _ = writeln!(d, "/// * Domain (training ranges): {}", f.domain_text());
+    if let Some(c) = &f.chosen {
+        let _ = writeln!(d, "/// * {}", c.text());
+    }
     match &fig.exactness {
         Exactness::Exact if derived_ops > 0 => {
             let _ = writeln!(

@@ -528,7 +528,8 @@ pub fn generate(fits: &[Fit], lang: Lang) -> Result<(String, Vec<Served>)> {
                     .join(", "),
             ),
         ];
-        for line in doc {
+        let chosen = s.fit.chosen.map(|c| c.text());
+        for line in doc.iter().chain(chosen.iter()) {
             body += &format!("// {line}\n");
         }
         body += &sp.signature(&name, &params, sp.scalar());

@@ -290,7 +290,7 @@ impl FitRecord {
             family,
             features: features.clone(),
             format: FORMAT,
-            front: params.pareto.then(|| front_records(reg, f)),
+            front: (params.pareto || params.nsga2).then(|| front_records(reg, f)),
             generations_run: reg.log().len(),
             infix: program.to_infix(f),
             interrupted: reg.stopped_by() == crate::gp::regressor::StopReason::Interrupted,
@@ -390,6 +390,8 @@ fn front_records(reg: &SymbolicRegressor, f: Option<&[String]>) -> Vec<FrontReco
             raw_fitness: e.raw_fitness,
             r2: e.r2,
             program: e.program.to_gplearn(f),
+            ops: Some(e.ops),
+            max_residual: e.max_residual,
         })
         .collect()
 }

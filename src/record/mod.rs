@@ -32,7 +32,7 @@ pub use fitting::{
 };
 use paths::normalize;
 pub use paths::{absolute, relative_to, shown_path};
-pub use view::{Fit, Points, column_for, quantity_of};
+pub use view::{Chosen, Fit, Points, column_for, quantity_of};
 
 use crate::dataset::Residuals;
 use crate::error::{Error, Result};
@@ -81,7 +81,7 @@ pub struct FitRecord {
     /// Record format ([`FORMAT`]).
     #[serde(default = "legacy_format")]
     pub format: u32,
-    /// With `pareto`: the front of error against length, shortest first.
+    /// With `pareto` (or `nsga2`): the front of error against size, smallest first.
     pub front: Option<Vec<FrontRecord>>,
     /// Generations completed.
     pub generations_run: usize,
@@ -193,6 +193,14 @@ pub struct FrontRecord {
     pub r2: f64,
     /// The program in gplearn syntax, in the feature names.
     pub program: String,
+    /// Operations of the program as evaluated (function nodes; its scaling and variable weights
+    /// included). Absent in records written before it was kept.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ops: Option<usize>,
+    /// With `--preset front` (the front polished): the member's largest residual on the
+    /// training rows, the polish's measure.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_residual: Option<f64>,
 }
 
 /// One bound of `--domain`: the range recorded for a column instead of the data's.

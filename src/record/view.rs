@@ -91,6 +91,9 @@ pub struct Fit {
     pub record: FitRecord,
     /// Its program.
     pub program: Program,
+    /// Set where the program is a member of the record's front picked by a budget
+    /// (`crate::front::within`): generated code says so.
+    pub chosen: Option<Chosen>,
 }
 
 impl Fit {
@@ -117,6 +120,7 @@ impl Fit {
             path: path.to_path_buf(),
             record,
             program,
+            chosen: None,
         })
     }
 
@@ -413,5 +417,26 @@ impl Fit {
     /// The fit's own program at the points.
     pub fn eval(&self, points: &[Material]) -> Result<Vec<f64>> {
         self.eval_points(&self.program, points)
+    }
+}
+
+/// Which front member a fit was narrowed to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Chosen {
+    /// The budget asked for.
+    pub max_ops: usize,
+    /// The member's operations as evaluated.
+    pub ops: usize,
+    /// Members of the front.
+    pub members: usize,
+}
+
+impl Chosen {
+    /// The sentence generated code's comment carries.
+    pub fn text(&self) -> String {
+        format!(
+            "The most accurate of the fit's {} front members within {} operations (codegen --max-ops): this one has {} as evaluated.",
+            self.members, self.max_ops, self.ops
+        )
     }
 }

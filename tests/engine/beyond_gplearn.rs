@@ -48,6 +48,7 @@ fn the_beyond_gplearn_steps_are_deterministic_for_any_thread_count() {
         vec!["--preset", "fast"],
         vec!["--preset", "accurate"],
         vec!["--preset", "accurate", "--pareto", "--max-length", "25"],
+        vec!["--preset", "front"],
         vec![
             "--weighted-variables",
             "--optimize-constants",

@@ -5,4 +5,5 @@ mod common;
 
 mod beyond_gplearn;
 mod cli;
+mod front;
 mod library;

@@ -30,6 +30,12 @@ impl Individual {
         self.program.len() + if self.scale.is_some() { 4 } else { 0 }
     }
 
+    /// Operations as it predicts ([`Program::ops`], with linear scaling's add and multiply):
+    /// NSGA-II's size objective and the archive's key under `nsga2`.
+    pub fn ops(&self) -> usize {
+        self.program.ops() + if self.scale.is_some() { 2 } else { 0 }
+    }
+
     /// The program as it predicts, in plain gplearn nodes ([`Program::plain`]): with linear
     /// scaling, `add(alpha, mul(beta, program))`.
     pub fn scaled_program(&self) -> Program {

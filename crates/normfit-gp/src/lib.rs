@@ -11,7 +11,8 @@
 //! `make_function`), [`fitness`] (metrics as numpy computes them, `make_fitness`), [`program`]
 //! (flat prefix programs, their text forms), [`eval`] (vectorized evaluation over column
 //! buffers), [`init`] (random programs), [`operators`] (crossover and mutations), [`selection`]
-//! (tournaments), [`variation`] (gplearn's operators and the optional offspring steps),
+//! (tournaments), [`survivors`] (the next generation: gplearn's replacement), [`nsga2`]
+//! (NSGA-II's survivors and front choice, beyond gplearn), [`variation`] (gplearn's operators and the optional offspring steps),
 //! [`steps`] (the creator, variation, local search and evaluator a run composes, Operon's
 //! shape),
 //! [`optimize`] (constant optimization), [`polish`] (the minimax polish), [`random`]
@@ -39,6 +40,7 @@ pub mod functions;
 mod individual;
 pub mod init;
 mod memory;
+pub mod nsga2;
 pub mod operators;
 pub mod optimize;
 pub mod params;
@@ -51,10 +53,11 @@ mod scaling;
 mod score;
 pub mod selection;
 pub mod steps;
+pub mod survivors;
 pub mod text;
 pub mod variation;
 
-pub use archive::FrontEntry;
+pub use archive::{FrontEntry, Size};
 pub use error::{Error, Result};
 pub use eval::{Columns, Evaluator};
 pub use fitness::Metric;

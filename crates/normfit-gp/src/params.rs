@@ -105,6 +105,13 @@ pub struct Params {
     /// use every row.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub batch_rows: Option<usize>,
+    /// Beyond gplearn (off by default): NSGA-II on (raw fitness, operations as evaluated)
+    /// instead of gplearn's generational replacement ([`super::nsga2`]): survivors from parents
+    /// and children by non-dominated rank and crowding, the tournament on that rank, the Pareto
+    /// archive by operations, and the fit's program a member of the final front
+    /// ([`super::nsga2::choose`]); with `polish`, every front member is polished.
+    #[serde(skip_serializing_if = "is_false")]
+    pub nsga2: bool,
 }
 
 fn is_false(b: &bool) -> bool {
@@ -143,6 +150,7 @@ impl Default for Params {
             polish: None,
             weighted_variables: false,
             batch_rows: None,
+            nsga2: false,
         }
     }
 }

@@ -197,6 +197,51 @@ impl Polish {
     }
 }
 
+impl Polish {
+    /// With `nsga2`: every member of `front` polished as the final program is (its constants
+    /// tuned for the smallest largest residual, `rounds` x `iterations`, never worse than its
+    /// own), in parallel and each on its own, rescored on every row of `problem` (its scaling is
+    /// part of it by now), and the front made non-dominated again by that largest residual:
+    /// the front a user chooses from is measured as the result is.
+    pub fn front(
+        &self,
+        front: Vec<super::archive::FrontEntry>,
+        problem: &Problem<'_>,
+        scorer: super::score::Scorer,
+        stop: &Stop<'_>,
+    ) -> Vec<super::archive::FrontEntry> {
+        let rows = rows_of(problem, self.relative);
+        let Some(data) = rows.columns() else {
+            return front;
+        };
+        let (x, y, w) = (data, rows.y.as_slice(), rows.w.as_deref());
+        let scorer = super::score::Scorer {
+            linear_scaling: false,
+            ..scorer
+        };
+        let all = (problem.x(), problem.y(), problem.w());
+        let polished: Vec<super::archive::FrontEntry> = front
+            .into_par_iter()
+            .map(|e| {
+                let (program, max) =
+                    minimax(&e.program, x, y, w, self.rounds, self.iterations, stop);
+                let mut b = super::score::Buffers::default();
+                let raw = scorer.score(&mut b, &program, all).raw;
+                super::archive::FrontEntry {
+                    raw_fitness: raw,
+                    r2: super::fitness::r2_score(problem.y(), &b.pred, None),
+                    ops: program.ops(),
+                    max_residual: Some(max),
+                    program,
+                }
+            })
+            .collect();
+        super::archive::non_dominated(polished, super::archive::Size::Ops, |a, b| {
+            a.max_residual.unwrap_or(f64::INFINITY) < b.max_residual.unwrap_or(f64::INFINITY)
+        })
+    }
+}
+
 /// The rows the polish reads: every row, or [`MAX_ROWS`] evenly spaced ones; with `relative`,
 /// weights `w_i / y_i^2`.
 fn rows_of(problem: &Problem<'_>, relative: bool) -> Batch {

@@ -78,6 +78,17 @@ impl Program {
         self.nodes.len()
     }
 
+    /// Operations as the program is evaluated: one per function node and one per weighted
+    /// variable (its `mul(w, Xi)`); constants and plain variables cost none. This is what a
+    /// generated function pays per call, before any simplification (the size objective of
+    /// [`nsga2`](crate::nsga2)).
+    pub fn ops(&self) -> usize {
+        self.nodes
+            .iter()
+            .filter(|n| matches!(n, Node::Func(_) | Node::Weighted(..)))
+            .count()
+    }
+
     /// Never true: a program has at least one node.
     pub fn is_empty(&self) -> bool {
         self.nodes.is_empty()

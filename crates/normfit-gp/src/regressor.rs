@@ -19,19 +19,20 @@
 //! (reproduction, or a point mutation that drew no node, with `max_samples = 1`) keep the
 //! parent's fitness instead of being evaluated again.
 
-use super::archive::{FrontEntry, ParetoArchive};
+use super::archive::{FrontEntry, ParetoArchive, Size};
 use super::budget::{Stop, TimeSpent, deadlines};
 use super::console;
 use super::eval::{Columns, Evaluator};
 use super::fitness::{self, Metric, np_sum};
 pub use super::individual::{GenLog, Individual, StopReason};
-use super::params::{Params, Parsimony};
-use super::polish::Polished;
+use super::params::Params;
+use super::polish::{Polish, Polished};
 use super::problem::{Batch, Problem};
 use super::program::Program;
 use super::random::program_rng;
 use super::score::{Buffers, Scorer};
 use super::steps::Steps;
+use super::survivors::Survived;
 use crate::error::{Error, Result};
 use rayon::prelude::*;
 use std::sync::atomic::AtomicBool;
@@ -72,6 +73,8 @@ struct State {
     /// The Pareto archive (with `pareto`).
     archive: Option<ParetoArchive>,
     front: Vec<FrontEntry>,
+    /// With `nsga2`: the front member the fit returns ([`crate::nsga2::choose`]).
+    chosen: Option<Individual>,
     /// The polish of the last fit (with `polish`).
     polished: Option<Polished>,
     /// How the last fit's time was spent (with `max_time`).
@@ -173,9 +176,12 @@ impl SymbolicRegressor {
             crate::text::stderr_text(&console::verbose_header());
         }
         let elapsed0 = state.elapsed;
-        let polish_estimate = p
-            .polish
-            .map(|pl| pl.estimate(full.n_rows(), p.max_length.unwrap_or(64) + 8, state.threads));
+        let longest = p.max_length.unwrap_or(64) + 8;
+        // With `nsga2` every front member is polished: at most one per operation count.
+        let polish_estimate = p.polish.map(|pl| {
+            let candidates = if p.nsga2 { longest } else { pl.candidates };
+            Polish { candidates, ..pl }.estimate(full.n_rows(), longest, state.threads)
+        });
         let (search_deadline, final_deadline) =
             deadlines(start, elapsed0, p.max_time, polish_estimate);
         let search_stop = Stop::new(hooks.stop, search_deadline);
@@ -227,8 +233,10 @@ impl SymbolicRegressor {
                 stopped_early: false,
                 stopped_by: StopReason::Generations,
                 threads: 1,
-                archive: p.pareto.then(ParetoArchive::new),
+                archive: (p.pareto || p.nsga2)
+                    .then(|| ParetoArchive::new(if p.nsga2 { Size::Ops } else { Size::Nodes })),
                 front: Vec::new(),
+                chosen: None,
                 polished: None,
                 time: None,
             }),
@@ -257,15 +265,13 @@ impl SymbolicRegressor {
             state.stopped_by = stop_reason(breeder.stop);
             return false;
         }
-        let mut pop: Vec<Individual> = made.into_iter().flatten().collect();
-        let c = match p.parsimony_coefficient {
-            Parsimony::Fixed(c) => c,
-            Parsimony::Auto => auto_parsimony(&pop),
-        };
+        let children: Vec<Individual> = made.into_iter().flatten().collect();
         let metric = p.metric;
-        for ind in &mut pop {
-            ind.fitness = metric.penalized(ind.raw_fitness, c, ind.program.len());
-        }
+        let parents = std::mem::take(&mut state.population);
+        let Survived {
+            population: pop,
+            parsimony: c,
+        } = breeder.steps.survivors.survive(parents, children, metric);
         let best = best_index(&pop, metric);
         let generation_time = t0.elapsed().as_secs_f64();
         let elapsed_s = elapsed0 + start.elapsed().as_secs_f64();
@@ -318,9 +324,12 @@ impl SymbolicRegressor {
     }
 
     /// The final program: best raw fitness of the last generation, or with `polish` the
-    /// polished program.
+    /// polished program, or with `nsga2` the chosen member of the front.
     pub fn program(&self) -> Result<&Individual> {
         let s = self.state()?;
+        if let Some(c) = &s.chosen {
+            return Ok(c);
+        }
         Ok(s.polished
             .as_ref()
             .map_or(&s.population[s.best], |p| &p.individual))
@@ -390,17 +399,6 @@ pub fn check_features(program: &Program, n_features: usize) -> Result<()> {
         )),
         _ => Ok(()),
     }
-}
-
-/// gplearn's `auto` parsimony over the programs with finite fitness
-/// ([`fitness::covariant_parsimony`]).
-fn auto_parsimony(pop: &[Individual]) -> f64 {
-    let (len, fit): (Vec<f64>, Vec<f64>) = pop
-        .iter()
-        .filter(|i| i.raw_fitness.is_finite())
-        .map(|i| (i.program.len() as f64, i.raw_fitness))
-        .unzip();
-    fitness::covariant_parsimony(&len, &fit)
 }
 
 /// Index of the best raw fitness (first on ties, as numpy's argmin / argmax).
@@ -537,7 +535,8 @@ fn generation_log(
 
 /// The final steps on every row of `full`, after the search, scored by the run's evaluator
 /// `scorer` (the one the generations used, a custom one included): the Pareto front (with
-/// `pareto`), then the polish (with `polish`), each until `stop`; and with `max_time` how the
+/// `pareto` or `nsga2`), then the polish (with `polish`; with `nsga2` of every front member,
+/// and the member the fit returns chosen), each until `stop`; and with `max_time` how the
 /// time went.
 /// Returns the seconds since `start`.
 fn final_steps(
@@ -552,8 +551,26 @@ fn final_steps(
     if let Some(archive) = &state.archive {
         state.front = archive.front(full, scorer, p.optimize_constants, stop);
     }
+    if p.nsga2 {
+        if let Some(polish) = p.polish {
+            state.front = polish.front(std::mem::take(&mut state.front), full, scorer, stop);
+        }
+        state.chosen = super::nsga2::choose(&state.front, scorer.metric).map(|i| {
+            let e = &state.front[i];
+            Individual {
+                program: e.program.clone(),
+                raw_fitness: e.raw_fitness,
+                oob_fitness: None,
+                fitness: e.raw_fitness,
+                scale: None,
+                lineage: None,
+            }
+        });
+    }
     let front = start.elapsed().as_secs_f64() - search;
     state.polished = match p.polish {
+        // With `nsga2` the front was polished instead.
+        Some(_) if p.nsga2 => None,
         Some(polish) => {
             let c = state.log.last().map_or(0.0, |l| l.parsimony_coefficient);
             polish.run(&state.population, state.best, full, scorer, c, stop)
