@@ -274,3 +274,32 @@ def test_the_polish_is_a_keyword_and_never_worsens_the_largest_residual():
     assert str(polished._program) != str(plain._program)
     with pytest.raises(ValueError, match="polish_rounds"):
         SymbolicRegressor(polish={"rounds": 0}, **SMALL).fit(X, y)
+
+
+def test_the_front_preset_gives_a_table_of_members_by_operations_and_the_chosen_one():
+    X, y = data()
+    est = SymbolicRegressor(preset="front", population_size=200, generations=10,
+                            random_state=1).fit(X, y)
+    eq = est.equations_
+    rows = eq.to_dict("records") if hasattr(eq, "to_dict") else eq
+    assert len(rows) >= 3
+    ops = [r["ops"] for r in rows]
+    assert ops == sorted(ops) and len(set(ops)) == len(ops)
+    res = [r["max_residual"] for r in rows]
+    assert all(a > b for a, b in zip(res, res[1:])), res
+    assert sum(bool(r["chosen"]) for r in rows) == 1
+    chosen = next(r for r in rows if r["chosen"])
+    assert str(est._program) == chosen["equation"]
+    # The sympy form computes what the program computes (no protected division is near its
+    # guard on these points: checked by comparing the values).
+    import sympy
+    expr = est.sympy()
+    f = sympy.lambdify([sympy.Symbol("X%d" % i) for i in range(3)], expr, "numpy")
+    np.testing.assert_allclose(np.broadcast_to(f(X[:, 0], X[:, 1], X[:, 2]), y.shape),
+                               est.predict(X), rtol=1e-9, atol=1e-12)
+    assert isinstance(est.latex(0), str) and est.latex(0)
+    with pytest.raises(ValueError, match="index"):
+        est.sympy(len(rows))
+    # gplearn's mode keeps no front.
+    plain = SymbolicRegressor(**SMALL).fit(X, y)
+    assert len(plain.equations_) == 0
