@@ -6,8 +6,8 @@ For a problem (a training CSV, its features and target, and a held-out CSV), eac
 `SymbolicRegressor(objectives=["r2", "length"], max_length=60, max_time=T,
 population_size=1000, optimizer_iterations=10, n_threads=1)` (its other parameters its defaults,
 but for its caps on generations and evaluations, raised so that the time is its budget as it is
-normfit's; with the default cap of 10^6 evaluations it stopped after about 66 generations of
-the DFG, well inside 300 s) at the same time (two processes,
+normfit's; on the DFG neither cap binds at 300 s: it runs about 68 generations in the time) at
+the same time (two processes,
 one thread each: on the 2-core machine they run side by side, under the same load). Every member
 of both fronts is then evaluated on the held-out points, and for each budget of operations the
 table gives the smallest largest absolute error among the members within it.
