@@ -353,7 +353,11 @@ impl Engine {
         let chosen = reg
             .params
             .nsga2
-            .then(|| reg.front().iter().position(|e| e.program == program))
+            .then(|| {
+                reg.front()
+                    .iter()
+                    .position(|e| e.program.plain() == program)
+            })
             .flatten();
         let v = serde_json::json!({
             "front": front,
