@@ -1,8 +1,8 @@
 //! `normfit bench [--quick] [--json FILE] [--with-gplearn]`: speed figures, measured in one run
 //! ([`normfit::bench::run`]), printed as text and optionally written as JSON.
 
+use normfit::Result;
 use normfit::bench::{self, Options};
-use normfit::{Error, Result};
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
@@ -32,8 +32,7 @@ pub fn run(a: Args) -> Result<()> {
     let report = bench::run(opts, &|step| normfit::say_err!("normfit bench: {step}"))?;
     super::write_output(std::path::Path::new("-"), &report.text())?;
     if let Some(path) = &a.json {
-        let text =
-            serde_json::to_string_pretty(&report).map_err(|e| Error::data("bench", e))? + "\n";
+        let text = super::pretty_json("bench", &report)?;
         super::write_output(path, &text)?;
     }
     Ok(())

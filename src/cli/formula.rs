@@ -50,10 +50,7 @@ pub fn run(a: Args) -> Result<()> {
     if a.front {
         let front = normfit::front::front(&fit)?;
         let out = if a.json {
-            let mut s = serde_json::to_string_pretty(&front)
-                .map_err(|e| normfit::Error::data("formula", e.to_string()))?;
-            s.push('\n');
-            s
+            super::pretty_json("formula", &front)?
         } else {
             normfit::front::to_text(&front)
         };
@@ -64,10 +61,7 @@ pub fn run(a: Args) -> Result<()> {
         f.check(&fit)?;
     }
     let out = if a.json {
-        let mut s = serde_json::to_string_pretty(&f)
-            .map_err(|e| normfit::Error::data("formula", e.to_string()))?;
-        s.push('\n');
-        s
+        super::pretty_json("formula", &f)?
     } else {
         let mut s = match a.format {
             Some(Format::Latex) => f.latex.clone(),

@@ -257,6 +257,13 @@ pub(crate) fn stream_stdout<T: AsRef<[u8]>>(
     }
 }
 
+/// `v` as pretty-printed JSON with a final newline (`what` names it in the error).
+pub(crate) fn pretty_json<T: serde::Serialize>(what: &str, v: &T) -> normfit::Result<String> {
+    serde_json::to_string_pretty(v)
+        .map(|s| s + "\n")
+        .map_err(|e| normfit::Error::data(what, e.to_string()))
+}
+
 pub(crate) fn write_output(path: &std::path::Path, text: &str) -> normfit::Result<()> {
     if path.as_os_str() != "-" {
         return normfit::io::write_atomic(path, text.as_bytes());

@@ -10,7 +10,9 @@ use normfit::record::FitRecord;
 use std::path::Path;
 use std::process::Command;
 
-fn fit(out: &Path, threads: &str, extra: &[&str]) -> FitRecord {
+/// A short fit of the lobe's coefficient on the committed full-domain data (population 200, 12
+/// generations, seed 4) with `extra` flags on `threads` threads, and its record.
+pub(crate) fn fit(out: &Path, threads: &str, extra: &[&str]) -> FitRecord {
     let o = Command::new(env!("CARGO_BIN_EXE_normfit"))
         .args([
             "fit",

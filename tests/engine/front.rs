@@ -7,32 +7,10 @@ use common::*;
 use normfit::record::FitRecord;
 use std::path::{Path, PathBuf};
 
-/// A short front fit of the lobe's coefficient (the committed full-domain training data).
+/// A short front fit of the lobe's coefficient ([`crate::beyond_gplearn::fit`]).
 fn front_fit(dir: &Path) -> (PathBuf, FitRecord) {
     let out = dir.join("front.json");
-    let o = normfit(&[
-        "fit",
-        "--data",
-        "data/train_full.csv",
-        "--features",
-        "k,a2,s",
-        "--target",
-        "coef",
-        "--preset",
-        "front",
-        "--population-size",
-        "200",
-        "--generations",
-        "15",
-        "--random-state",
-        "3",
-        "--verbose",
-        "0",
-        "--out",
-        s(&out),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let rec = FitRecord::load(&out).unwrap();
+    let rec = crate::beyond_gplearn::fit(&out, "2", &["--preset", "front"]);
     (out, rec)
 }
 

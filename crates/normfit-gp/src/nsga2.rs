@@ -119,14 +119,12 @@ impl Survivors for Nsga2 {
                 .then(dist[b].total_cmp(&dist[a]))
                 .then(a.cmp(&b))
         });
-        order.truncate(self.population_size);
-        // The survivors in their old order (parents first), each with its crowded key.
-        order.sort_unstable();
-        let sign = m.sign();
         let mut keep = vec![false; all.len()];
-        for &i in &order {
+        for &i in order.iter().take(self.population_size) {
             keep[i] = true;
         }
+        // The survivors in their old order (parents first), each with its crowded key.
+        let sign = m.sign();
         let population = all
             .into_iter()
             .enumerate()

@@ -195,9 +195,7 @@ impl Polish {
             seconds: t0.elapsed().as_secs_f64(),
         })
     }
-}
 
-impl Polish {
     /// With `nsga2`: every member of `front` polished as the final program is (its constants
     /// tuned for the smallest largest residual, `rounds` x `iterations`, never worse than its
     /// own), in parallel and each on its own, rescored on every row of `problem` (its scaling is
