@@ -214,7 +214,7 @@ pub fn within(fit: &Fit, max_ops: usize) -> Result<Fit> {
     let members = members(fit)?;
     let n = members.len();
     let smallest = members.iter().map(|(m, p)| ops_of(m, p)).min().unwrap_or(0);
-    let Some((m, p)) = members.into_iter().rfind(|(m, p)| ops_of(m, p) <= max_ops) else {
+    let Some(i) = members.iter().rposition(|(m, p)| ops_of(m, p) <= max_ops) else {
         return Err(Error::param(
             "max_ops",
             max_ops,
@@ -224,6 +224,23 @@ pub fn within(fit: &Fit, max_ops: usize) -> Result<Fit> {
             ),
         ));
     };
+    let (m, p) = &members[i];
+    let mut out = member(fit, m, p, n)?;
+    out.chosen = out.chosen.map(|c| Chosen { max_ops, ..c });
+    Ok(out)
+}
+
+/// Every member of `fit`'s front as a fit of its own, smallest first (see [`member`]).
+pub fn member_fits(fit: &Fit) -> Result<Vec<Fit>> {
+    let members = members(fit)?;
+    let n = members.len();
+    members.iter().map(|(m, p)| member(fit, m, p, n)).collect()
+}
+
+/// `fit` with its program replaced by the front member `m` (program `p`, of `n`): the
+/// record's program and figures (raw fitness, R^2, length, depth) the member's, no polish, and
+/// `chosen` saying which (its `max_ops` the member's own operations).
+fn member(fit: &Fit, m: &FrontRecord, p: &Program, n: usize) -> Result<Fit> {
     let mut rec = fit.record.clone();
     let f = Some(rec.features.as_slice());
     rec.program = p.to_gplearn(f);
@@ -235,10 +252,10 @@ pub fn within(fit: &Fit, max_ops: usize) -> Result<Fit> {
     rec.oob_fitness = None;
     rec.r2 = m.r2;
     rec.polish = None;
-    let ops = ops_of(m, &p);
+    let ops = ops_of(m, p);
     let mut out = Fit::from_record(rec, &fit.path)?;
     out.chosen = Some(Chosen {
-        max_ops,
+        max_ops: ops,
         ops,
         members: n,
     });

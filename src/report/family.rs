@@ -7,7 +7,9 @@
 //! random points ([`crate::family::measure`]). Beside the fits: the published approximation
 //! where the family has one (Karis 2014 for `ggx-dfg`, shown only for the visibility it was
 //! made for) and baked tables of 16 x 16 and 32 x 32 texels with bilinear filtering, their
-//! texels rounded to f16 as an `RG16F` / `R16F` texture holds them.
+//! texels rounded to f16 as an `RG16F` / `R16F` texture holds them. Where a fit's record keeps
+//! a front (`--preset front`, `--pareto`), every member is measured on the same points and drawn
+//! against its operations beside the published approximation (`front.png`).
 
 use crate::codegen::family::{Served, common_domain, family_of, function_name, serve};
 use crate::error::{Error, Result};
@@ -53,6 +55,8 @@ pub struct FamilyReport {
     pub points: usize,
     /// The rows, fits first.
     pub rows: Vec<Row>,
+    /// The fronts of the fits that record one, beside the published approximation.
+    pub fronts: Vec<FrontCurve>,
     /// Each fit's absolute error on the grid (`[fit][i][j]`), for the heat maps.
     #[serde(skip)]
     pub grid_errors: Vec<(String, Vec<Vec<f64>>)>,
@@ -69,6 +73,49 @@ fn f16(v: f64) -> f64 {
     let e = v.abs().log2().floor().max(-14.0);
     let q = (e - 10.0).exp2();
     (v / q).round() * q
+}
+
+/// A fit's front on the report's points: each member's operations, counted as the rows count
+/// a fit's (its simplified formula and the derived inputs it reads), and its largest absolute
+/// error.
+#[derive(Debug, Clone, Serialize)]
+pub struct FrontCurve {
+    /// The fit.
+    pub fit: String,
+    /// Its output.
+    pub output: String,
+    /// `(ops, max abs error)` of each member, by operations.
+    pub members: Vec<(usize, f64)>,
+}
+
+/// The front of served fit `s` on `sample`, where its record keeps one.
+fn front_curve(
+    s: &Served,
+    fam: &crate::family::Family,
+    sample: &Sample,
+) -> Result<Option<FrontCurve>> {
+    if s.fit.record.front.as_ref().is_none_or(Vec::is_empty) {
+        return Ok(None);
+    }
+    let members = crate::front::member_fits(&s.fit)?
+        .iter()
+        .map(|m| {
+            let f = crate::formula::formula(m)?;
+            let values = m.family_eval(fam, &sample.points)?;
+            Ok((
+                f.ops + f.ops_inputs.unwrap_or(0),
+                sample.errors(&values, s.output).max_abs,
+            ))
+        })
+        .collect::<Result<Vec<(usize, f64)>>>()?;
+    // By operations as counted here (simplification does not keep the search's order).
+    let mut members = members;
+    members.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    Ok(Some(FrontCurve {
+        fit: s.fit.name.clone(),
+        output: fam.outputs[s.output].to_string(),
+        members,
+    }))
 }
 
 /// The model of the fits `fits` (one family).
@@ -93,6 +140,10 @@ pub fn compute(fits: &[Fit]) -> Result<FamilyReport> {
         let values = s.fit.family_eval(f, &sample.points)?;
         grid_errors.push((s.fit.name.clone(), sample.grid_errors(&values, s.output)));
     }
+    let fronts = served
+        .iter()
+        .filter_map(|s| front_curve(s, f, &sample).transpose())
+        .collect::<Result<Vec<_>>>()?;
     if let Some(p) = f.published.filter(|p| Some(p.visibility) == fam.visibility) {
         let values: Vec<Vec<f64>> = sample.points.iter().map(|x| (p.eval)(x)).collect();
         for (o, out) in f.outputs.iter().enumerate() {
@@ -147,6 +198,7 @@ pub fn compute(fits: &[Fit]) -> Result<FamilyReport> {
             .join(" x "),
         points: sample.points.len(),
         rows,
+        fronts,
         grid_errors,
         levels,
     })
@@ -185,7 +237,74 @@ pub fn markdown(r: &FamilyReport) -> String {
     for (name, _) in &r.grid_errors {
         s += &format!("\n![absolute error of {name}](heatmap_{name}.png)\n");
     }
+    if !r.fronts.is_empty() {
+        s += "\n## Error against operations: the fits' fronts\n\nEach member of a fit's front (its simplified formula and the derived inputs it reads, as counted above) with its max abs error on the same points, beside the published approximation where there is one.\n\n| fit | output | ops: max abs error |\n|---|---|---|\n";
+        for c in &r.fronts {
+            let cells: Vec<String> = c
+                .members
+                .iter()
+                .map(|(o, e)| format!("{o}: {}", e3(*e)))
+                .collect();
+            s += &format!("| {} | {} | {} |\n", c.fit, c.output, cells.join(", "));
+        }
+        s += "\n![error against operations](front.png)\n";
+    }
     s
+}
+
+/// The chart of the fronts: one panel per output, each fit's front and the published rows.
+#[cfg(feature = "plots")]
+fn front_chart(r: &FamilyReport, path: &Path) -> Result<()> {
+    use super::plots::{Mark, Panel, Series, draw_panels, grid_for};
+    let mut outputs: Vec<&str> = Vec::new();
+    for c in &r.fronts {
+        if !outputs.contains(&c.output.as_str()) {
+            outputs.push(&c.output);
+        }
+    }
+    let panels: Vec<Panel> = outputs
+        .iter()
+        .map(|&out| {
+            let mut series: Vec<Series> = r
+                .fronts
+                .iter()
+                .filter(|c| c.output == out)
+                .map(|c| Series {
+                    label: format!("normfit front ({})", c.fit),
+                    points: c.members.iter().map(|&(o, e)| (o as f64, e)).collect(),
+                    mark: Mark::LinePoints,
+                })
+                .collect();
+            // The fits' own rows and the published ones: any row with operations that is not a
+            // fit of this report's.
+            for row in r
+                .rows
+                .iter()
+                .filter(|w| w.output == out && !w.name.starts_with("normfit "))
+            {
+                if let Some(o) = row.ops {
+                    series.push(Series {
+                        // A published approximation computes every output in its operations.
+                        label: format!(
+                            "{} ({o} ops, all outputs)",
+                            row.name.split(" (").next().unwrap_or(&row.name)
+                        ),
+                        points: vec![(o as f64, row.errors.max_abs)],
+                        mark: Mark::Points,
+                    });
+                }
+            }
+            Panel {
+                title: format!("{out}: max abs error against operations"),
+                x_desc: "operations".into(),
+                y_desc: "max abs error".into(),
+                log_x: false,
+                log_y: true,
+                series,
+            }
+        })
+        .collect();
+    draw_panels(path, &panels, grid_for(panels.len(), 2), (1200, 520))
 }
 
 /// Writes `report.md`, `summary.json` and the heat maps of the model into `out`.
@@ -194,6 +313,10 @@ pub fn write(r: &FamilyReport, out: &Path) -> Result<()> {
     crate::io::write_atomic(&out.join("report.md"), markdown(r).as_bytes())?;
     let json = serde_json::to_string_pretty(r).map_err(|e| Error::data("report", e))? + "\n";
     crate::io::write_atomic(&out.join("summary.json"), json.as_bytes())?;
+    #[cfg(feature = "plots")]
+    if !r.fronts.is_empty() {
+        front_chart(r, &out.join("front.png"))?;
+    }
     #[cfg(feature = "plots")]
     for (name, grid) in &r.grid_errors {
         // Every fourth level: a readable 9 x 9 map of the 33 x 33 grid.

@@ -214,3 +214,30 @@ fn sweep_and_quick_reproduce_write_their_files() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("seed 1"), "progress on stderr: {err}");
 }
+
+#[test]
+fn a_family_report_draws_each_fits_front_beside_the_published_approximation() {
+    let dir = temp_dir("report-front");
+    let o = normfit(&["report", "--fits", "fits/dfg/b.json", "--out", s(&dir)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let rec = normfit::record::FitRecord::load(Path::new("fits/dfg/b.json")).unwrap();
+    let fronts = v["fronts"].as_array().unwrap();
+    assert_eq!(fronts.len(), 1);
+    let members = fronts[0]["members"].as_array().unwrap();
+    assert_eq!(members.len(), rec.front.unwrap().len());
+    let ops: Vec<u64> = members.iter().map(|m| m[0].as_u64().unwrap()).collect();
+    assert!(ops.windows(2).all(|w| w[0] <= w[1]), "{ops:?}");
+    // Measured, not copied: every error finite, and the largest member far better than the
+    // smallest (a constant).
+    let err: Vec<f64> = members.iter().map(|m| m[1].as_f64().unwrap()).collect();
+    assert!(err.iter().all(|e| e.is_finite() && *e > 0.0), "{err:?}");
+    assert!(err[err.len() - 1] < 0.1 * err[0], "{err:?}");
+    assert_png(&dir.join("front.png"));
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(
+        md.contains("![error against operations](front.png)"),
+        "{md}"
+    );
+}
