@@ -21,6 +21,10 @@ pub struct Args {
     /// With --pareto (implied): the output's program is the front's best of at most this length.
     #[arg(long, allow_hyphen_values = true, value_parser = super::whole::<usize>("pareto_max_length"))]
     pareto_max_length: Option<usize>,
+    /// With --preset front (or --pareto): the output's program is the most accurate member of
+    /// the front within this many operations as evaluated (its front stays whole).
+    #[arg(long, allow_hyphen_values = true, value_parser = super::whole::<usize>("max_ops"), conflicts_with = "pareto_max_length")]
+    max_ops: Option<usize>,
     /// The domain to record instead of the data's bounding box, e.g. 'n=1:1000,k=1:5,Q=0.1:0.9'
     /// (finite; each range must contain the data's; random samples never reach the ends
     /// exactly).
@@ -56,7 +60,7 @@ enum ResidualsArg {
 
 pub fn run(a: Args) -> Result<()> {
     let mut params = a.gp.apply(fit_base())?;
-    if a.pareto_max_length.is_some() {
+    if a.pareto_max_length.is_some() || (a.max_ops.is_some() && !params.nsga2) {
         params.pareto = true;
     }
     let to_stdout = a.out.as_os_str() == "-";
@@ -97,6 +101,7 @@ pub fn run(a: Args) -> Result<()> {
     let opts = RecordOptions {
         domain: a.domain.unwrap_or_default(),
         pareto_max_length: a.pareto_max_length,
+        max_ops: a.max_ops,
         family,
     };
     let polish_relative = params.polish.is_some_and(|p| p.relative);

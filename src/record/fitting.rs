@@ -19,6 +19,9 @@ pub struct RecordOptions {
     pub domain: DomainSpec,
     /// With `pareto`: the record's program is the front's best of at most this length.
     pub pareto_max_length: Option<usize>,
+    /// With a front: the record's program is its most accurate member within this many
+    /// operations as evaluated.
+    pub max_ops: Option<usize>,
     /// The integral family the data tabulates (with its options); `None`: the family whose
     /// parameters the data's columns hold and whose output is the target, else the lobe.
     pub family: Option<crate::family::FamilyRef>,
@@ -324,7 +327,8 @@ impl FitRecord {
 }
 
 /// The program a record keeps: the fit's (scaled) result, or with `pareto_max_length` the
-/// longest front entry within it; with its raw and out-of-bag fitness.
+/// longest front entry within it, or with `max_ops` the largest (most accurate) member within
+/// that many operations; with its raw and out-of-bag fitness.
 fn chosen_program(
     reg: &SymbolicRegressor,
     opts: &RecordOptions,
@@ -340,6 +344,20 @@ fn chosen_program(
             ),
         ));
     }
+    if let Some(max_ops) = opts.max_ops {
+        let front = reg.front();
+        let smallest = front.iter().map(|e| e.ops).min();
+        let pick = front.iter().rfind(|e| e.ops <= max_ops).ok_or_else(|| {
+            Error::param(
+                "max_ops",
+                max_ops,
+                &smallest.map_or("a fit with a front".to_string(), |s| {
+                    format!("at least {s}, the smallest member of the front")
+                }),
+            )
+        })?;
+        return Ok((pick.program.plain(), pick.raw_fitness, None));
+    }
     let chosen = match opts.pareto_max_length {
         Some(max_len) => {
             let pick = reg
@@ -349,7 +367,7 @@ fn chosen_program(
                 .ok_or_else(|| {
                     Error::param("pareto_max_length", max_len, "a length the front reaches")
                 })?;
-            (pick.program.clone(), pick.raw_fitness, None)
+            (pick.program.plain(), pick.raw_fitness, None)
         }
         None => (best.scaled_program(), best.raw_fitness, best.oob_fitness),
     };
@@ -399,7 +417,7 @@ fn front_records(reg: &SymbolicRegressor, f: Option<&[String]>) -> Vec<FrontReco
 /// What the polish did (absent when a front entry was picked instead of the result).
 fn polish_record(reg: &SymbolicRegressor, opts: &RecordOptions) -> Option<PolishRecord> {
     reg.polished()
-        .filter(|_| opts.pareto_max_length.is_none())
+        .filter(|_| opts.pareto_max_length.is_none() && opts.max_ops.is_none())
         .map(|p| PolishRecord {
             candidates: p.candidates,
             rank: p.rank,

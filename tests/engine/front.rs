@@ -130,3 +130,55 @@ fn codegen_max_ops_serves_the_most_accurate_member_within_the_budget_and_says_so
     let o = normfit(&["formula", "--fit", "fits/paper_low.json", "--front"]);
     assert_usage_error(&o, "front");
 }
+
+#[test]
+fn fit_max_ops_keeps_the_whole_front_and_records_the_most_accurate_member_within_the_budget() {
+    let dir = temp_dir("front-fit-max-ops");
+    let (_, whole) = front_fit(&dir);
+    let front = whole.front.unwrap();
+    let ops: Vec<usize> = front.iter().map(|m| m.ops.unwrap()).collect();
+    let k = ops.len() / 2;
+    let budget = (ops[k + 1] - 1).to_string();
+    let out = dir.join("narrowed.json");
+    let rec = crate::beyond_gplearn::fit(&out, "1", &["--preset", "front", "--max-ops", &budget]);
+    // The same search (same seed, any thread count), its front whole, its program member k.
+    assert_eq!(rec.front.as_ref().unwrap(), &front);
+    assert_eq!(rec.program, front[k].program);
+    assert_eq!(rec.raw_fitness, front[k].raw_fitness);
+    assert!(rec.polish.is_none());
+    if ops[0] > 0 {
+        let o = normfit(&[
+            "fit",
+            "--data",
+            "data/train_full.csv",
+            "--features",
+            "k,a2,s",
+            "--target",
+            "coef",
+            "--population-size",
+            "200",
+            "--generations",
+            "12",
+            "--random-state",
+            "4",
+            "--preset",
+            "front",
+            "--max-ops",
+            &(ops[0] - 1).to_string(),
+            "--verbose",
+            "0",
+            "--out",
+            s(&dir.join("none.json")),
+        ]);
+        // Known only once the front is: the fit's notes come first, the refusal last.
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        let last = err.trim_end().lines().last().unwrap_or("");
+        assert!(
+            last.contains("max_ops") && last.contains("smallest member"),
+            "{err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(!dir.join("none.json").exists());
+    }
+}
