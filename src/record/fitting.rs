@@ -326,6 +326,9 @@ impl FitRecord {
     }
 }
 
+/// A front member's size by one measure.
+type MemberSize = fn(&crate::gp::FrontEntry) -> usize;
+
 /// The program a record keeps: the fit's (scaled) result, or with `pareto_max_length` the
 /// longest front entry within it, or with `max_ops` the largest (most accurate) member within
 /// that many operations; with its raw and out-of-bag fitness.
@@ -344,29 +347,25 @@ fn chosen_program(
             ),
         ));
     }
-    if let Some(max_ops) = opts.max_ops {
-        let front = reg.front();
-        let smallest = front.iter().map(|e| e.ops).min();
-        let pick = front.iter().rfind(|e| e.ops <= max_ops).ok_or_else(|| {
-            Error::param(
-                "max_ops",
-                max_ops,
-                &smallest.map_or("a fit with a front".to_string(), |s| {
-                    format!("at least {s}, the smallest member of the front")
-                }),
-            )
-        })?;
-        return Ok((pick.program.plain(), pick.raw_fitness, None));
-    }
-    let chosen = match opts.pareto_max_length {
-        Some(max_len) => {
-            let pick = reg
-                .front()
-                .iter()
-                .rfind(|e| e.program.len() <= max_len)
-                .ok_or_else(|| {
-                    Error::param("pareto_max_length", max_len, "a length the front reaches")
-                })?;
+    // A front member by a budget: operations as evaluated, or nodes.
+    let budget: Option<(&str, usize, MemberSize)> = match (opts.max_ops, opts.pareto_max_length) {
+        (Some(m), _) => Some(("max_ops", m, |e| e.ops)),
+        (None, Some(m)) => Some(("pareto_max_length", m, |e| e.program.len())),
+        (None, None) => None,
+    };
+    let chosen = match budget {
+        Some((name, limit, size)) => {
+            let front = reg.front();
+            let pick = front.iter().rfind(|e| size(e) <= limit).ok_or_else(|| {
+                let smallest = front.iter().map(size).min();
+                Error::param(
+                    name,
+                    limit,
+                    &smallest.map_or("a fit with a front".to_string(), |s| {
+                        format!("at least {s}, the smallest member of the front")
+                    }),
+                )
+            })?;
             (pick.program.plain(), pick.raw_fitness, None)
         }
         None => (best.scaled_program(), best.raw_fitness, best.oob_fitness),
