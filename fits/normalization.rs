@@ -10,7 +10,7 @@
 ///
 /// * R^2 on its training data: 0.999865737544
 /// * Max energy error |coef * 2 pi * Int - 1| (paper normalization) over its domain's
-///   k = 1, 2, 3, 4, 5; Q = 0.1, 0.2, 0.3, 0.4; integer n in [k+1, 1000]: 0.1190
+///   k = 1, 2, 3, 4, 5; Q = 0.1, 0.2, 0.3, 0.4; integer n in [1, 1000]: 0.1588
 /// * Domain (training ranges): n in [1, 1000], k in [1, 5], Q in [0.1, 0.4]
 /// * Operations: 37 in the program, 26 after simplification (constant folding,
 ///   exact identities, shared subexpressions); the result is bit-for-bit the engine's.
@@ -76,7 +76,7 @@ pub fn coef_paper_low(n: f64, k: f64, q: f64) -> f64 {
 ///
 /// * R^2 on its training data: 0.999984096588
 /// * Max energy error |coef * 2 pi * Int - 1| (paper normalization) over its domain's
-///   k = 1, 2, 3, 4, 5; Q = 0.5, 0.6, 0.7, 0.8, 0.9; integer n in [k+1, 1000]: 0.0578
+///   k = 1, 2, 3, 4, 5; Q = 0.5, 0.6, 0.7, 0.8, 0.9; integer n in [1, 1000]: 0.1987
 /// * Domain (training ranges): n in [1, 1000], k in [1, 5], Q in [0.5, 0.9]
 /// * Operations: 94 in the program, 48 after simplification (constant folding,
 ///   exact identities, shared subexpressions); the result is bit-for-bit the engine's.
@@ -172,14 +172,14 @@ pub fn coef_paper_high(n: f64, k: f64, q: f64) -> f64 {
 /// `coef(n, k, Q)` from the most accurate fit (the lowest max energy error over its own
 /// domain) whose training domain holds the point; `None` outside every domain (and for NaN).
 ///
-/// * `coef_paper_high`: n in [1, 1000], k in [1, 5], Q in [0.5, 0.9]
 /// * `coef_paper_low`: n in [1, 1000], k in [1, 5], Q in [0.1, 0.4]
+/// * `coef_paper_high`: n in [1, 1000], k in [1, 5], Q in [0.5, 0.9]
 pub fn coef(n: f64, k: f64, q: f64) -> Option<f64> {
-    if within(n, 1.0, 1000.0) && within(k, 1.0, 5.0) && within(q, 0.5, 0.9) {
-        return Some(coef_paper_high(n, k, q));
-    }
     if within(n, 1.0, 1000.0) && within(k, 1.0, 5.0) && within(q, 0.1, 0.4) {
         return Some(coef_paper_low(n, k, q));
+    }
+    if within(n, 1.0, 1000.0) && within(k, 1.0, 5.0) && within(q, 0.5, 0.9) {
+        return Some(coef_paper_high(n, k, q));
     }
     None
 }

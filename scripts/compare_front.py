@@ -20,6 +20,10 @@ Problems by name:
   dfg-A, dfg-B   data/grid_dfg.csv (ggx-dfg, Schlick), six inputs; held out: 200 random points
                  (`normfit grid --family ggx-dfg --random 200 --seed 31 --derived`)
   albedo-E       data/grid_albedo.csv (ggx-albedo), five inputs; held out likewise (seed 31)
+  dfgc-A, dfgc-B the split sum under the height-correlated Smith term (Filament's): its default grid
+                 (`normfit grid --family ggx-dfg --visibility smith-correlated --derived`, made on
+                 the fly), the same six inputs; held out likewise (seed 31). Problems kept for the
+                 check: no setting was chosen on them.
 or any CSV: --data F --features a,b --target y --test G.
 
 Writes target/compare_front/<problem>.json and .md (the table). Needs
@@ -30,6 +34,7 @@ scripts/requirements-compare.txt (pyoperon).
 import argparse
 import json
 import os
+import shlex
 import subprocess
 import sys
 import tempfile
@@ -43,10 +48,14 @@ from scriptlib import ROOT, normfit_binary  # noqa: E402
 BUDGETS = [10, 16, 20, 26, 31, 36]
 DFG = "n_dot_v,roughness,alpha,one_minus_mu,one_minus_mu_5,alpha_share"
 ALBEDO = "mu,roughness,alpha,one_minus_mu,alpha_share"
+# name: (training CSV, or None to make the family's default grid; features; target; family;
+# the family's extra grid arguments)
 PROBLEMS = {
-    "dfg-A": ("data/grid_dfg.csv", DFG, "A", "ggx-dfg"),
-    "dfg-B": ("data/grid_dfg.csv", DFG, "B", "ggx-dfg"),
-    "albedo-E": ("data/grid_albedo.csv", ALBEDO, "E", "ggx-albedo"),
+    "dfg-A": ("data/grid_dfg.csv", DFG, "A", "ggx-dfg", []),
+    "dfg-B": ("data/grid_dfg.csv", DFG, "B", "ggx-dfg", []),
+    "albedo-E": ("data/grid_albedo.csv", ALBEDO, "E", "ggx-albedo", []),
+    "dfgc-A": (None, DFG, "A", "ggx-dfg", ["--visibility", "smith-correlated"]),
+    "dfgc-B": (None, DFG, "B", "ggx-dfg", ["--visibility", "smith-correlated"]),
 }
 HELD_OUT_SEED = 31
 
@@ -144,6 +153,8 @@ def main():
     ap.add_argument("--time", type=float, default=300.0)
     ap.add_argument("--seeds", type=int, default=1, help="seeds 1..N, one run of each engine")
     ap.add_argument("--out", default=os.path.join(ROOT, "target", "compare_front"))
+    ap.add_argument("--normfit-args", default="",
+                    help="more `normfit fit` flags after the preset's (e.g. a setting tried)")
     ap.add_argument("--pyoperon-worker", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--seed", type=int, default=1, help=argparse.SUPPRESS)
     ap.add_argument("--pyoperon-out", help=argparse.SUPPRESS)
@@ -158,21 +169,27 @@ def main():
     if args.data:
         if not (args.features and args.target and args.test):
             raise SystemExit("compare_front: --data needs --features, --target and --test")
-        data, feats, target, family = args.data, args.features, args.target, None
+        data, feats, target, family, extra = args.data, args.features, args.target, None, []
         name = args.problem
     else:
         if args.problem not in PROBLEMS:
             raise SystemExit(f"compare_front: --problem: one of {', '.join(PROBLEMS)}")
-        data, feats, target, family = PROBLEMS[args.problem]
-        data = os.path.join(ROOT, data)
+        data, feats, target, family, extra = PROBLEMS[args.problem]
         name = args.problem
     tmp = tempfile.mkdtemp(prefix="compare_front_")
+    if family is not None and data is None:
+        data = os.path.join(tmp, "train.csv")
+        with open(data, "w") as fh:
+            subprocess.run([exe, "grid", "--family", family, *extra, "--derived"], stdout=fh,
+                           check=True)
+    elif family is not None:
+        data = os.path.join(ROOT, data)
     test = args.test
     if test is None:
         test = os.path.join(tmp, "held_out.csv")
         with open(test, "w") as fh:
-            subprocess.run([exe, "grid", "--family", family, "--random", "200", "--seed",
-                            str(HELD_OUT_SEED), "--derived"], stdout=fh, check=True)
+            subprocess.run([exe, "grid", "--family", family, *extra, "--random", "200",
+                            "--seed", str(HELD_OUT_SEED), "--derived"], stdout=fh, check=True)
     features = feats.split(",")
     xt, yt = columns(test, features, target)
     rows = []
@@ -184,7 +201,8 @@ def main():
         nf = subprocess.Popen([exe, "fit", "--data", data, "--features", feats, "--target",
                                target, "--preset", "front", "--function-set",
                                "add,sub,mul,div,sqrt", "--max-time", repr(args.time),
-                               "--n-jobs", "1", "--random-state", str(seed), "--out", rec],
+                               "--n-jobs", "1", "--random-state", str(seed), "--out", rec,
+                               *shlex.split(args.normfit_args)],
                               stdout=subprocess.DEVNULL,
                               stderr=open(os.path.join(tmp, f"normfit_{seed}.log"), "w"))
         po = subprocess.Popen([sys.executable, __file__, "--pyoperon-worker", "--data", data,

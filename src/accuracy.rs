@@ -108,7 +108,8 @@ impl Cell {
     }
 
     /// [`Cell::span`] with at most `cap` values of `n` (every integer up to `cap` of them, else
-    /// the first tenth of them and then log-spaced ones).
+    /// the first tenth of them and then log-spaced ones), and the span's ends where they are not
+    /// integers (a domain that starts at n = 1.02 is measured there too).
     pub fn span_at_most(
         q: f64,
         k: f64,
@@ -119,7 +120,14 @@ impl Cell {
     ) -> Result<Cell> {
         let (lo, hi) = (n_lo.ceil(), n_hi.floor());
         let mut n: Vec<f64> = if lo <= hi {
-            cell_integers(lo, hi, cap.max(10))
+            let mut v = cell_integers(lo, hi, cap.max(10));
+            if n_lo < lo {
+                v.insert(0, n_lo);
+            }
+            if n_hi > hi {
+                v.push(n_hi);
+            }
+            v
         } else {
             vec![n_lo, n_hi]
         };
@@ -192,23 +200,56 @@ pub const CELL_INTEGERS: usize = 20_000;
 /// text says so ([`cells_text`]).
 pub const DOMAIN_INTEGRALS: usize = 200_000;
 
-/// Whether a cell's `n` are every integer of their span (else a log-spaced sample).
+/// The integers among a cell's `n` (its ends may not be).
+fn integers(c: &Cell) -> impl Iterator<Item = f64> + '_ {
+    c.n.iter().copied().filter(|v| v.fract() == 0.0)
+}
+
+/// Whether a cell's `n` hold every integer of their span (else a log-spaced sample).
 fn every_integer(c: &Cell) -> bool {
     match (c.n.first(), c.n.last()) {
-        (Some(a), Some(b)) => (b - a + 1.0) as usize == c.n.len(),
+        (Some(a), Some(b)) if a.ceil() <= b.floor() => {
+            (b.floor() - a.ceil() + 1.0) as usize == integers(c).count()
+        }
         _ => true,
     }
 }
 
-/// The Table 2 cells of a fit, inside its domain only: its degrees and levels
-/// ([`Fit::k_samples`], [`Fit::q_samples`], the range's ends included), `n` over the integers
-/// from `k+1` (the paper's definition) to the top of its own `n` range, its normalization.
+/// Whether a cell's span has an end that is not an integer (measured there too).
+fn real_ends(c: &Cell) -> bool {
+    c.n.first().is_some_and(|v| v.fract() != 0.0) || c.n.last().is_some_and(|v| v.fract() != 0.0)
+}
+
+/// The energy-error cells of a fit's whole domain, what every stated max energy error is over:
+/// its degrees and levels ([`Fit::k_samples`], [`Fit::q_samples`], the range's ends included),
+/// `n` over the fit's own `n` span at each `k` ([`Fit::n_span`]: from `k+1` where the fit was
+/// trained on `n >= k+1` only, else from the bottom of its `n` range, below `k+1` too), its
+/// ends and the integers between, its normalization.
 pub fn domain_cells(fit: &Fit) -> Result<Vec<Cell>> {
+    cells(fit, false)
+}
+
+/// The fit's Table 2 cells, the paper's definition: [`domain_cells`] with `n` from `k+1` (where
+/// the domain starts below it, that part is left out: the report's Table 2 compares with the
+/// paper's, and says so; the domain-wide figure is [`domain_cells`]'s).
+pub fn table2_cells(fit: &Fit) -> Result<Vec<Cell>> {
+    cells(fit, true)
+}
+
+/// Whether [`table2_cells`] leave part of the fit's domain out (some `k` whose `n` span starts
+/// below `k+1`).
+pub fn table2_leaves_out(fit: &Fit) -> bool {
+    fit.k_samples()
+        .into_iter()
+        .any(|k| fit.n_span(k).is_some_and(|(lo, _)| lo < k + 1.0))
+}
+
+fn cells(fit: &Fit, from_k_plus_one: bool) -> Result<Vec<Cell>> {
     let mut specs = Vec::new();
     for q in fit.q_samples() {
         for k in fit.k_samples() {
             if let Some((lo, hi)) = fit.n_span(k) {
-                let lo = lo.max(k + 1.0);
+                let lo = if from_k_plus_one { lo.max(k + 1.0) } else { lo };
                 if lo <= hi {
                     specs.push((q, k, lo, hi));
                 }
@@ -246,15 +287,20 @@ pub fn cells_text(cells: &[Cell]) -> String {
         .filter_map(|c| c.n.first().map(|n| n - c.k))
         .map(|d| d.to_string())
         .collect();
+    let bottom = cells
+        .iter()
+        .filter_map(|c| c.n.first().copied())
+        .fold(f64::INFINITY, f64::min);
     let n_from = if !n_lo.is_empty() && n_lo.iter().all(|d| d == "1") {
         "k+1".to_string()
+    } else if cells
+        .iter()
+        .all(|c| c.n.first() == Some(&(c.k + 1.0).max(bottom)))
+    {
+        // From k+1, but not below the data's smallest n.
+        format!("max(k+1, {})", crate::io::fmt_f64(bottom))
     } else {
-        crate::io::fmt_f64(
-            cells
-                .iter()
-                .filter_map(|c| c.n.first().copied())
-                .fold(f64::INFINITY, f64::min),
-        )
+        crate::io::fmt_f64(bottom)
     };
     let n_to = cells
         .iter()
@@ -267,13 +313,21 @@ pub fn cells_text(cells: &[Cell]) -> String {
         let head = cells
             .iter()
             .filter(|c| !every_integer(c))
-            .map(|c| c.n.windows(2).take_while(|w| w[1] - w[0] == 1.0).count() + 1)
+            .map(|c| {
+                let v: Vec<f64> = integers(c).collect();
+                v.windows(2).take_while(|w| w[1] - w[0] == 1.0).count() + 1
+            })
             .min()
             .unwrap_or(0);
         format!(" (the first {head} integers, then log-spaced ones)")
     };
+    let (what, ends) = if cells.iter().any(real_ends) {
+        ("n", ": its ends and the integers between")
+    } else {
+        ("integer n", "")
+    };
     format!(
-        "k = {}; Q = {}; integer n in [{n_from}, {}]{sampled}",
+        "k = {}; Q = {}; {what} in [{n_from}, {}]{ends}{sampled}",
         list(cells.iter().map(|c| c.k).collect()),
         list(cells.iter().map(|c| c.q).collect()),
         crate::io::fmt_f64(n_to)

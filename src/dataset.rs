@@ -130,7 +130,7 @@ impl Table {
                     Error::data(
                         &origin,
                         format!(
-                            "line {}, column '{}': '{field}' is not a number",
+                            "line {}, column '{}': not a number (allowed: a decimal number such as 0.25, -3 or 1e-3)",
                             i + 2,
                             names[j]
                         ),

@@ -1,6 +1,8 @@
 //! `normfit formula`: a fit's program simplified into a formula a person can print
 //! ([`crate::simplify`]), and checked: the formula against the program on the training rows
-//! and on 10^4 random points of the fit's domain, the largest relative difference reported.
+//! and on 10^4 random points of the fit's domain (the material's for the lobe, the family's
+//! parameters for a family, each feature's recorded range for generic data), the largest
+//! relative difference reported.
 
 use crate::error::{Error, Result};
 use crate::gp::{Columns, Evaluator};
@@ -90,6 +92,18 @@ pub fn formula(fit: &Fit) -> Result<Formula> {
     // The check's points within its budget: the training rows, then random ones.
     let allowed = (CHECK_BUDGET / (2 * s.ops + 1)).max(MIN_CHECK_POINTS);
     let (cols, count, ops_inputs) = match fit.family() {
+        None if !fit.is_lobe() => {
+            let cols = fit.generic_columns(allowed, RANDOM_POINTS, SEED)?;
+            let cols: Vec<Vec<f64>> = cols
+                .into_iter()
+                .map(|mut c| {
+                    c.truncate(allowed);
+                    c
+                })
+                .collect();
+            let count = cols.first().map_or(0, Vec::len);
+            (cols, count, None)
+        }
         None => {
             let (mut pts, _) = fit.training_data()?;
             pts.truncate(allowed);

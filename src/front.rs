@@ -28,6 +28,8 @@ pub enum DomainMeasure {
     AbsoluteError,
     /// The lobe's largest energy error over the Table 2 cells of the domain.
     EnergyError,
+    /// Nothing: a fit of generic data has no exact values to measure against.
+    None,
 }
 
 /// One member of the front.
@@ -42,8 +44,8 @@ pub struct Row {
     /// The largest residual on the training rows, where the front was polished.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub train_max_residual: Option<f64>,
-    /// The largest error over the fit's domain ([`Front::measure`]).
-    pub domain_error: f64,
+    /// The largest error over the fit's domain ([`Front::measure`]; `None` for generic data).
+    pub domain_error: Option<f64>,
     /// The program in gplearn syntax.
     pub program: String,
 }
@@ -105,7 +107,7 @@ type Measure = Box<dyn Fn(&Program) -> Result<f64>>;
 struct Truth {
     measure: DomainMeasure,
     points: usize,
-    eval: Measure,
+    eval: Option<Measure>,
 }
 
 fn truth(fit: &Fit) -> Result<Truth> {
@@ -128,21 +130,28 @@ fn truth(fit: &Fit) -> Result<Truth> {
             Ok(Truth {
                 measure: DomainMeasure::AbsoluteError,
                 points: n,
-                eval: Box::new(move |p| {
+                eval: Some(Box::new(move |p| {
                     let pred = Evaluator::new().eval(p, Columns::new(&cols, n)?);
                     Ok(crate::accuracy::worst(
                         pred.iter().zip(&exact).map(|(a, b)| (a - b).abs()),
                     ))
-                }),
+                })),
             })
         }
+        None if !fit.is_lobe() => Ok(Truth {
+            measure: DomainMeasure::None,
+            points: 0,
+            eval: None,
+        }),
         None => {
             let cells = crate::accuracy::domain_cells(fit)?;
             let fit = fit.clone();
             Ok(Truth {
                 measure: DomainMeasure::EnergyError,
                 points: cells.len(),
-                eval: Box::new(move |p| crate::accuracy::program_max_energy_error(&fit, p, &cells)),
+                eval: Some(Box::new(move |p| {
+                    crate::accuracy::program_max_energy_error(&fit, p, &cells)
+                })),
             })
         }
     }
@@ -161,7 +170,7 @@ pub fn front(fit: &Fit) -> Result<Front> {
                 length: m.length,
                 train_error: m.raw_fitness,
                 train_max_residual: m.max_residual,
-                domain_error: (t.eval)(&p)?,
+                domain_error: t.eval.as_ref().map(|e| e(&p)).transpose()?,
                 program: m.program.clone(),
             })
         })
@@ -180,6 +189,7 @@ pub fn to_text(f: &Front) -> String {
     let measure = match f.measure {
         DomainMeasure::AbsoluteError => format!("max |error| on {} domain points", f.points),
         DomainMeasure::EnergyError => format!("max energy error over {} cells", f.points),
+        DomainMeasure::None => "no domain error (generic data: no exact values)".to_string(),
     };
     let mut s = format!(
         "front of {} ({} members): ops as evaluated, training {}, {measure}\n",
@@ -193,13 +203,14 @@ pub fn to_text(f: &Front) -> String {
     );
     for r in &f.rows {
         s += &format!(
-            "{:>5} {:>6} {:>12.4e} {:>14} {:>12.4e}  {}\n",
+            "{:>5} {:>6} {:>12.4e} {:>14} {:>12}  {}\n",
             r.ops,
             r.length,
             r.train_error,
             r.train_max_residual
                 .map_or("-".to_string(), |v| format!("{v:.4e}")),
-            r.domain_error,
+            r.domain_error
+                .map_or("-".to_string(), |v| format!("{v:.4e}")),
             r.program
         );
     }

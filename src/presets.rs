@@ -62,15 +62,36 @@ pub fn accurate(base: Params) -> Params {
 /// `front` lists every member (program, training error, operations), each polished as
 /// `accurate`'s result is, and the record's program is the member PySR's `best` rule picks
 /// ([`crate::gp::nsga2::choose`]). Programs of at most [`FRONT_MAX_LENGTH`] nodes and no
-/// parsimony coefficient (the size is an objective of its own).
+/// parsimony coefficient (the size is an objective of its own); a population of
+/// [`FRONT_POPULATION`], tournaments of [`FRONT_TOURNAMENT`] and [`FRONT_LM_ITERATIONS`]
+/// Levenberg-Marquardt iterations on every child (chosen on the DFG's A and B,
+/// `docs/EXPERIMENTS.md`); an explicit `--population-size` or `--tournament-size` wins.
 pub fn front(base: Params) -> Params {
+    let acc = accurate(base);
     Params {
         nsga2: true,
         max_length: Some(FRONT_MAX_LENGTH),
         parsimony_coefficient: Parsimony::Fixed(0.0),
-        ..accurate(base)
+        population_size: FRONT_POPULATION,
+        tournament_size: FRONT_TOURNAMENT,
+        optimize_constants: acc.optimize_constants.map(|c| ConstOpt {
+            iterations: FRONT_LM_ITERATIONS,
+            ..c
+        }),
+        ..acc
     }
 }
+
+/// The population of `--preset front`: smaller than gplearn's 1000, so that a budget runs
+/// more generations of the (costlier) optimized children; crowding keeps every size in it.
+pub const FRONT_POPULATION: usize = 500;
+
+/// The tournament size of `--preset front` (over the crowded-comparison key): 3, a weaker
+/// pressure than `accurate`'s 5, so that the small members keep breeding.
+pub const FRONT_TOURNAMENT: usize = 3;
+
+/// The Levenberg-Marquardt iterations on every child under `--preset front` (`accurate`: 3).
+pub const FRONT_LM_ITERATIONS: usize = 5;
 
 /// The length limit of `--preset front`, in nodes (Operon's `max_length` in the comparison of
 /// `scripts/compare_front.py`).

@@ -109,6 +109,12 @@ fn the_readme_is_short_and_its_test_command_is_what_ci_runs() {
         "the Quickstart has exactly two commands: {lines:?}"
     );
     assert_eq!(lines[0], "cargo run --release -- reproduce");
+    // The slow tier (tests marked #[ignore = "slow tier: ..."]) runs in the README's command.
+    assert!(
+        lines[1].starts_with("cargo test --release -- --include-ignored"),
+        "the README test command runs the slow tier: {}",
+        lines[1]
+    );
     let ci = std::fs::read_to_string(root.join(".ci/run")).unwrap();
     assert_eq!(
         ci.trim_end().lines().last().unwrap(),
@@ -155,9 +161,9 @@ fn shell_lines(markdown: &str) -> Vec<String> {
 /// that runs it, and what that file holds to run it.
 const RUN_ELSEWHERE: &[(&str, &str, &str)] = &[
     (
-        "cargo test --release && python3 scripts/test_python.py && python3 scripts/check_gplearn.py --quick",
+        "cargo test --release -- --include-ignored && python3 scripts/test_python.py && python3 scripts/check_gplearn.py --quick",
         ".ci/run",
-        "cargo test --release && python3 scripts/test_python.py && python3 scripts/check_gplearn.py --quick",
+        "cargo test --release -- --include-ignored && python3 scripts/test_python.py && python3 scripts/check_gplearn.py --quick",
     ),
     (
         "python3 -m venv .venv && .venv/bin/pip install ./python",
@@ -223,6 +229,7 @@ impl Scratch {
 }
 
 #[test]
+#[ignore = "slow tier: the README test command runs it (cargo test --release -- --include-ignored)"]
 fn every_fenced_command_of_the_readme_and_guide_runs_as_shown_and_leaves_the_tracked_tree_unchanged()
  {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));

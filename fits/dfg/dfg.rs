@@ -33,6 +33,11 @@ pub fn ggx_dfg_b(n_dot_v: f32, roughness: f32) -> f32 {
 
 // The split sum's scale and bias (F0 * A + B), in the shape of Bevy's F_AB: 41 operations
 // (33 in the two formulas, 8 for the derived inputs they share).
+// Domain: n_dot_v in [0.02, 1] x roughness in [0.05, 1].
+// A: largest |error| against the exact integral there 8.704e-3 in f64, 8.704e-3 as written in f32 (ggx_dfg_a).
+// B: largest |error| against the exact integral there 8.245e-3 in f64, 8.245e-3 as written in f32 (ggx_dfg_b).
+// Outside the domain the formulas extrapolate and no error is stated: clamp NoV and
+// perceptual_roughness into it before the call.
 #[allow(non_snake_case, unused_variables)]
 pub fn F_AB(perceptual_roughness: f32, NoV: f32) -> [f32; 2] {
     let n_dot_v = NoV;

@@ -5,7 +5,21 @@ use normfit::Result;
 use normfit::codegen::{self, FixedValue, Form, Lang, Samplers, Scene, Target};
 use std::path::PathBuf;
 
-const SCENE_HELP: &str = "Scene file (--scene): a JSON object with 'materials' (fixed materials: a constant each) \
+const SCENE_HELP: &str = "What it emits, by the fits given:
+
+  the lobe's fits (coef of n, k, Q), no scene: pub fn coef_<stem>(n, k, q) per fit, its domain and measured energy \
+error in its comment (--lang wgsl or glsl: f32, the f32 error stated);
+  the lobe's fits with --scene: only what the scene's materials need (a constant per fixed material, a \
+specialized function per textured one), each naming the fit that serves it; --sampling adds their samplers;
+  a family's fits (ggx-dfg's A and B, ggx-albedo's E, ggx-albedo-avg's E_avg): one function per output, named \
+<family>_<output> (ggx_dfg_a(n_dot_v, roughness)), over the family's parameters, computing the derived inputs it \
+reads, its domain and largest error against the exact integral (f64 and f32) in its comment; --scene, --sampling, \
+--fixed and --module serve the lobe only;
+  ggx-dfg's A and B together: also F_AB(perceptual_roughness, NoV), both in Bevy's shape, their inputs computed \
+once, with its domain and both errors stated;
+  --max-ops N: each fit served by the most accurate member of its front within N operations.
+
+Scene file (--scene): a JSON object with 'materials' (fixed materials: a constant each) \
 and/or 'textured' (a specialized function each), each a list of materials:
 
   {\"materials\": [{\"name\": \"brushed_steel\", \"n\": 120, \"k\": 3, \"Q\": 0.6}],
@@ -29,7 +43,8 @@ density of what it draws.";
 #[derive(Debug, clap::Args)]
 #[command(after_long_help = SCENE_HELP, after_help = SCENE_HELP)]
 pub struct Args {
-    /// Fit files; each gives `pub fn coef_<stem>(n, k, q)` (without a scene).
+    /// Fit files; a lobe fit gives `coef_<stem>(n, k, q)` (without a scene), a family's fit
+    /// `<family>_<output>(params)` (see below).
     #[arg(long, num_args = 1.., required = true)]
     fits: Vec<PathBuf>,
     /// A scene: emit only what its materials need.
@@ -80,7 +95,7 @@ pub fn run(a: Args) -> Result<()> {
             }
         })
         .collect::<Result<Vec<_>>>()?;
-    if loaded.iter().any(|f| f.family().is_some()) {
+    if let Some(fam_fit) = loaded.iter().find(|f| f.family().is_some()) {
         for (flag, given) in [
             ("scene", a.scene.is_some()),
             ("sampling", a.sampling),
@@ -88,10 +103,13 @@ pub fn run(a: Args) -> Result<()> {
             ("module", a.module.is_some()),
         ] {
             if given {
-                return Err(normfit::Error::param(
-                    flag,
-                    "given",
-                    "none for a family's fits (scenes are materials of the lobe)",
+                return Err(normfit::Error::data(
+                    format!("--{flag}"),
+                    format!(
+                        "serves the lobe's fits; {} is a {} fit",
+                        fam_fit.shown_path(),
+                        fam_fit.family().map(|f| f.text()).unwrap_or_default()
+                    ),
                 ));
             }
         }

@@ -225,6 +225,17 @@ pub fn check_request(src: &Dataset, params: &Params, opts: &RecordOptions) -> Re
     }
     check_feature_names(&names, "feature_names")?;
     check_positional_names(&names, "feature_names")?;
+    // Every cell used finite first, so that a NaN or inf is named by its line and column
+    // (before the domain's and the target's scale checks read them).
+    let sel = &src.selection;
+    let used: Vec<usize> = sel
+        .features
+        .iter()
+        .copied()
+        .chain(sel.target)
+        .chain(sel.weight)
+        .collect();
+    src.table.require_finite(&used)?;
     let domain = data_domain(&src.table, &src.selection, &opts.domain)?;
     check_domain_values(&domain, &names, &columns, &|name| {
         format!("column '{}'", crate::io::short(name))

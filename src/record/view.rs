@@ -294,6 +294,60 @@ impl Fit {
         parts.join(", ")
     }
 
+    /// Whether the fit is the lobe's: no family, and every feature `n`, `k`, `Q` or a quantity
+    /// derived from them. Any other record is of generic data (a CSV of the user's, the Python
+    /// package's `X0, X1, ...`): its features are just columns.
+    pub fn is_lobe(&self) -> bool {
+        self.family().is_none() && self.quantities().into_iter().all(is_material_quantity)
+    }
+
+    /// The feature columns of generic data ([`Fit::is_lobe`] false) at up to `rows` of its
+    /// training rows (when its data file reads) and then `random` points drawn uniformly in
+    /// each feature's recorded range (a feature without one gets none: only training rows).
+    pub fn generic_columns(&self, rows: usize, random: usize, seed: u64) -> Result<Vec<Vec<f64>>> {
+        use rand::{Rng as _, SeedableRng as _};
+        let columns = &self.record.columns;
+        let mut cols: Vec<Vec<f64>> = vec![Vec::new(); columns.len()];
+        if let Ok(table) = crate::dataset::Table::read_csv(self.data_path()) {
+            for (c, name) in cols.iter_mut().zip(columns) {
+                let j = table.index(name).map_err(|e| Error::RecordData {
+                    record: self.path.display().to_string(),
+                    message: e.to_string(),
+                })?;
+                c.extend(table.columns[j].iter().take(rows));
+            }
+        }
+        let ranges: Option<Vec<(f64, f64)>> = columns
+            .iter()
+            .map(|c| {
+                self.record
+                    .domain
+                    .get(c.as_str())
+                    .map(|r| (r[0], r[1]))
+                    .filter(|(lo, hi)| lo.is_finite() && hi.is_finite() && lo <= hi)
+            })
+            .collect();
+        if let Some(ranges) = ranges {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            for _ in 0..random {
+                for (c, &(lo, hi)) in cols.iter_mut().zip(&ranges) {
+                    c.push(if hi > lo {
+                        rng.random_range(lo..=hi)
+                    } else {
+                        lo
+                    });
+                }
+            }
+        }
+        if cols.first().is_none_or(|c| c.is_empty()) {
+            return Err(Error::data(
+                self.path.display(),
+                "no point to check the formula at: its data (field 'data') does not read and its domain (field 'domain') has no range for every feature",
+            ));
+        }
+        Ok(cols)
+    }
+
     /// The material quantity behind each feature, in program order ([`quantity_of`]).
     pub fn quantities(&self) -> Vec<&str> {
         self.record

@@ -428,13 +428,15 @@ fn table2(md: &mut String, s: &FitReport) {
             md,
             "\nMaximum: paper's formula {worst_pf:.4}, `{}` {}.\n",
             f.name,
-            fixed4(s.max_energy_error)
+            fixed4(s.table2_max)
         );
     } else {
+        let _ = writeln!(md, "\nMaximum: `{}` {}.\n", f.name, fixed4(s.table2_max));
+    }
+    if let Some(domain) = &s.domain_text {
         let _ = writeln!(
             md,
-            "\nMaximum: `{}` {}.\n",
-            f.name,
+            "Table 2 starts at n = k+1 (the paper's definition); its domain starts below. Over the whole domain ({domain}) the max energy error is {}: the figure the summary, the charts and generated code state.\n",
             fixed4(s.max_energy_error)
         );
     }

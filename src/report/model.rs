@@ -75,7 +75,7 @@ pub struct TimelineRow {
     pub best_fitness: f64,
     /// R^2 of the generation's best program on the training rows.
     pub r2: f64,
-    /// Its max energy error over the fit's Table 2 cells.
+    /// Its max energy error over the fit's whole domain.
     pub max_energy_error: f64,
 }
 
@@ -104,13 +104,18 @@ pub struct HeatMap {
 pub struct FitReport {
     /// The fit.
     pub fit: Fit,
-    /// Its Table 2 cells, in words (inside its domain).
+    /// Its Table 2 cells, in words (inside its domain; the paper's definition, `n` from `k+1`).
     pub cells_text: String,
+    /// The cells of its whole domain, in words, where they differ from Table 2's (its domain
+    /// starts below `n = k+1`): what [`FitReport::max_energy_error`] is over.
+    pub domain_text: Option<String>,
+    /// Max energy error over its Table 2 cells.
+    pub table2_max: f64,
     /// Residual statistics on its training data.
     pub residuals: Residuals,
     /// Its Table 2.
     pub table2: Vec<Table2Row>,
-    /// Max energy error over its Table 2.
+    /// Max energy error over its whole domain ([`accuracy::domain_cells`]).
     pub max_energy_error: f64,
     /// Problems at its domain's edges.
     pub edges: Vec<Edge>,
@@ -566,14 +571,25 @@ pub fn build(fits: Vec<Fit>, opts: &Options, progress: &dyn Fn(&str)) -> Result<
         ));
         let (pts, y) = fit.training_data()?;
         let pred = fit.eval(&pts)?;
-        let cells = accuracy::domain_cells(fit)?;
-        let table2 = tables::table2(fit, &cells)?;
+        let t2_cells = accuracy::table2_cells(fit)?;
+        let table2 = tables::table2(fit, &t2_cells)?;
+        // NaN (shown as "-") when the domain holds no cell: never a 0 that reads as a perfect
+        // fit.
+        let table2_max = accuracy::worst(table2.iter().map(|r| r.fit));
+        let (cells, domain_text, max_energy_error) = if accuracy::table2_leaves_out(fit) {
+            let cells = accuracy::domain_cells(fit)?;
+            let e = accuracy::max_energy_error(fit, &cells)?;
+            let text = accuracy::cells_text(&cells);
+            (cells, Some(text), e)
+        } else {
+            (t2_cells.clone(), None, table2_max)
+        };
         reports.push(FitReport {
-            cells_text: accuracy::cells_text(&cells),
+            cells_text: accuracy::cells_text(&t2_cells),
+            domain_text,
+            table2_max,
             residuals: tables::residuals(&y, &pred),
-            // NaN (shown as "-") when the domain holds no Table 2 cell: never a 0 that reads as
-            // a perfect fit.
-            max_energy_error: accuracy::worst(table2.iter().map(|r| r.fit)),
+            max_energy_error,
             table2,
             edges: tables::edges(fit)?,
             residual_panels: residual_panels(fit)?,
@@ -665,8 +681,21 @@ mod tests {
         assert_eq!(f.table2.len(), 20);
         assert!(f.table2.iter().all(|row| row.q <= 0.4 + 1e-12));
         assert_eq!(
-            f.max_energy_error,
+            f.table2_max,
             f.table2.iter().map(|row| row.fit).fold(0.0, f64::max)
+        );
+        // Its domain starts at n = 1, below k + 1: the domain-wide figure covers that part
+        // too, so it is at least Table 2's, and the report names the cells it is over.
+        assert!(
+            f.max_energy_error >= f.table2_max,
+            "{} {}",
+            f.max_energy_error,
+            f.table2_max
+        );
+        assert!(
+            f.domain_text
+                .as_deref()
+                .is_some_and(|t| t.contains("n in [1, 1000]"))
         );
         // The last generation's best program is the record's program.
         let last = f.timeline.last().unwrap();

@@ -79,3 +79,66 @@ fn a_formula_that_differs_from_its_program_is_an_error_unless_allowed() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8(o.stdout).unwrap().starts_with("Q\n"));
 }
+
+/// A CSV of generic data (no lobe, no family): columns `names`, target `t = x0^2 / x1 + 0.5`.
+fn generic_data(dir: &Path, names: [&str; 2]) -> std::path::PathBuf {
+    let mut text = format!("{},{},t\n", names[0], names[1]);
+    for i in 0..60 {
+        let (a, b) = (0.05 * i as f64, 1.0 + 0.03 * i as f64);
+        text += &format!("{a},{b},{}\n", a * a / b + 0.5);
+    }
+    let p = dir.join(format!("{}.csv", names[0]));
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn a_record_of_generic_data_has_a_formula_in_infix_and_latex_and_a_front_without_a_domain_error() {
+    let dir = temp_dir("formula_generic");
+    // The user's own column names, and the Python package's X0, X1.
+    for names in [["speed", "mass"], ["X0", "X1"]] {
+        let data = generic_data(&dir, names);
+        let rec = dir.join(format!("{}.json", names[0]));
+        let o = normfit(&[
+            "fit",
+            "--data",
+            s(&data),
+            "--target",
+            "t",
+            "--preset",
+            "front",
+            "--generations",
+            "5",
+            "--population-size",
+            "100",
+            "--random-state",
+            "1",
+            "--out",
+            s(&rec),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v = formula_json(s(&rec));
+        let infix = v["infix"].as_str().unwrap();
+        assert!(
+            infix.contains(names[0]) || infix.contains(names[1]),
+            "{infix}"
+        );
+        assert!(!v["latex"].as_str().unwrap().is_empty());
+        assert!(v["max_rel_diff"].as_f64().unwrap() <= 1e-9);
+        // The training rows and random points of each feature's recorded range.
+        assert!(v["points"].as_u64().unwrap() > 60, "{v}");
+        let o = normfit(&["formula", "--fit", s(&rec), "--format", "latex"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let o = normfit(&["formula", "--fit", s(&rec), "--front", "--json"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let f: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(f["measure"], "none");
+        assert!(
+            f["rows"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .all(|r| r["domain_error"].is_null())
+        );
+    }
+}

@@ -51,7 +51,7 @@ pub fn s(p: &std::path::Path) -> &str {
 }
 
 /// The command that regenerates every golden file (committed outputs the tests byte-compare).
-pub const BLESS: &str = "NORMFIT_BLESS=1 cargo test --release";
+pub const BLESS: &str = "NORMFIT_BLESS=1 cargo test --release -- --include-ignored";
 
 /// Compares `produced` (what `how` writes now) with the committed golden file `path` (relative
 /// to the repository root). With `NORMFIT_BLESS=1` in the environment it writes `produced` there

@@ -6,6 +6,7 @@ use crate::common::{assert_usage_error, normfit, s, stdout, temp_dir};
 use normfit::family::{self, FamilyRef, Visibility};
 
 #[test]
+#[ignore = "slow tier: the README test command runs it (cargo test --release -- --include-ignored)"]
 fn the_ggx_families_are_within_1e_6_of_the_independent_reference_wherever_it_converged() {
     let text = std::fs::read_to_string("data/reference_ggx.csv").unwrap();
     let mut checked = 0;
@@ -192,6 +193,7 @@ fn a_record_naming_an_unknown_family_or_an_input_outside_it_is_refused() {
 }
 
 #[test]
+#[ignore = "slow tier: the README test command runs it (cargo test --release -- --include-ignored)"]
 fn family_code_validates_and_compiles_and_states_its_error_in_f64_and_f32() {
     let dir = temp_dir("family-code");
     let (a, b) = (small_fit(&dir, "A"), small_fit(&dir, "B"));
@@ -390,6 +392,7 @@ fn kulla_conty_by_roughness_says_per_level_what_e_avg_would_pass_and_refuses_a_b
 }
 
 #[test]
+#[ignore = "slow tier: the README test command runs it (cargo test --release -- --include-ignored)"]
 fn an_e_avg_table_of_a_fitted_e_holds_its_average_as_the_furnace_integrates_it_within_the_distance_given()
  {
     let dir = temp_dir("average-of");
@@ -552,6 +555,7 @@ fn an_e_avg_table_of_a_fitted_e_holds_its_average_as_the_furnace_integrates_it_w
 }
 
 #[test]
+#[ignore = "slow tier: the README test command runs it (cargo test --release -- --include-ignored)"]
 fn the_committed_dfg_code_is_what_codegen_writes_from_the_committed_fits() {
     let dir = temp_dir("family-golden");
     for ext in ["wgsl", "glsl", "rs"] {
@@ -577,6 +581,7 @@ fn the_committed_dfg_code_is_what_codegen_writes_from_the_committed_fits() {
 }
 
 #[test]
+#[ignore = "slow tier: the README test command runs it (cargo test --release -- --include-ignored)"]
 fn the_committed_albedo_fits_generate_valid_code_that_names_its_worst_point_with_one_coordinate_per_parameter()
  {
     let dir = temp_dir("albedo-code");
@@ -714,4 +719,54 @@ fn generated_family_functions_compute_an_input_another_reads_once_and_count_what
         "F_AB: {} operations\n// ({both} in the two formulas, 8 for the derived inputs they share)",
         both + 8
     )));
+}
+
+#[test]
+fn f_ab_states_its_domain_both_errors_and_what_happens_outside_and_scene_flags_name_the_fits_family()
+ {
+    let src = std::fs::read_to_string("fits/dfg/dfg.rs").unwrap();
+    let head = &src[..src.find("pub fn F_AB(").unwrap()];
+    let doc: Vec<&str> = head
+        .lines()
+        .rev()
+        .skip_while(|l| l.starts_with("#["))
+        .take_while(|l| l.starts_with("//"))
+        .collect();
+    let doc = doc.into_iter().rev().collect::<Vec<_>>().join("\n");
+    assert!(doc.contains("// Domain: n_dot_v in ["), "{doc}");
+    for out in ["A", "B"] {
+        assert!(
+            doc.contains(&format!(
+                "// {out}: largest |error| against the exact integral there"
+            )),
+            "{doc}"
+        );
+    }
+    assert!(doc.contains("Outside the domain"), "{doc}");
+    // codegen --help names every kind of output.
+    let help = stdout(&normfit(&["codegen", "--help"]));
+    for kind in [
+        "coef_<stem>",
+        "--scene",
+        "--sampling",
+        "<family>_<output>",
+        "F_AB",
+        "--max-ops",
+    ] {
+        assert!(help.contains(kind), "{kind} not in codegen --help");
+    }
+    // A scene with a family's fits: the message says what --scene serves and what the fit is.
+    let o = normfit(&[
+        "codegen",
+        "--fits",
+        "fits/dfg/a.json",
+        "--scene",
+        "data/scene_sampling.json",
+        "--out",
+        "-",
+    ]);
+    assert_usage_error(
+        &o,
+        "--scene: serves the lobe's fits; fits/dfg/a.json is a ggx-dfg",
+    );
 }

@@ -216,6 +216,7 @@ fn sweep_and_quick_reproduce_write_their_files() {
 }
 
 #[test]
+#[ignore = "slow tier: the README test command runs it (cargo test --release -- --include-ignored)"]
 fn a_family_report_draws_each_fits_front_beside_the_published_approximation() {
     let dir = temp_dir("report-front");
     let o = normfit(&["report", "--fits", "fits/dfg/b.json", "--out", s(&dir)]);

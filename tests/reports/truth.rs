@@ -85,13 +85,18 @@ fn a_custom_domain_report_and_its_code_mention_nothing_outside_the_domain() {
         assert!((1.0..=3.0).contains(&f[1]), "{line}");
     }
     assert_eq!(t2.lines().count(), 1 + 4 * 3);
-    // Generated code states its energy error over the fit's own cells.
+    // Generated code states its energy error over the fit's own cells: its whole domain, whose
+    // n start at 1 (below k + 1), as its "Domain" line says.
     let rs = dir.join("custom.rs");
     let o = normfit(&["codegen", "--fits", s(&fit), "--out", s(&rs)]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let src = std::fs::read_to_string(&rs).unwrap();
     assert!(
-        src.contains("k = 1, 2, 3; Q = 0.3, 0.4, 0.5, 0.6; integer n in [k+1, 1000]"),
+        src.contains("k = 1, 2, 3; Q = 0.3, 0.4, 0.5, 0.6; integer n in [1, 1000]"),
+        "{src}"
+    );
+    assert!(
+        src.contains("Domain (training ranges): n in [1, 1000]"),
         "{src}"
     );
     assert!(!src.contains("k = 1..5"), "{src}");
@@ -441,7 +446,14 @@ fn a_report_covers_the_fits_whole_n_range_every_q_level_and_every_k() {
     let o = normfit(&["codegen", "--fits", s(&fit), "--out", s(&rs)]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let src = std::fs::read_to_string(&rs).unwrap();
-    assert!(src.contains("integer n in [k+1, 2000]"), "{src}");
+    // The code's figure is over the whole domain (n from 1, as the data's); Table 2 above keeps
+    // the paper's n >= k + 1 and the report says the domain-wide figure beside it.
+    assert!(src.contains("integer n in [1, 2000]"), "{src}");
+    assert!(
+        md.contains("Over the whole domain ("),
+        "{}",
+        &md[..md.len().min(3000)]
+    );
     assert!(!src.contains("1000]"), "{src}");
 }
 
@@ -641,4 +653,109 @@ fn the_engines_table_takes_the_scripts_medians_for_an_even_number_of_seeds() {
         matched += 1;
     }
     assert!(matched >= 30, "{matched}");
+}
+
+#[test]
+fn the_stated_energy_error_covers_the_whole_stated_domain_below_k_plus_one_and_holds_on_fresh_points()
+ {
+    let dir = temp_dir("truth-below-k1");
+    // A domain whose n starts below k + 1 (and below k): n in [1.02, 300], k in [1, 4].
+    let train = dir.join("train.csv");
+    let o = normfit(&[
+        "grid",
+        "--random",
+        "300",
+        "--seed",
+        "1",
+        "--n",
+        "1.02,300",
+        "--k",
+        "1,4",
+        "--q",
+        "0.1,0.9",
+        "--derived",
+        "--out",
+        s(&train),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let fit = dir.join("low_n.json");
+    let o = normfit(&[
+        "fit",
+        "--data",
+        s(&train),
+        "--features",
+        "k,a2,s",
+        "--target",
+        "coef",
+        "--preset",
+        "fast",
+        "--generations",
+        "3",
+        "--population-size",
+        "300",
+        "--random-state",
+        "1",
+        "--out",
+        s(&fit),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rs = dir.join("low_n.rs");
+    let o = normfit(&["codegen", "--fits", s(&fit), "--out", s(&rs)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let src = std::fs::read_to_string(&rs).unwrap();
+    // The measured n start where the domain does, not at k + 1.
+    let line = src
+        .lines()
+        .find(|l| l.contains("its ends and the integers between"))
+        .unwrap_or_else(|| panic!("{src}"));
+    assert!(!line.contains("k+1"), "{line}");
+    let stated: f64 = line.rsplit(": ").next().unwrap().trim().parse().unwrap();
+    // Fresh points of the whole domain, n below k + 1 among them.
+    let rec: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&fit).unwrap()).unwrap();
+    let range = |c: &str| {
+        let r = &rec["domain"][c];
+        format!("{},{}", r[0].as_f64().unwrap(), r[1].as_f64().unwrap())
+    };
+    let fresh = dir.join("fresh.csv");
+    let o = normfit(&[
+        "grid",
+        "--random",
+        "2000",
+        "--seed",
+        "9",
+        "--n",
+        &range("n"),
+        "--k",
+        &range("k"),
+        "--q",
+        &range("Q"),
+        "--derived",
+        "--out",
+        s(&fresh),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = normfit(&["eval-program", "--fit", s(&fit), "--data", s(&fresh)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let pred: Vec<f64> = stdout(&o).lines().map(|l| l.parse().unwrap()).collect();
+    let text = std::fs::read_to_string(&fresh).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let (jn, jk, jc) = (
+        head.iter().position(|h| *h == "n").unwrap(),
+        head.iter().position(|h| *h == "k").unwrap(),
+        head.iter().position(|h| *h == "coef").unwrap(),
+    );
+    let (mut worst, mut below) = (0.0f64, 0);
+    for (l, p) in lines.zip(&pred) {
+        let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+        below += usize::from(v[jn] < v[jk] + 1.0);
+        worst = worst.max((p / v[jc] - 1.0).abs());
+    }
+    assert!(below > 100, "{below} fresh points below k + 1");
+    // The statement rounds to four decimals.
+    assert!(
+        worst <= stated + 5e-5,
+        "fresh points reach {worst}, the code states {stated}"
+    );
 }

@@ -1247,3 +1247,54 @@ fn a_constant_no_f32_holds_is_refused_naming_the_scene_material() {
     assert_usage_error(&out, "scene material 'mirror_like': the constant 1.8");
     assert!(!out_path.exists());
 }
+
+#[test]
+fn a_bad_cell_is_named_by_its_line_and_column_and_its_text_is_never_quoted() {
+    let dir = temp_dir("hostile-cells");
+    // A NaN in the target: named like a feature's, before any check reads its values.
+    let nan = dir.join("nan_target.csv");
+    std::fs::write(
+        &nan,
+        "n,k,Q,coef\n10,1,0.1,0.5\n20,1,0.2,NaN\n30,2,0.3,0.7\n",
+    )
+    .unwrap();
+    let out = dir.join("never.json");
+    let o = normfit(&[
+        "fit",
+        "--data",
+        s(&nan),
+        "--target",
+        "coef",
+        "--out",
+        s(&out),
+    ]);
+    assert_usage_error(&o, "line 3, column 'coef': not a finite number");
+    assert!(!out.exists());
+    // Text that is not a number: the line, the column and what is allowed, not the text.
+    let odd = dir.join("odd_cell.csv");
+    std::fs::write(
+        &odd,
+        "n,k,Q,coef\n10,1,np.float64(0.2427),0.5\n20,1,0.2,0.6\n",
+    )
+    .unwrap();
+    for args in [
+        vec![
+            "fit",
+            "--data",
+            s(&odd),
+            "--target",
+            "coef",
+            "--out",
+            s(&out),
+        ],
+        vec!["score", "--program", "n", "--data", s(&odd)],
+    ] {
+        let o = normfit(&args);
+        assert_usage_error(&o, "line 2, column 'Q': not a number (allowed:");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            !err.contains("np.float64") && !err.contains("0.2427"),
+            "{err}"
+        );
+    }
+}
