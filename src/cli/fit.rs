@@ -78,14 +78,15 @@ pub fn run(a: Args) -> Result<()> {
                 .selection
                 .target
                 .map_or("", |t| src.table.names[t].as_str());
-            let f =
-                normfit::family::Family::of_columns(&src.table.names, target).ok_or_else(|| {
+            let f = normfit::family::Family::of_columns(&src.table.names, target)?.ok_or_else(
+                || {
                     Error::param(
                         "visibility",
                         "given",
                         "only with a family's data (or --family)",
                     )
-                })?;
+                },
+            )?;
             Some(normfit::family::FamilyRef::new(f, Some(v))?)
         }
         (None, None) => None,

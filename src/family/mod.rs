@@ -641,11 +641,38 @@ impl Family {
 
     /// The family whose parameters are all among `columns` and whose outputs include `target`
     /// (a lobe fit when none is).
-    pub fn of_columns(columns: &[String], target: &str) -> Option<&'static Family> {
-        all().iter().skip(1).find(|f| {
-            f.output_index(target).is_some()
-                && f.params.iter().all(|p| columns.iter().any(|c| c == p.name))
-        })
+    pub fn of_columns(columns: &[String], target: &str) -> Result<Option<&'static Family>> {
+        Family::of_columns_in(&all()[1..], columns, target)
+    }
+
+    /// [`Family::of_columns`] among `families`: the one whose parameters are all columns and
+    /// whose outputs include `target`; a typed error naming each where more than one fits (the
+    /// caller names the family instead).
+    pub fn of_columns_in<'a>(
+        families: &'a [Family],
+        columns: &[String],
+        target: &str,
+    ) -> Result<Option<&'a Family>> {
+        let fits: Vec<&Family> = families
+            .iter()
+            .filter(|f| {
+                f.output_index(target).is_some()
+                    && f.params.iter().all(|p| columns.iter().any(|c| c == p.name))
+            })
+            .collect();
+        match fits.as_slice() {
+            [] => Ok(None),
+            [one] => Ok(Some(one)),
+            many => Err(Error::param(
+                "family",
+                "none given",
+                &format!(
+                    "one of {} (the data's columns and target '{}' fit each: name the family)",
+                    many.iter().map(|f| f.name).collect::<Vec<_>>().join(", "),
+                    crate::io::short(target)
+                ),
+            )),
+        }
     }
 }
 
@@ -834,6 +861,30 @@ pub fn to_csv_with(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn data_whose_columns_fit_two_families_is_refused_naming_both_and_one_is_taken() {
+        let albedo = *by_name("ggx-albedo").unwrap();
+        let mut twin = albedo;
+        twin.name = "twin-albedo";
+        let cols: Vec<String> = ["mu", "roughness", "E"].map(String::from).to_vec();
+        let (both, alone) = ([albedo, twin], [albedo]);
+        let err = Family::of_columns_in(&both, &cols, "E").unwrap_err();
+        let text = err.to_string();
+        assert!(
+            text.contains("ggx-albedo") && text.contains("twin-albedo"),
+            "{text}"
+        );
+        assert_eq!(err.param_name(), Some("family"));
+        let one = Family::of_columns_in(&alone, &cols, "E").unwrap();
+        assert_eq!(one.map(|f| f.name), Some("ggx-albedo"));
+        assert!(Family::of_columns_in(&alone, &cols, "A").unwrap().is_none());
+        // Among the real families, such data names exactly one.
+        assert_eq!(
+            Family::of_columns(&cols, "E").unwrap().map(|f| f.name),
+            Some("ggx-albedo")
+        );
+    }
 
     #[test]
     fn each_derived_input_is_its_steps_in_f64_and_f32_and_costs_the_operations_it_writes() {

@@ -36,7 +36,7 @@ pub fn family_of(
     given: Option<crate::family::FamilyRef>,
 ) -> Result<Option<crate::family::FamilyRef>> {
     let Some(fam) = given else {
-        return crate::family::Family::of_columns(&table.names, target)
+        return crate::family::Family::of_columns(&table.names, target)?
             .map(|f| crate::family::FamilyRef::new(f, None))
             .transpose();
     };
@@ -66,9 +66,13 @@ pub fn family_of(
 /// a fit over derived features still takes as inputs), or the parameters of the data's family.
 fn input_columns(table: &Table, sel: &Selection) -> Vec<usize> {
     let mut cols = sel.features.clone();
-    let family = sel
-        .target
-        .and_then(|t| crate::family::Family::of_columns(&table.names, &table.names[t]));
+    // Data whose columns fit two families is refused before this (`family_of`, in
+    // `check_request`); here such data keeps the lobe's columns.
+    let family = sel.target.and_then(|t| {
+        crate::family::Family::of_columns(&table.names, &table.names[t])
+            .ok()
+            .flatten()
+    });
     let params: Vec<&str> = match family {
         Some(f) => f.params.iter().map(|p| p.name).collect(),
         None => vec!["n", "k", "Q"],
@@ -236,6 +240,9 @@ pub fn check_request(src: &Dataset, params: &Params, opts: &RecordOptions) -> Re
         .chain(sel.weight)
         .collect();
     src.table.require_finite(&used)?;
+    if let Some(t) = sel.target {
+        family_of(&src.table, &src.table.names[t], opts.family)?;
+    }
     let domain = data_domain(&src.table, &src.selection, &opts.domain)?;
     check_domain_values(&domain, &names, &columns, &|name| {
         format!("column '{}'", crate::io::short(name))
