@@ -147,3 +147,54 @@ fn no_function_takes_so_many_arguments_that_clippy_must_be_silenced() {
         }
     }
 }
+
+/// The `.rs` files under `dir`, recursively.
+fn rust_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            rust_files(&p, out);
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            out.push(p);
+        }
+    }
+}
+
+/// The string literals of `src` that are exactly one of `names` (a name inside a longer text,
+/// such as a help line, does not count).
+fn name_literals<'a>(src: &str, names: &[&'a str]) -> Vec<&'a str> {
+    names
+        .iter()
+        .filter(|n| src.contains(&format!("\"{n}\"")))
+        .copied()
+        .collect()
+}
+
+#[test]
+fn no_family_is_matched_by_its_name_string_outside_its_definition() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let names: Vec<&str> = normfit::family::all().iter().map(|f| f.name).collect();
+    assert!(names.len() >= 4, "{names:?}");
+    let mut files = Vec::new();
+    rust_files(&root.join("src"), &mut files);
+    rust_files(&root.join("python/rust"), &mut files);
+    let family_dir = root.join("src/family");
+    let offenders: Vec<String> = files
+        .iter()
+        .filter(|p| !p.starts_with(&family_dir))
+        .filter_map(|p| {
+            let found = name_literals(&std::fs::read_to_string(p).unwrap(), &names);
+            (!found.is_empty()).then(|| format!("{}: {found:?}", p.display()))
+        })
+        .collect();
+    assert!(
+        offenders.is_empty(),
+        "family names matched as strings: {offenders:?}"
+    );
+    // The check sees a literal, and not a name inside a longer text.
+    assert_eq!(
+        name_literals("if f.name == \"ggx-dfg\" {", &names),
+        ["ggx-dfg"]
+    );
+    assert!(name_literals("help = \"ggx-dfg (the split sum)\"", &names).is_empty());
+}

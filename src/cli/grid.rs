@@ -89,7 +89,7 @@ pub fn run(a: Args) -> normfit::Result<()> {
         Some(name) => Some(normfit::family::by_name(name)?),
     };
     if let Some(path) = &a.average_of {
-        if family.map(|f| f.name) != Some("ggx-albedo-avg") {
+        if !family.is_some_and(|f| std::ptr::eq(f, normfit::family::albedo_avg())) {
             return Err(normfit::Error::param(
                 "average-of",
                 path.display(),
@@ -104,7 +104,7 @@ pub fn run(a: Args) -> normfit::Result<()> {
             ));
         }
     }
-    if let Some(f) = family.filter(|f| f.name != "lobe") {
+    if let Some(f) = family.filter(|f| !f.is_lobe()) {
         return run_family(f, &a);
     }
     if let Some(l) = a.levels.first() {

@@ -55,7 +55,8 @@ pub fn family_of(fits: &[Fit]) -> Result<FamilyRef> {
                 f.path.display(),
                 format!(
                     "family {} where the first fit's is {}: one family per file",
-                    f.family().map_or("lobe".into(), |x| x.text()),
+                    f.family()
+                        .map_or(crate::family::lobe().name.into(), |x| x.text()),
                     first.text()
                 ),
             ));
@@ -539,7 +540,7 @@ pub fn generate(fits: &[Fit], lang: Lang) -> Result<(String, Vec<Served>)> {
         body.push('\n');
     }
     // The split sum in the shape of Bevy's F_AB: both formulas, their inputs computed once.
-    if f.name == "ggx-dfg" && served.len() == 2 {
+    if f.shapes().contains(&crate::family::CodeShape::SplitSum) && served.len() == 2 {
         body += &f_ab(&fam, &served, &domain, &sp)?;
     }
     let mut out = format!(

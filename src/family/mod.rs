@@ -344,6 +344,53 @@ fn lobe_param(name: &'static str, lo: f64, hi: f64, levels: fn() -> Vec<f64>) ->
     }
 }
 
+impl Family {
+    /// Whether this is the paper's lobe (`coef` of `n, k, Q`), whose fits every lobe command
+    /// serves.
+    pub fn is_lobe(&self) -> bool {
+        matches!(self.kind, Kind::Lobe)
+    }
+
+    /// The code shapes this family offers beside one function per output.
+    pub fn shapes(&self) -> &'static [CodeShape] {
+        match self.kind {
+            Kind::Dfg => &[CodeShape::SplitSum],
+            _ => &[],
+        }
+    }
+}
+
+/// A shape of generated code a family offers beside one function per output.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CodeShape {
+    /// ggx-dfg's `F_AB(perceptual_roughness, NoV)`: both outputs in Bevy's shape, their inputs
+    /// computed once (where both outputs' fits are given).
+    SplitSum,
+}
+
+fn of_kind(kind: Kind) -> &'static Family {
+    // Every kind has its family in `all()` (tested).
+    let found = all()
+        .iter()
+        .find(|f| std::mem::discriminant(&f.kind) == std::mem::discriminant(&kind));
+    found.unwrap_or(&all()[0])
+}
+
+/// The paper's lobe.
+pub fn lobe() -> &'static Family {
+    of_kind(Kind::Lobe)
+}
+
+/// GGX's directional albedo E(mu, roughness): what Kulla-Conty compensation reads.
+pub fn albedo() -> &'static Family {
+    of_kind(Kind::Albedo)
+}
+
+/// GGX's average albedo E_avg(roughness): the other table Kulla-Conty compensation reads.
+pub fn albedo_avg() -> &'static Family {
+    of_kind(Kind::AlbedoAvg)
+}
+
 /// The families, `lobe` first.
 pub fn all() -> &'static [Family] {
     static ALL: std::sync::OnceLock<Vec<Family>> = std::sync::OnceLock::new();
@@ -861,6 +908,19 @@ pub fn to_csv_with(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn each_kind_has_its_family_and_only_the_split_sum_offers_f_ab() {
+        assert!(lobe().is_lobe() && std::ptr::eq(lobe(), &all()[0]));
+        assert_eq!(albedo().outputs, ["E"]);
+        assert_eq!(albedo_avg().outputs, ["E_avg"]);
+        let shaped: Vec<String> = all()
+            .iter()
+            .filter(|f| f.shapes().contains(&CodeShape::SplitSum))
+            .map(|f| f.outputs.join(","))
+            .collect();
+        assert_eq!(shaped, ["A,B"]);
+    }
 
     #[test]
     fn data_whose_columns_fit_two_families_is_refused_naming_both_and_one_is_taken() {

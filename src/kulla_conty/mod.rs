@@ -151,9 +151,10 @@ fn range_of(fit: &Fit, family: &FamilyRef, name: &str) -> Result<(f64, f64)> {
     Ok(fit.param_range(f, i))
 }
 
-fn expect_family(fit: &Fit, name: &str) -> Result<FamilyRef> {
+fn expect_family(fit: &Fit, want: &'static crate::family::Family) -> Result<FamilyRef> {
+    let name = want.name;
     match fit.family() {
-        Some(f) if f.family().name == name => Ok(f),
+        Some(f) if std::ptr::eq(f.family(), want) => Ok(f),
         other => Err(Error::data(
             fit.path.display(),
             format!(
@@ -183,7 +184,7 @@ pub fn furnace(e: &Fit, e_avg: Average, levels: usize, tolerance: f64) -> Result
     } = albedo_ranges(e)?;
     let fitted = match e_avg {
         Average::Fit(fit) => {
-            let fa = expect_family(fit, "ggx-albedo-avg")?;
+            let fa = expect_family(fit, crate::family::albedo_avg())?;
             let range = range_of(fit, &fa, "roughness")?;
             Some((fit, fa, range))
         }
@@ -269,7 +270,7 @@ struct AlbedoFit {
 /// A fit of ggx-albedo whose mu range reaches 1 (an average over mu needs it): its family and
 /// its mu and roughness ranges.
 fn albedo_ranges(e: &Fit) -> Result<AlbedoFit> {
-    let fe = expect_family(e, "ggx-albedo")?;
+    let fe = expect_family(e, crate::family::albedo())?;
     let (mu_lo, mu_hi) = range_of(e, &fe, "mu")?;
     let roughness = range_of(e, &fe, "roughness")?;
     if mu_hi < 1.0 {
@@ -342,7 +343,7 @@ pub fn average_table(
         mu: (mu_lo, mu_hi),
         roughness: (r_lo, r_hi),
     } = albedo_ranges(e)?;
-    if fam.family().name != "ggx-albedo-avg" || fam.visibility != fe.visibility {
+    if !std::ptr::eq(fam.family(), crate::family::albedo_avg()) || fam.visibility != fe.visibility {
         return Err(Error::data(
             e.path.display(),
             format!(
@@ -546,11 +547,11 @@ pub fn compensated(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::family::{Visibility, by_name};
+    use crate::family::Visibility;
 
     /// The smith-correlated family named `name`.
-    fn family(name: &str) -> FamilyRef {
-        FamilyRef::new(by_name(name).unwrap(), Some(Visibility::SmithCorrelated)).unwrap()
+    fn family(f: &'static crate::family::Family) -> FamilyRef {
+        FamilyRef::new(f, Some(Visibility::SmithCorrelated)).unwrap()
     }
 
     /// The family's exact first output at points.
@@ -574,7 +575,10 @@ mod tests {
 
     /// The furnace with exact E and exact E_avg over `grid`.
     fn exact_pair(grid: &Grid) -> Furnace {
-        let (fe, fa) = (family("ggx-albedo"), family("ggx-albedo-avg"));
+        let (fe, fa) = (
+            family(crate::family::albedo()),
+            family(crate::family::albedo_avg()),
+        );
         compensated(
             &fe,
             grid,
@@ -586,7 +590,10 @@ mod tests {
 
     #[test]
     fn exact_albedos_pass_the_compensated_furnace() {
-        let (fe, fa) = (family("ggx-albedo"), family("ggx-albedo-avg"));
+        let (fe, fa) = (
+            family(crate::family::albedo()),
+            family(crate::family::albedo_avg()),
+        );
         let grid = Grid {
             mu: (1e-3, 1.0),
             roughness: (0.3, 1.0),
@@ -614,7 +621,7 @@ mod tests {
 
     #[test]
     fn with_the_average_of_e_the_furnace_measures_the_held_e_and_nothing_else() {
-        let fe = family("ggx-albedo");
+        let fe = family(crate::family::albedo());
         let grid = report_domain(4);
         // E off by +3e-3 (above 1 at low roughness, as a fit can be): held at 1, the
         // compensation's albedo is 1 - min(E + 3e-3, 1), so the furnace is off by at most 3e-3.
@@ -644,7 +651,7 @@ mod tests {
 
     #[test]
     fn the_pass_band_holds_exactly_the_e_avg_that_keep_every_mu_of_a_level_within_the_tolerance() {
-        let fe = family("ggx-albedo");
+        let fe = family(crate::family::albedo());
         let grid = report_domain(4);
         // An E off by +2e-3: its own average passes (off by at most 2e-3); the band says which
         // other E_avg would.

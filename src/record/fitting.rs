@@ -41,7 +41,7 @@ pub fn family_of(
             .transpose();
     };
     let f = fam.family();
-    if f.name == "lobe" {
+    if f.is_lobe() {
         return Ok(None);
     }
     if f.output_index(target).is_none() {
