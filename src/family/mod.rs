@@ -370,10 +370,7 @@ pub enum CodeShape {
 
 fn of_kind(kind: Kind) -> &'static Family {
     // Every kind has its family in `all()` (tested).
-    let found = all()
-        .iter()
-        .find(|f| std::mem::discriminant(&f.kind) == std::mem::discriminant(&kind));
-    found.unwrap_or(&all()[0])
+    all().iter().find(|f| f.kind == kind).unwrap_or(&all()[0])
 }
 
 /// The paper's lobe.

@@ -573,6 +573,7 @@ pub fn build(fits: Vec<Fit>, opts: &Options, progress: &dyn Fn(&str)) -> Result<
         let pred = fit.eval(&pts)?;
         let t2_cells = accuracy::table2_cells(fit)?;
         let table2 = tables::table2(fit, &t2_cells)?;
+        let cells_text = accuracy::cells_text(&t2_cells);
         // NaN (shown as "-") when the domain holds no cell: never a 0 that reads as a perfect
         // fit.
         let table2_max = accuracy::worst(table2.iter().map(|r| r.fit));
@@ -582,10 +583,10 @@ pub fn build(fits: Vec<Fit>, opts: &Options, progress: &dyn Fn(&str)) -> Result<
             let text = accuracy::cells_text(&cells);
             (cells, Some(text), e)
         } else {
-            (t2_cells.clone(), None, table2_max)
+            (t2_cells, None, table2_max)
         };
         reports.push(FitReport {
-            cells_text: accuracy::cells_text(&t2_cells),
+            cells_text,
             domain_text,
             table2_max,
             residuals: tables::residuals(&y, &pred),
